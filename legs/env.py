@@ -27,6 +27,49 @@ def default_config() -> LegsConfig:
     return LegsConfig.model_validate(yaml.safe_load(DEFAULT_CONFIG.read_text()))
 
 
+class Observation:
+    """What the policy sees and how its action maps to servo targets: one definition for the
+    env and for the twin, which runs the same policy on the estimated velocity.
+
+    ``paper``: body velocity (m/s) and the four joint angles (rad).  ``extended`` adds the joint
+    velocities over the servo's no-load speed and the previous action.  Values are clipped to
+    ``low``/``high``.
+    """
+
+    def __init__(self, cfg: LegsConfig, kind: str, legs: LegModel):
+        if kind not in ("paper", "extended"):
+            raise ValueError(f"observation must be 'paper' or 'extended', not {kind!r}")
+        self.kind = kind
+        self.legs = legs
+        lo, hi = legs.joint_low, legs.joint_high
+        self._act_mid, self._act_half = (hi + lo) / 2, (hi - lo) / 2
+        obs_lo = [0.0, *lo]
+        obs_hi = [cfg.env.body_motion.v_max_mps, *hi]
+        if kind == "extended":
+            n = len(JOINTS)
+            # Joint speed over no-load speed: at most 1 in steady motion, a bit more in transients.
+            obs_lo += [-2.0] * n + [-1.0] * n
+            obs_hi += [2.0] * n + [1.0] * n
+        self.low = np.array(obs_lo, dtype=np.float32)
+        self.high = np.array(obs_hi, dtype=np.float32)
+        self._omega0 = cfg.servo.no_load_speed_rad_s
+
+    def build(self, v_body_mps: float, prev_action: np.ndarray) -> np.ndarray:
+        """The observation from the body velocity and the legs' joint sensors now."""
+        parts = [[v_body_mps], self.legs.joint_angles()]
+        if self.kind == "extended":
+            parts += [self.legs.joint_velocities() / self._omega0, prev_action]
+        return np.clip(np.concatenate(parts).astype(np.float32), self.low, self.high)
+
+    def action_to_targets(self, action: np.ndarray) -> np.ndarray:
+        """Normalised action in [-1, 1] to servo target angles (rad)."""
+        return self._act_mid + self._act_half * np.clip(action, -1.0, 1.0)
+
+    def targets_to_action(self, targets_rad: np.ndarray) -> np.ndarray:
+        """The normalised action that commands ``targets_rad``."""
+        return np.clip((targets_rad - self._act_mid) / self._act_half, -1.0, 1.0)
+
+
 class PseudoLocomotionEnv(gym.Env):
     """Make the legs of a flying biped look like they walk (paper, Sec. II.B and III.A).
 
@@ -101,29 +144,15 @@ class PseudoLocomotionEnv(gym.Env):
         self.motion = body_motion if body_motion is not None else make_motion(env_cfg.body_motion)
         self.observation_kind = observation or env_cfg.observation
         self.reward_sampling = reward_sampling or env_cfg.reward_sampling
-        if self.observation_kind not in ("paper", "extended"):
-            raise ValueError(f"observation must be 'paper' or 'extended', not {observation!r}")
         if self.reward_sampling not in ("instant", "interval"):
             raise ValueError("reward_sampling must be 'instant' or 'interval'")
         self.record_substeps = record_substeps
         self.frame_skip = self.cfg.sim.frame_skip
         self.dt = self.cfg.sim.policy_dt_s
 
-        lo, hi = self.legs.joint_low, self.legs.joint_high
-        self._act_mid, self._act_half = (hi + lo) / 2, (hi - lo) / 2
+        self.obs = Observation(self.cfg, self.observation_kind, self.legs)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(len(JOINTS),), dtype=np.float32)
-        v_max = env_cfg.body_motion.v_max_mps
-        obs_lo = [0.0, *lo]
-        obs_hi = [v_max, *hi]
-        if self.observation_kind == "extended":
-            n = len(JOINTS)
-            # Joint speed over no-load speed: at most 1 in steady motion, a bit more in transients.
-            obs_lo += [-2.0] * n + [-1.0] * n
-            obs_hi += [2.0] * n + [1.0] * n
-        self.observation_space = gym.spaces.Box(
-            np.array(obs_lo, dtype=np.float32), np.array(obs_hi, dtype=np.float32)
-        )
-        self._omega0 = self.cfg.servo.no_load_speed_rad_s
+        self.observation_space = gym.spaces.Box(self.obs.low, self.obs.high)
         self._rcfg = env_cfg.reward
         self._sensor_buf = np.zeros((self.frame_skip, self.legs.model.nsensordata))
         self._x_buf = np.zeros(self.frame_skip)
@@ -133,14 +162,10 @@ class PseudoLocomotionEnv(gym.Env):
     # --- task -------------------------------------------------------------------------------
     def action_to_targets(self, action: np.ndarray) -> np.ndarray:
         """Normalised action in [-1, 1] to servo target angles (rad)."""
-        return self._act_mid + self._act_half * np.clip(action, -1.0, 1.0)
+        return self.obs.action_to_targets(action)
 
     def _get_obs(self) -> np.ndarray:
-        parts = [[self.legs.body_velocity()], self.legs.joint_angles()]
-        if self.observation_kind == "extended":
-            parts += [self.legs.joint_velocities() / self._omega0, self._prev_action]
-        obs = np.concatenate(parts).astype(np.float32)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return self.obs.build(self.legs.body_velocity(), self._prev_action)
 
     def _get_rew(self, v_body: float) -> dict[str, float]:
         r = self._rcfg
@@ -158,7 +183,7 @@ class PseudoLocomotionEnv(gym.Env):
         noise = self.cfg.env.reset_noise_rad
         q0 = self.np_random.uniform(-noise, noise, size=len(JOINTS))
         self.legs.reset(q0)
-        self._prev_action = np.clip((q0 - self._act_mid) / self._act_half, -1, 1)
+        self._prev_action = self.obs.targets_to_action(q0)
         self._v = self.motion.reset(self.np_random)
         return self._get_obs(), self._info_now()
 

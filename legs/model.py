@@ -103,18 +103,24 @@ def _sensor_slice(model: mujoco.MjModel, first: str, count: int) -> slice:
 
 
 class LegModel:
-    """A compiled leg model with its data and accessors named for what they mean."""
+    """A compiled leg model with its data and accessors named for what they mean.
 
-    def __init__(self, cfg: LegsConfig):
+    ``model`` is the paper's model built from ``cfg`` by default; the twin passes its own
+    compilation of the same template (a free base held to the quadrotor), whose leg joints,
+    actuators and sensors carry the same names.  The body accessors need the paper's slide
+    joint ``base_x``; without it ``idx.base_qpos`` is -1 and they are not for use.
+    """
+
+    def __init__(self, cfg: LegsConfig, model: mujoco.MjModel | None = None):
         self.cfg = cfg
-        self.model = mujoco.MjModel.from_xml_string(mjcf(cfg))
+        self.model = mujoco.MjModel.from_xml_string(mjcf(cfg)) if model is None else model
         self.data = mujoco.MjData(self.model)
         m = self.model
         jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in JOINTS]
         base = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "base_x")
         self.idx = _Index(
-            base_qpos=int(m.jnt_qposadr[base]),
-            base_qvel=int(m.jnt_dofadr[base]),
+            base_qpos=int(m.jnt_qposadr[base]) if base >= 0 else -1,
+            base_qvel=int(m.jnt_dofadr[base]) if base >= 0 else -1,
             joint_qpos=np.array([m.jnt_qposadr[j] for j in jid]),
             joint_qvel=np.array([m.jnt_dofadr[j] for j in jid]),
             s_joint_pos=_sensor_slice(m, "hip_L_pos", 4),
