@@ -1,0 +1,21 @@
+# Motion capture (twin/mocap.py) and the body-velocity estimator (twin/estimator.py).
+# paper.md sec. V: the real robot's body is tracked by OptiTrack Flex 3 cameras.
+mocap:
+  rate_hz: 100                 # OptiTrack Flex 3 product page: 100 FPS (from memory, not checked here); DESIGN.md, Time: mocap 100 Hz
+  latency_s: 0.010             # OptiTrack Flex 3 product page: 10 ms latency (from memory, not checked here); Motive reports it as system latency, mid-exposure to transmit (docs.optitrack.com, Latency Measurements)
+  position_noise_std_m: 0.0005 # estimate: Motive docs (Quick Start Guide: Precision Capture): a well-tracked marker has a sub-millimetre mean residual; 0.5 mm per axis, the upper half, for the 640x480 (0.3 MP) Flex 3, OptiTrack's lowest-resolution camera (from memory, not checked here)
+  yaw_noise_std_rad: 0.005     # estimate: 0.5 mm marker noise across a ~10 cm marker spread gives ~0.5/100 rad (0.3 deg)
+  dropout_prob: 0.01           # estimate: 1 frame in 100 lost to a brief occlusion (a swinging leg crossing a marker's rays)
+  burst_prob: 0.002            # estimate: a longer occlusion starts about every 5 s (500 frames) of flight
+  burst_frames: [5, 30]        # estimate: bursts of 50-300 ms, a leg or the body hiding markers for part of a stride
+  outlier_prob: 0.001          # estimate: about one marker swap or ghost marker every 10 s
+  outlier_magnitude_m: 0.10    # estimate: a swap jumps by about a marker spacing (5-20 cm on a Phantom-sized rigid body)
+estimator:
+  model: constant_velocity     # choice: the policy needs velocity only; constant_acceleration is there for tuning
+  accel_noise_psd: 0.01        # choice, m^2/s^3: swept 0.005-1 on a 0-0.5-0.75-1.0 m/s flight with 0.5 m/s^2 ramps through this mocap model (the ramp test in tests/twin/test_estimator.py): forward-velocity RMSE 0.0144-0.0159 m/s over 0.005-0.02, 0.019 at 0.05, 0.046 at 1; smaller lags the ramps (ramp RMSE 0.019 at 0.005 vs 0.0175 at 0.01), larger lets the 0.5 mm noise through
+  jerk_noise_psd: 1.0          # choice, m^2/s^5: the same sweep (0.5-100) for constant_acceleration: RMSE 0.011-0.012 m/s at 0.5-1, 0.018 at 5; 1 for the quicker response
+  measurement_noise_std_m: 0.0005  # = mocap.position_noise_std_m: the filter's assumed R, not the truth
+  gate_probability: 0.999      # choice: one good frame in 1000 wrongly rejected (chi-square, 3 dof: NIS gate 16.3)
+  max_prediction_s: 0.1        # choice: two policy periods (20 Hz); at the controller's ~0.5 m/s^2 an open-loop prediction may be off by 0.05 m/s by then
+  initial_velocity_std_mps: 1.0     # choice: the paper's walking speeds reach 1.0 m/s (paper.md, Fig. 5)
+  initial_acceleration_std_mps2: 1.0  # choice: twice the controller's ~0.5 m/s^2 (constant_acceleration only)
