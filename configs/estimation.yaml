@@ -1,5 +1,5 @@
 # Motion capture (twin/mocap.py) and the body-velocity estimator (twin/estimator.py).
-# paper.md sec. V: the real robot's body is tracked by OptiTrack Flex 3 cameras.
+# paper.md III.B (Real World Environment): the real robot's body is tracked by OptiTrack Flex 3 cameras.
 mocap:
   rate_hz: 100                 # OptiTrack Flex 3 product page: 100 FPS (from memory, not checked here); DESIGN.md, Time: mocap 100 Hz
   latency_s: 0.010             # OptiTrack Flex 3 product page: 10 ms latency (from memory, not checked here); Motive reports it as system latency, mid-exposure to transmit (docs.optitrack.com, Latency Measurements)
