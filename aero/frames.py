@@ -29,6 +29,16 @@ def world_to_ned(v_world: ArrayLike) -> Vec:
     return np.array([x, -y, -z])
 
 
+def yaw_ned_to_world(yaw_ned_rad: float) -> float:
+    """Heading clockwise from north (NED yaw) to counter-clockwise from the world's x (z up)."""
+    return -yaw_ned_rad
+
+
+def yaw_world_to_ned(yaw_world_rad: float) -> float:
+    """Heading counter-clockwise from the world's x to NED yaw (the same involution)."""
+    return -yaw_world_rad
+
+
 def frd_to_flu(v_frd: ArrayLike) -> Vec:
     """A body vector from FRD (forward, right, down) to FLU (forward, left, up)."""
     x, y, z = np.asarray(v_frd, dtype=float)

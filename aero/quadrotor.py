@@ -178,6 +178,25 @@ class Quadrotor:
         self._mm = node("external_reactions/leg_moment/m")
         self._mn = node("external_reactions/leg_moment/n")
         self._hold = node("forces/hold-down")
+        # everything JSBSim applied last step but gravity, and the external load's part of it
+        # (the legs' load is the only external reaction in the model: phantom3.xml)
+        self._totals = tuple(
+            node(n).get_double_value
+            for n in (
+                "forces/fbx-total-lbs",
+                "forces/fby-total-lbs",
+                "forces/fbz-total-lbs",
+                "forces/fbx-external-lbs",
+                "forces/fby-external-lbs",
+                "forces/fbz-external-lbs",
+                "moments/l-total-lbsft",
+                "moments/m-total-lbsft",
+                "moments/n-total-lbsft",
+                "moments/l-external-lbsft",
+                "moments/m-external-lbsft",
+                "moments/n-external-lbsft",
+            )
+        )
         self._getters = tuple(
             n.get_double_value
             for n in (
@@ -299,6 +318,9 @@ class Quadrotor:
         acdir = MODEL_ROOT / "aircraft" / MODEL_NAME
         cg_m = np.array([f["inertia/cg-x-in"], f["inertia/cg-y-in"], f["inertia/cg-z-in"]]) * IN_M
         self._cg_frd_m = structural_to_frd(cg_m)
+        self._attach_from_cg_frd_m = (
+            np.asarray(self.config.payload.attachment_frd_m, dtype=float) - self._cg_frd_m
+        )
         rotors_xy, ccw = [], []
         for i, eng in enumerate(ET.parse(acdir / "Propulsion.xml").getroot().iter("engine")):
             loc = eng.find("thruster/location")
@@ -480,12 +502,40 @@ class Quadrotor:
     def attachment_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64], Quat]:
         """Position (m) and velocity (m/s) in NED of the attachment point, and the body
         attitude: the pose the twin drives the legs' base to."""
-        st = self.state
-        r_body = np.asarray(self.config.payload.attachment_frd_m) - self._cg_frd_m
-        rot = quat_to_rotmat(st.q_body_to_ned)
-        pos = st.position_ned_m + rot @ r_body
-        vel = st.velocity_ned_mps + rot @ np.cross(st.rates_frd_radps, r_body)
-        return pos, vel, st.q_body_to_ned
+        return self.attachment_from_readings(self.fast_readings())
+
+    def attachment_from_readings(
+        self, r: tuple[float, ...]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], Quat]:
+        """:meth:`attachment_state` from readings already taken (``fast_readings``), for the
+        twin's physics-rate loop, which reads the vehicle once per step."""
+        q = euler_to_quat(r[6], r[7], r[8])
+        rot = quat_to_rotmat(q)
+        r_body = self._attach_from_cg_frd_m
+        w = r[9:12]
+        w_x_r = (
+            w[1] * r_body[2] - w[2] * r_body[1],
+            w[2] * r_body[0] - w[0] * r_body[2],
+            w[0] * r_body[1] - w[1] * r_body[0],
+        )
+        pos = np.array(r[0:3]) + rot @ r_body
+        vel = np.array(r[3:6]) + rot @ np.array(w_x_r)
+        return pos, vel, q
+
+    def own_loads_frd(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """Force (N) and moment about the CG (N m), body FRD, that JSBSim applied to the
+        airframe in the last step apart from gravity and the external load: rotors, drag,
+        ground.  The coupled twin gives them to its MuJoCo replica of the airframe."""
+        fx, fy, fz, ex, ey, ez, ml, mm, mn, el, em, en = (g() for g in self._totals)
+        return (
+            ((fx - ex) * LBF_N, (fy - ey) * LBF_N, (fz - ez) * LBF_N),
+            ((ml - el) * LBFFT_NM, (mm - em) * LBFFT_NM, (mn - en) * LBFFT_NM),
+        )
+
+    def rotor_hubs_frd_m(self) -> tuple[tuple[float, float, float], ...]:
+        """Rotor hub positions in body FRD relative to the CG (for drawing the vehicle)."""
+        z = -self._rotor_plane_height_m - self._cg_frd_m[2]
+        return tuple((x, y, float(z)) for x, y in self.params.rotor_xy_frd_m)
 
     def rotor_speed_rpm(self) -> NDArray[np.float64]:
         return np.array([n.get_double_value() for n in self._rpm])

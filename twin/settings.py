@@ -1,0 +1,108 @@
+"""The typed configuration of the twin itself (``configs/twin.yaml``), owned by ``twin``.
+
+It names the files that configure the parts (quadrotor, legs, estimation, scenario), says how the
+legs hang from the quadrotor and at which rates the slow loops run.  ``load_setup`` reads all of
+them through the one loader and checks that they agree (one physics step for both engines).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from aero.config import AeroConfig, AeroFile
+from legs.config import LegsConfig
+from twin.config import REPO_ROOT, default_config, load
+from twin.coupling import CouplingConfig
+from twin.errors import InputError
+from twin.estimator import EstimationFile
+from twin.scenario import Scenario
+
+_Pos = Annotated[float, Field(gt=0.0)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class FilesConfig(_Strict):
+    """Config files of the parts, relative to the twin's file; the policy relative to the
+    repository root (where the shipped one lives) unless absolute."""
+
+    aero: str
+    legs: str
+    estimation: str
+    scenario: str
+    policy: str
+
+
+class RatesConfig(_Strict):
+    policy_hz: _Pos
+    log_hz: _Pos
+
+
+class TwinConfig(_Strict):
+    files: FilesConfig
+    coupling: CouplingConfig
+    rates: RatesConfig
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything one twin run needs, validated and consistent."""
+
+    twin: TwinConfig
+    aero: AeroConfig
+    legs: LegsConfig
+    estimation: EstimationFile
+    scenario: Scenario
+    policy_path: Path
+    source: Path  # the twin's config file
+
+    @property
+    def dt_us(self) -> int:
+        return self.aero.dt_us
+
+    def ticks(self, rate_hz: float, what: str) -> int:
+        """Physics steps per period of a loop at ``rate_hz``; a whole number or bad input."""
+        period_us = 1e6 / rate_hz
+        n = period_us / self.dt_us
+        if abs(n - round(n)) > 1e-9 or round(n) < 1:
+            raise InputError(
+                f"{self.source}: {what}: {rate_hz:g} Hz is not a whole number of "
+                f"{self.dt_us} us physics steps"
+            )
+        return round(n)
+
+
+def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Setup:
+    """Read ``configs/twin.yaml`` (or ``path``) and the files it names; ``scenario`` overrides
+    the one it names."""
+    path = Path(path) if path is not None else default_config("twin.yaml")
+    twin_cfg = load(path, TwinConfig)
+    base = path.parent
+    files = twin_cfg.files
+    aero_file = load(base / files.aero, AeroFile)
+    legs_cfg = load(base / files.legs, LegsConfig)
+    from twin.estimator import load_estimation
+
+    estimation = load_estimation(base / files.estimation)
+    scenario_path = Path(scenario) if scenario is not None else base / files.scenario
+    scen = load(scenario_path, Scenario)
+    policy = Path(files.policy)
+    policy = policy if policy.is_absolute() else REPO_ROOT / policy
+    if not policy.is_file():
+        raise InputError(f"{path}: files.policy: {policy} not found")
+    aero = aero_file.vehicle
+    legs_dt_us = legs_cfg.sim.physics_dt_s * 1e6
+    if abs(legs_dt_us - aero.dt_us) > 1e-6:
+        raise InputError(
+            f"{base / files.legs}: sim.physics_dt_s: {legs_cfg.sim.physics_dt_s:g} s differs from "
+            f"the quadrotor's physics step {aero.dt_us} us ({base / files.aero}: "
+            "vehicle.physics_rate_hz); the engines run in lockstep"
+        )
+    setup = Setup(twin_cfg, aero, legs_cfg, estimation, scen, policy, path)
+    return setup
