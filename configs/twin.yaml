@@ -15,3 +15,12 @@ coupling:
 rates:
   policy_hz: 20                   # paper III: the policy runs at 20 Hz
   log_hz: 100                     # DESIGN.md, Time: log 100 Hz
+policy:
+  # shadow: the paper's loop on the real robot (III.B): the policy drives its own training model
+  # (kinematic body at the estimated velocity) and the servos follow that model's joint angles.
+  # measured: the policy reads the twin's joint sensors.  The shipped policy, trained against a
+  # body that cannot move, stands by pressing its legs into the ground at stall torque; on the
+  # twin's thrust-held body that lifts and pitches the airframe (see README, twin fly).
+  joint_angles: shadow
+bars:
+  velocity_rmse_mps: 0.03         # issue 4: the estimator's forward-velocity RMSE on the default scenario

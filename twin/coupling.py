@@ -209,6 +209,23 @@ class CoupledLegs:
         return force.copy(), torque_c + np.cross(r, force)
 
     # --- readings ----------------------------------------------------------------------------
+    def composite_inertia(self) -> tuple[float, np.ndarray]:
+        """Mass (kg) and the diagonal of the inertia (kg m^2, base axes) of the whole robot,
+        airframe and legs in their present pose, about its centre of mass: what the flight
+        controller should assume for the loaded vehicle."""
+        m, d = self.model, self.data
+        bodies = [b for b in range(1, m.nbody) if m.body_rootid[b] == self._base]
+        mass = m.body_mass[bodies]
+        com = (mass[:, None] * d.xipos[bodies]).sum(0) / mass.sum()
+        inertia = np.zeros((3, 3))
+        for b in bodies:
+            rot = d.ximat[b].reshape(3, 3)
+            r = d.xipos[b] - com
+            inertia += rot @ np.diag(m.body_inertia[b]) @ rot.T
+            inertia += m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+        base_rot = d.xmat[self._base].reshape(3, 3)
+        return float(mass.sum()), np.diag(base_rot.T @ inertia @ base_rot).copy()
+
     def base_position(self) -> np.ndarray:
         return self.data.qpos[self._bq : self._bq + 3].copy()
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -44,10 +44,30 @@ class RatesConfig(_Strict):
     log_hz: _Pos
 
 
+class PolicyLoopConfig(_Strict):
+    """How the policy is closed around the legs (twin/sim.py, ``Twin``).
+
+    ``measured``: the policy reads the twin's joint sensors and its targets drive the twin's
+    servos.  ``shadow``: the paper's loop on hardware (III.B): the policy drives a copy of its
+    training model, whose body moves at the estimated velocity, and the twin's servos follow
+    that copy's joint angles, streamed every physics step.
+    """
+
+    joint_angles: Literal["measured", "shadow"]
+
+
+class BarsConfig(_Strict):
+    """What ``twin fly --check`` holds a flight to."""
+
+    velocity_rmse_mps: _Pos  # the estimator's forward-velocity RMSE over the whole flight
+
+
 class TwinConfig(_Strict):
     files: FilesConfig
     coupling: CouplingConfig
     rates: RatesConfig
+    policy: PolicyLoopConfig
+    bars: BarsConfig
 
 
 @dataclass(frozen=True)

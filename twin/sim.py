@@ -15,8 +15,10 @@ the explicit coupling has no delay beyond the step itself.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from aero.controller import FlightController, Mode, Setpoint
@@ -33,7 +35,7 @@ from aero.frames import (
 from aero.quadrotor import G0_MPS2, Quadrotor
 from legs.env import Observation
 from legs.export import NumpyPolicy
-from legs.model import JOINTS
+from legs.model import JOINTS, LegModel
 from twin.coupling import Airframe, CoupledLegs
 from twin.estimator import VelocityEstimator
 from twin.mocap import MocapModel
@@ -92,16 +94,29 @@ class Twin:
         )
         self.legs = CoupledLegs(setup.legs, c, airframe)
         self.mass_kg = quad.params.mass_kg + self.legs.mass_kg
-        self.fc = FlightController(aero_cfg.controller, quad.params, quad.dt, mass_kg=self.mass_kg)
+        # The controller is set up for the loaded vehicle, as one tunes PX4 for its payload: the
+        # whole robot's mass and inertia (legs in the zero posture; they swing about it).  The
+        # legs hang below the CG and bring several times the airframe's pitch inertia.
+        self.legs.place(np.zeros(3), (1.0, 0.0, 0.0, 0.0), np.zeros(len(JOINTS)))
+        _, inertia = self.legs.composite_inertia()
+        loaded = dataclasses.replace(
+            quad.params, mass_kg=self.mass_kg, inertia_kgm2=tuple(float(v) for v in inertia)
+        )
+        self.fc = FlightController(aero_cfg.controller, loaded, quad.dt)
         rng = np.random.default_rng(seed)
         est_cfg = setup.estimation
         self.mocap = MocapModel(est_cfg.mocap, rng)
         self.estimator = VelocityEstimator(est_cfg.estimator)
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
-        self.obs = Observation(setup.legs, self.policy.observation, self.legs.legs)
+        self.shadow_mode = setup.twin.policy.joint_angles == "shadow"
+        # the policy's own legs: the twin's (measured) or a copy of its training model (shadow)
+        self.shadow = LegModel(setup.legs) if self.shadow_mode else None
+        self.policy_legs = self.shadow if self.shadow is not None else self.legs.legs
+        self.obs = Observation(setup.legs, self.policy.observation, self.policy_legs)
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
         self.zero_pose = np.zeros(len(JOINTS))
+        self._shadow_step = mujoco.mj_step
         self.reset()
 
     def reset(self) -> None:
@@ -114,6 +129,8 @@ class Twin:
         self.fc.arm(r)
         pos, _, q = self._attachment(r)
         self.legs.place(pos, q, self.zero_pose)
+        if self.shadow is not None:
+            self.shadow.reset(self.zero_pose)
         self.prev_action = self.obs.targets_to_action(self.zero_pose)
         self.v_forward_est = 0.0
         self.v_forward_std = float("inf")
@@ -161,6 +178,7 @@ class Twin:
         for frame in self.mocap.poll(t):
             est.update(frame)
 
+        shadow = self.shadow
         if self.tick % self.policy_ticks == 0:
             e = est.estimate(t)
             self.v_forward_est = e.forward_velocity(est.yaw_rad) if e.initialised else 0.0
@@ -169,10 +187,19 @@ class Twin:
                 targets = self.zero_pose
                 self.prev_action = self.obs.targets_to_action(targets)
             else:
+                # the policy's range of body speeds is its training range (clipped in build)
                 obs = self.obs.build(self.v_forward_est, self.prev_action)
                 self.prev_action = self.policy.act(obs)
                 targets = self.obs.action_to_targets(self.prev_action)
-            legs.data.ctrl[:] = targets
+            if shadow is None:
+                legs.data.ctrl[:] = targets
+            else:
+                shadow.data.ctrl[:] = targets
+                shadow.set_body_velocity(max(self.v_forward_est, 0.0))
+        if shadow is not None:
+            # the servos follow the shadow's joint angles, streamed every physics step
+            self._shadow_step(shadow.model, shadow.data)
+            legs.data.ctrl[:] = shadow.data.qpos[shadow.idx.joint_qpos]
 
         legs.step()
         f_world, m_world = legs.load_on_airframe()
@@ -200,8 +227,6 @@ class Twin:
 
     def ground_force_n(self) -> float:
         """Vertical force of the ground on the feet now (N), from MuJoCo's contacts."""
-        import mujoco
-
         m, d = self.legs.model, self.legs.data
         total = 0.0
         f6 = np.zeros(6)
