@@ -130,8 +130,14 @@ class Quadrotor:
     ``jsbsim.FGFDMExec``, there for benchmarks and debugging, not as an interface.
     """
 
-    def __init__(self, config: AeroConfig):
+    def __init__(self, config: AeroConfig, *, single_step_integrators: bool = False):
+        """``single_step_integrators``: integrate with one-step methods (rectangular Euler for
+        the rates, trapezoidal for the positions) instead of JSBSim's default Adams-Bashforth
+        2/3 for translation.  Multi-step methods extrapolate the force history, which is right
+        for smooth aerodynamics and wrong for a load that a co-simulated contact changes from
+        one step to the next: the coupled twin needs them off."""
         self.config = config
+        self._single_step = single_step_integrators
         self.dt = config.dt_us * 1e-6  # the integer-microsecond step (DESIGN.md, Time)
         jsbsim.FGJSBBase().debug_lvl = 0  # JSBSim prints its banner on stdout otherwise
         fdm = jsbsim.FGFDMExec(str(MODEL_ROOT), None)
@@ -245,6 +251,11 @@ class Quadrotor:
         for name in ("u-fps", "v-fps", "w-fps", "p-rad_sec", "q-rad_sec", "r-rad_sec"):
             f["ic/" + name] = 0.0
         self._set_payload()
+        if self._single_step:
+            # FGPropagate's eIntegrateType: 1 rectangular Euler, 2 trapezoidal
+            for what, kind in (("rate", 1), ("position", 2)):
+                for axis in ("rotational", "translational"):
+                    f[f"simulation/integrator/{what}/{axis}"] = kind
         # rotor drag acts in the rotor plane (Aero.xml); its height from Propulsion.xml
         f["quad/aero/rotor-plane-height-ft"] = self._rotor_plane_height_m / FT_M
         f["quad/battery/soc-initial"] = c.battery.initial_soc
@@ -443,6 +454,21 @@ class Quadrotor:
 
     def step(self) -> None:
         """Advance one physics step (1 / physics_rate_hz)."""
+        self._run()
+
+    def step_with_load(self, force_frd_n: ArrayLike, moment_frd_nm: ArrayLike) -> None:
+        """Advance one step with this external load acting over it.
+
+        JSBSim integrates first and computes forces after (FGFDMExec runs FGPropagate before the
+        force models), so a load set before :meth:`step` acts only from the step after.  For a
+        load that another engine computed from the present state, as the coupled twin's legs,
+        that is a step of delay in a stiff loop; here the forces and accelerations are computed
+        again with the new load and integration suspended (dt = 0), then the step is taken."""
+        self.set_external_load(force_frd_n, moment_frd_nm)
+        f = self.fdm
+        f.suspend_integration()
+        self._run()
+        f.resume_integration()
         self._run()
 
     # -- readings ---------------------------------------------------------------------------

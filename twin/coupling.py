@@ -154,6 +154,8 @@ class CoupledLegs:
         self._xfrc = self.data.xfrc_applied[self._airframe]
         self._cfrc = self.data.cfrc_int[self._airframe]
         self._step = mujoco.mj_step
+        self._qvel0 = np.zeros(m.nv)
+        self._inv_dt = 1.0 / m.opt.timestep
         self._rne_post = mujoco.mj_rnePostConstraint
 
     def place(
@@ -192,7 +194,14 @@ class CoupledLegs:
         self._xfrc[3:] = torque_world_nm
 
     def step(self) -> None:
-        self._step(self.model, self.data)
+        d = self.data
+        self._qvel0[:] = d.qvel
+        self._step(self.model, d)
+        # MuJoCo's implicit integrators leave the explicit acceleration in qacc, which differs
+        # from the one they integrated by up to 150 m/s^2 here (the servos' damping is taken
+        # implicitly); the load is the one that goes with the motion MuJoCo integrated
+        np.subtract(d.qvel, self._qvel0, out=d.qacc)
+        d.qacc *= self._inv_dt
 
     def load_on_airframe(self) -> tuple[np.ndarray, np.ndarray]:
         """Force (world, N) and moment about the hip (world, N m) that the rest of the robot put
@@ -200,8 +209,8 @@ class CoupledLegs:
 
         ``cfrc_int`` of the airframe body is the force its parent (the base) exerts on it, as
         MuJoCo solved the step: a spatial force (torque, force) in world axes about the tree's
-        centre of mass, moved here to the hip.  ``mj_step`` leaves kinematics and accelerations
-        of the state it started from, which is the state the force belongs to."""
+        centre of mass, moved here to the hip.  Kinematics are those of the state the step
+        started from, the accelerations those it integrated (:meth:`step`)."""
         d = self.data
         self._rne_post(self.model, d)
         torque_c, force = self._cfrc[:3], self._cfrc[3:]

@@ -49,6 +49,8 @@ class StepRecord:
     time_us: int
     hip_pos_m: np.ndarray  # world, the attachment point (JSBSim truth)
     hip_vel_mps: np.ndarray
+    cg_pos_m: np.ndarray  # world, the airframe's CG: what mocap tracks
+    cg_vel_mps: np.ndarray
     yaw_rad: float  # world, counter-clockwise from x
     load_world_n: np.ndarray  # the legs' force on the airframe
 
@@ -69,7 +71,7 @@ class Twin:
                 "start": start,
             }
         )
-        quad = Quadrotor(aero_cfg)
+        quad = Quadrotor(aero_cfg, single_step_integrators=True)
         # the hip at ride height with the body level: the CG stands the lever above it
         self.lever_m = float(quad._attach_from_cg_frd_m[2])
         start = start.model_copy(update={"height_m": c.ride_height_m + self.lever_m})
@@ -172,8 +174,13 @@ class Twin:
         )
         yaw = yaw_ned_to_world(r[8])
 
+        # the mocap rigid body's pivot is the airframe's CG (its markers are on the airframe);
+        # the CG is also the point whose forward velocity the policy reads as the body's
+        cg = ned_to_world(r[0:3])
+        cg[2] += self.h0_m
+        cg_vel = ned_to_world(r[3:6])
         if self.tick % self.mocap_ticks == 0:
-            self.mocap.capture(t, pos, yaw)
+            self.mocap.capture(t, cg, yaw)
         est = self.estimator
         for frame in self.mocap.poll(t):
             est.update(frame)
@@ -196,6 +203,7 @@ class Twin:
             else:
                 shadow.data.ctrl[:] = targets
                 shadow.set_body_velocity(max(self.v_forward_est, 0.0))
+
         if shadow is not None:
             # the servos follow the shadow's joint angles, streamed every physics step
             self._shadow_step(shadow.model, shadow.data)
@@ -205,7 +213,6 @@ class Twin:
         f_world, m_world = legs.load_on_airframe()
         f_frd = flu_to_frd(rot.T @ f_world)
         m_frd = flu_to_frd(rot.T @ m_world)
-        quad.set_external_load(f_frd, m_frd)
         self.load_world_n = f_world
         self.load_frd = (f_frd, m_frd)
 
@@ -215,10 +222,10 @@ class Twin:
         sp.velocity_ned_mps = (float(v[0]), float(v[1]), float(v[2]))
         sp.yaw_rad = yaw_world_to_ned(yaw_ref_rad)
         quad.set_esc(self.fc.update(r, sp))
-        quad.step()
+        quad.step_with_load(f_frd, m_frd)
         self.tick += 1
         self.time_us += self.dt_us
-        return StepRecord(t, pos, vel, yaw, f_world)
+        return StepRecord(t, pos, vel, cg, cg_vel, yaw, f_world)
 
     # --- readings ----------------------------------------------------------------------------
     def weight_n(self) -> float:
