@@ -12,7 +12,12 @@ mocap:
   outlier_magnitude_m: 0.10    # estimate: a swap jumps by about a marker spacing (5-20 cm on a Phantom-sized rigid body)
 estimator:
   model: constant_velocity     # choice: the policy needs velocity only; constant_acceleration is there for tuning
-  accel_noise_psd: 0.01        # choice, m^2/s^3: swept 0.005-1 on a 0-0.5-0.75-1.0 m/s flight with 0.5 m/s^2 ramps through this mocap model (the ramp test in tests/twin/test_estimator.py): forward-velocity RMSE 0.0144-0.0159 m/s over 0.005-0.02, 0.019 at 0.05, 0.046 at 1; smaller lags the ramps (ramp RMSE 0.019 at 0.005 vs 0.0175 at 0.01), larger lets the 0.5 mm noise through
+  # choice, m^2/s^3, tuned twice.  On a smooth 0-0.5-0.75-1.0 m/s flight with 0.5 m/s^2 ramps
+  # (the ramp test in tests/twin/test_estimator.py) RMSE is 0.0144-0.0159 m/s over 0.005-0.02,
+  # 0.019 at 0.05, 0.046 at 1.  On the twin's default flight (`twin fly`, whose airframe the walking
+  # legs shake by about 0.1 m/s at 1.5-2 Hz), replayed through this mocap model for seeds 0-2:
+  # 0.044 at 0.01, 0.039 at 0.03, 0.037 at 0.1-0.3, 0.049 at 1.  0.2 is for the twin.
+  accel_noise_psd: 0.2
   jerk_noise_psd: 1.0          # choice, m^2/s^5: the same sweep (0.5-100) for constant_acceleration: RMSE 0.011-0.012 m/s at 0.5-1, 0.018 at 5; 1 for the quicker response
   measurement_noise_std_m: 0.0005  # = mocap.position_noise_std_m: the filter's assumed R, not the truth
   gate_probability: 0.999      # choice: one good frame in 1000 wrongly rejected (chi-square, 3 dof: NIS gate 16.3)

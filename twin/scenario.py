@@ -65,6 +65,19 @@ class Reference:
     def n(self) -> int:
         return len(self.segment)
 
+    def head(self, n: int) -> Reference:
+        """The first ``n`` steps."""
+        return Reference(
+            self.dt_s,
+            self.position_m[:n],
+            self.velocity_mps[:n],
+            self.speed_mps[:n],
+            self.yaw_rad[:n],
+            self.segment[:n],
+            self.steady[:n],
+            self.stand[:n],
+        )
+
 
 def _ramp(x: float, target: float, step: float) -> float:
     return min(x + step, target) if target > x else max(x - step, target)

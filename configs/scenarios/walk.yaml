@@ -8,9 +8,9 @@ climb_mps: 0.05          # choice: a gentle lift of the last millimetres to ride
 settle_s: 1.0            # choice: a segment's figures leave out the first second after a speed change
 segments:
   - {name: takeoff, duration_s: 3.0, speed_mps: 0.0, legs: stand}
-  - {name: walk_0.50, duration_s: 12.0, speed_mps: 0.5}
-  - {name: walk_0.75, duration_s: 9.0, speed_mps: 0.75}
-  - {name: walk_1.00, duration_s: 8.0, speed_mps: 1.0}
+  - {name: walk_0.50, duration_s: 8.0, speed_mps: 0.5}
+  - {name: walk_0.75, duration_s: 6.0, speed_mps: 0.75}
+  - {name: walk_1.00, duration_s: 6.0, speed_mps: 1.0}
   - {name: turn, duration_s: 6.0, speed_mps: 0.5, yaw_rate_dps: 15.0}
   - {name: slow, duration_s: 4.0, speed_mps: 0.25}
-  - {name: stop, duration_s: 4.0, speed_mps: 0.0, legs: stand}
+  - {name: stop, duration_s: 4.0, speed_mps: 0.0, legs: stand, height_offset_m: -0.003}

@@ -183,7 +183,9 @@ def test_dropout_burst_predicts_grows_uncertainty_goes_stale_and_recovers(cfg, f
     assert not after.stale
     # 0.15 m/s off at the burst's end; 10 frames later back inside 3 sigma of steady state
     _, post = _steady_state_axis(cfg)
-    assert abs(before.velocity_mps[0] + 0.15 - 0.65) < 0.05
+    sigma_v = math.sqrt(post[1, 1])  # the configured filter's steady-state velocity std
+    assert abs(before.velocity_mps[0] - 0.5) < 3 * sigma_v
+    assert abs(v[0] - before.velocity_mps[0] - 0.15) < 3 * sigma_v
     assert abs(after.velocity_mps[0] - v[0]) < 3 * math.sqrt(post[1, 1])
     assert est.rejected_outliers == 0 and est.reinitialised == 0
 
