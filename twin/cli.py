@@ -29,11 +29,14 @@ app.add_typer(bench_app, name="bench")
 def _register() -> None:
     # Command modules register themselves on the groups above; imported here so that
     # `twin --help` stays fast and each package's commands live next to each other.
-    from twin import cli_aero, cli_legs  # noqa: F401
+    from twin import cli_aero, cli_legs, cli_twin  # noqa: F401
 
 
 def main() -> None:
     """Console entry point: bad input is one line on stderr and exit code 2, never a traceback."""
+    from twin.video import prepare_offscreen_gl
+
+    prepare_offscreen_gl()  # before anything imports mujoco: it picks its GL backend at import
     _register()
     try:
         code = app(standalone_mode=False)

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from aero.config import AeroConfig, AeroFile
 from legs.config import LegsConfig
-from twin.config import REPO_ROOT, default_config, load
+from twin.config import REPO_ROOT, default_config, load, validate
 from twin.coupling import CouplingConfig
 from twin.errors import InputError
 from twin.estimator import EstimationFile
@@ -67,6 +67,9 @@ class TwinConfig(_Strict):
     coupling: CouplingConfig
     rates: RatesConfig
     policy: PolicyLoopConfig
+    # gains of aero.yaml's vehicle.controller that the twin flies with instead, by section
+    # (validated against aero's model once merged)
+    flight_controller: dict[str, dict[str, Any]] = {}
     bars: BarsConfig
 
 
@@ -117,6 +120,16 @@ def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Set
     if not policy.is_file():
         raise InputError(f"{path}: files.policy: {policy} not found")
     aero = aero_file.vehicle
+    if twin_cfg.flight_controller:
+        data = aero.model_dump()
+        for section, values in twin_cfg.flight_controller.items():
+            if section not in data["controller"]:
+                raise InputError(
+                    f"{path}: flight_controller.{section}: not a section of vehicle.controller"
+                    f" ({', '.join(data['controller'])})"
+                )
+            data["controller"][section] |= values
+        aero = validate(data, AeroConfig, f"{path} (flight_controller over {base / files.aero})")
     legs_dt_us = legs_cfg.sim.physics_dt_s * 1e6
     if abs(legs_dt_us - aero.dt_us) > 1e-6:
         raise InputError(

@@ -1,0 +1,175 @@
+"""``twin fly`` (the main job: a scripted flight of the whole twin) and ``twin bench`` (the
+twin's speed against the raw engines)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+
+from twin.cli import app, bench_app
+from twin.cli_common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.errors import EXIT_CHECK_FAILED
+from twin.runs import RunDir
+
+VIDEO_FPS = 25  # 40 ms a frame: a whole number of physics steps
+
+
+def _setup(config: Path | None, scenario: Path | None):
+    from twin.settings import load_setup
+
+    return load_setup(config, scenario=scenario)
+
+
+def _resolved_config(setup) -> dict[str, Any]:
+    return {
+        "twin": setup.twin.model_dump(),
+        "scenario": setup.scenario.model_dump(),
+        "aero": setup.aero.model_dump(),
+        "legs": setup.legs.model_dump(),
+        "estimation": setup.estimation.model_dump(),
+        "policy_path": str(setup.policy_path),
+    }
+
+
+def _fmt(v: Any, digits: int = 4) -> str:
+    if isinstance(v, float):
+        return "-" if not np.isfinite(v) else f"{v:.{digits}f}"
+    return str(v)
+
+
+def _fly_table(s: dict[str, Any]) -> str:
+    keys = [
+        ("speed_mps", "v (m/s)"),
+        ("stance_foot_speed_mean_mps", "stance mean"),
+        ("stance_foot_speed_p95_mps", "stance p95"),
+        ("slip_per_step_m", "slip/step"),
+        ("velocity_rmse_mps", "v RMSE"),
+        ("tracking_error_m", "track (m)"),
+        ("peak_tether_load_n", "peak load (N)"),
+        ("airborne_frac", "airborne"),
+    ]
+    head = f"{'segment':>10} " + " ".join(f"{h:>13}" for _, h in keys) + f" {'legs eval':>13}"
+    lines = [head]
+    for seg in s["segments"]:
+        ref = seg.get("legs_eval", {}).get("stance_foot_speed_mean_mps")
+        lines.append(
+            f"{seg['name']:>10} "
+            + " ".join(f"{_fmt(seg[k]):>13}" for k, _ in keys)
+            + f" {_fmt(ref) if ref is not None else '':>13}"
+        )
+    est = s["estimator"]
+    lines += [
+        "",
+        f"flight: {s['sim_s']:.1f} s simulated in {s['wall_s']:.1f} s "
+        f"(real-time factor {s['realtime_factor']:.1f}); "
+        + (
+            "completed" if s["completed"] else f"LOST at {s['lost_at_s']:.2f} s: {s['lost_reason']}"
+        ),
+        f"estimator: forward-velocity RMSE {est['velocity_rmse_mps']:.4f} m/s, "
+        f"{est['frames_accepted']} frames used, {est['outliers_rejected']} outliers rejected, "
+        f"{est['frames_dropped']} dropped",
+        f"peak tether load {s['peak_tether_load_n']:.1f} N (robot weight {s['weight_n']:.2f} N)",
+    ]
+    lines += [f"  [{'ok' if ok else 'FAIL'}] {name}" for name, ok in s["bars"].items()]
+    return "\n".join(lines)
+
+
+@app.command("fly")
+def fly_cmd(
+    config: ConfigOpt = None,
+    scenario: Annotated[
+        Path | None,
+        typer.Option(help="Scenario YAML (default: the one configs/twin.yaml names)."),
+    ] = None,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+    video: Annotated[bool, typer.Option(help="Render flight.mp4 (MuJoCo offscreen).")] = False,
+    realtime: Annotated[bool, typer.Option(help="Pace the loop to the wall clock.")] = False,
+    check: Annotated[bool, typer.Option(help="Exit 1 unless every bar holds.")] = False,
+) -> None:
+    """Fly a scripted scenario with the whole twin in the loop (JSBSim quadrotor, MuJoCo legs,
+    tether loads, mocap, Kalman filter, policy) and write the run folder."""
+    from tqdm import tqdm
+
+    from twin import plots
+    from twin.fly import LOG_COLUMNS, fly, summarise
+
+    setup = _setup(config, scenario)
+    run = RunDir.create("fly", out)
+    run.write_config(_resolved_config(setup))
+    total_s = setup.scenario.duration_s
+    log(f"flying '{setup.scenario.name}' ({total_s:g} s) in {run.path} ...")
+    bar = tqdm(total=round(total_s, 1), unit="sim s", leave=False, disable=None)
+    done = [0.0]
+
+    def progress(t_s: float) -> None:
+        bar.update(round(t_s - done[0], 1))
+        done[0] = round(t_s, 1)
+
+    writer = None
+    on_frame = None
+    frame_every = 0
+    with run.series("flight", LOG_COLUMNS) as series:
+        try:
+            if video:
+                from twin.video import VideoWriter
+
+                frame_every = setup.ticks(VIDEO_FPS, "video fps")
+
+                def on_frame(twin) -> None:
+                    nonlocal writer
+                    if writer is None:
+                        writer = VideoWriter(
+                            twin.legs.model, twin.legs.data, run.path / "flight.mp4", fps=VIDEO_FPS
+                        )
+                    writer.capture()
+
+            twin, rec = fly(
+                setup,
+                seed=seed,
+                on_log_row=series.write,
+                on_frame=on_frame,
+                frame_every=frame_every,
+                realtime=realtime,
+                progress=progress,
+            )
+        finally:
+            bar.close()
+            if writer is not None:
+                writer.close()
+    np.savez_compressed(
+        run.path / "physics.npz",
+        dt_s=rec.dt_s,
+        hip_pos_m=rec.hip_pos_m,
+        hip_vel_mps=rec.hip_vel_mps,
+        yaw_rad=rec.yaw_rad,
+        load_world_n=rec.load_world_n,
+        foot_pos_m=rec.foot_pos_m,
+        foot_vel_mps=rec.foot_vel_mps,
+        contact=rec.contact,
+        ref_position_m=rec.ref.position_m,
+        segment=rec.ref.segment,
+    )
+    log("comparing with `twin legs eval` at the segment speeds ...")
+    summary = summarise(setup, twin, rec, seed=seed)
+    names = [s.name for s in setup.scenario.segments]
+    walking = [
+        i for i, s in enumerate(setup.scenario.segments) if s.legs == "policy" and s.speed_mps > 0
+    ]
+    p = run.path
+    summary["plots"] = [
+        str(plots.plot_path_and_speed(rec, names, p / "body_path_speed.png")),
+        str(plots.plot_velocity_estimate(rec, names, p / "velocity_estimate.png")),
+        str(plots.plot_feet(rec, names, walking, p / "feet.png")),
+        str(plots.plot_thrust_and_load(rec, names, twin.weight_n(), p / "thrust_load.png")),
+    ]
+    if writer is not None:
+        summary["video"] = str(p / "flight.mp4")
+        summary["video_frames"] = writer.frames
+    finish(run, summary, json_, _fly_table(summary))
+    if check and not all(summary["bars"].values()):
+        raise typer.Exit(EXIT_CHECK_FAILED)
