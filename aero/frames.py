@@ -19,13 +19,13 @@ Vec = NDArray[np.float64]
 
 def ned_to_world(v_ned: ArrayLike) -> Vec:
     """A vector in NED to the twin's z-up world (x north, y west, z up)."""
-    n, e, d = np.asarray(v_ned, dtype=float)
+    n, e, d = v_ned  # unpacked, not np.asarray: these run every physics step
     return np.array([n, -e, -d])
 
 
 def world_to_ned(v_world: ArrayLike) -> Vec:
     """A vector in the twin's z-up world to NED."""
-    x, y, z = np.asarray(v_world, dtype=float)
+    x, y, z = v_world  # unpacked, not np.asarray: these run every physics step
     return np.array([x, -y, -z])
 
 
@@ -41,13 +41,13 @@ def yaw_world_to_ned(yaw_world_rad: float) -> float:
 
 def frd_to_flu(v_frd: ArrayLike) -> Vec:
     """A body vector from FRD (forward, right, down) to FLU (forward, left, up)."""
-    x, y, z = np.asarray(v_frd, dtype=float)
+    x, y, z = v_frd  # unpacked, not np.asarray: these run every physics step
     return np.array([x, -y, -z])
 
 
 def flu_to_frd(v_flu: ArrayLike) -> Vec:
     """A body vector from FLU to FRD."""
-    x, y, z = np.asarray(v_flu, dtype=float)
+    x, y, z = v_flu  # unpacked, not np.asarray: these run every physics step
     return np.array([x, -y, -z])
 
 
@@ -156,7 +156,7 @@ def rotate(q: Sequence[float], v: ArrayLike) -> Vec:
 # -- JSBSim's structural frame (x aft, y right, z up; origin at the airframe CG here) --------
 def frd_to_structural(v_frd: ArrayLike) -> Vec:
     """A body FRD position to JSBSim's structural axes (same unit; x aft, y right, z up)."""
-    x, y, z = np.asarray(v_frd, dtype=float)
+    x, y, z = v_frd  # unpacked, not np.asarray: these run every physics step
     return np.array([-x, y, -z])
 
 

@@ -19,7 +19,8 @@ legs_app = typer.Typer(
 )
 aero_app = typer.Typer(help="The quadrotor: model and controller checks.", no_args_is_help=True)
 bench_app = typer.Typer(
-    help="Speed benchmarks, as ratios against raw engines.", no_args_is_help=True
+    help="Speed benchmarks, as ratios against raw engines; alone, the whole twin's.",
+    invoke_without_command=True,
 )
 app.add_typer(legs_app, name="legs")
 app.add_typer(aero_app, name="aero")

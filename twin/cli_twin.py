@@ -173,3 +173,30 @@ def fly_cmd(
     finish(run, summary, json_, _fly_table(summary))
     if check and not all(summary["bars"].values()):
         raise typer.Exit(EXIT_CHECK_FAILED)
+
+
+@bench_app.callback()
+def bench_cmd(
+    ctx: typer.Context,
+    config: ConfigOpt = None,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+    seconds: Annotated[float, typer.Option(help="Wall time per measurement.")] = 3.0,
+) -> None:
+    """The whole twin at 1 kHz against raw JSBSim and raw MuJoCo, in one run (``twin bench``);
+    ``twin bench legs`` and ``twin bench aero`` measure the parts."""
+    if ctx.invoked_subcommand is not None:
+        return
+    from twin.bench import bench_twin
+    from twin.errors import InputError
+
+    if seconds <= 0:
+        raise InputError("--seconds: must be > 0")
+    setup = _setup(config, None)
+    run = RunDir.create("bench", out)
+    run.write_config(_resolved_config(setup))
+    log(f"measuring, {seconds:g} s per figure ...")
+    summary = bench_twin(setup, seconds=seconds, seed=seed)
+    table = "\n".join(f"{k:>24}: {_fmt(v, 3)}" for k, v in summary.items())
+    finish(run, summary, json_, table)

@@ -213,9 +213,15 @@ class CoupledLegs:
         started from, the accelerations those it integrated (:meth:`step`)."""
         d = self.data
         self._rne_post(self.model, d)
-        torque_c, force = self._cfrc[:3], self._cfrc[3:]
-        r = d.subtree_com[self._base] - d.xpos[self._base]  # from the hip to the tree's COM
-        return force.copy(), torque_c + np.cross(r, force)
+        tx, ty, tz, fx, fy, fz = self._cfrc
+        cx, cy, cz = d.subtree_com[self._base]
+        hx, hy, hz = d.xpos[self._base]
+        rx, ry, rz = cx - hx, cy - hy, cz - hz  # from the hip to the tree's COM
+        # plain floats: np.cross on 3-vectors costs 40 us, a tenth of the whole physics step
+        return (
+            np.array((fx, fy, fz)),
+            np.array((tx + ry * fz - rz * fy, ty + rz * fx - rx * fz, tz + rx * fy - ry * fx)),
+        )
 
     # --- readings ----------------------------------------------------------------------------
     def composite_inertia(self) -> tuple[float, np.ndarray]:

@@ -1,0 +1,88 @@
+"""``twin bench``: the full twin's speed against the raw engines, measured in one run (the machine
+is shared and noisy, so only the ratios between figures of the same run mean much).
+
+- raw JSBSim: the twin's quadrotor model, ``FGFDMExec.run`` in a Python loop at hover;
+- raw MuJoCo: the twin's MuJoCo scene (free leg base with the airframe's replica, legs, floor),
+  ``mj_step`` with ``nstep`` (MuJoCo's own C loop), feet on the ground;
+- the twin: :meth:`twin.sim.Twin.step` on the default scenario's walking part: both engines,
+  coupling, mocap, estimator, policy (and, in the shadow loop, the policy's own model).
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+
+from aero.quadrotor import N_ROTORS, Quadrotor
+from twin.scenario import reference
+from twin.settings import Setup
+from twin.sim import Twin
+
+
+def _rate(fn, seconds: float, chunk: int) -> float:
+    """Calls of ``fn`` (each ``chunk`` steps) per second over about ``seconds`` of wall time."""
+    fn()  # warm up
+    n, t0 = 0, time.perf_counter()
+    while True:
+        fn()
+        n += chunk
+        dt = time.perf_counter() - t0
+        if dt >= seconds:
+            return n / dt
+
+
+def bench_twin(setup: Setup, *, seconds: float, seed: int) -> dict[str, float]:
+    twin = Twin(setup, seed=seed)
+    dt_s = twin.dt_s
+
+    quad = Quadrotor(twin.quad.config, single_step_integrators=True)
+    quad.set_esc((quad.hover_duty(),) * N_ROTORS)
+    run = quad.fdm.run
+    chunk = 1000
+
+    def jsbsim_chunk() -> None:
+        for _ in range(chunk):
+            run()
+
+    raw_jsbsim = _rate(jsbsim_chunk, seconds, chunk)
+
+    legs = twin.legs
+    m, d = legs.model, legs.data
+    r = twin.quad.fast_readings()
+    pos, _, q = twin._attachment(r)
+    legs.place(pos, q, twin.zero_pose)
+    # the airframe's replica held up by its share of the weight, the legs standing
+    d.xfrc_applied[legs._airframe, 2] = m.body_mass[legs._airframe] * -m.opt.gravity[2]
+    qpos0, qvel0 = d.qpos.copy(), d.qvel.copy()
+
+    def mujoco_chunk() -> None:
+        d.qpos[:], d.qvel[:] = qpos0, qvel0
+        mujoco.mj_step(m, d, nstep=chunk)
+
+    raw_mujoco = _rate(mujoco_chunk, seconds, chunk)
+
+    twin.reset()
+    ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, dt_s)
+    start = int(np.flatnonzero(~ref.stand)[0])  # walking, not the take-off
+    for k in range(start):
+        twin.step(ref.position_m[k], ref.velocity_mps[k], ref.yaw_rad[k], stand=ref.stand[k])
+    k = start
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds and k < ref.n:
+        twin.step(ref.position_m[k], ref.velocity_mps[k], ref.yaw_rad[k], stand=ref.stand[k])
+        k += 1
+        n += 1
+    twin_rate = n / (time.perf_counter() - t0)
+    both_raw = 1.0 / (1.0 / raw_jsbsim + 1.0 / raw_mujoco)
+    return {
+        "raw_jsbsim_steps_per_s": raw_jsbsim,
+        "raw_mujoco_steps_per_s": raw_mujoco,
+        "raw_both_steps_per_s": both_raw,
+        "twin_steps_per_s": twin_rate,
+        "realtime_factor": twin_rate * dt_s,
+        "fraction_of_raw": twin_rate / both_raw,
+        "physics_rate_hz": 1.0 / dt_s,
+        "policy_loop": setup.twin.policy.joint_angles,
+    }
