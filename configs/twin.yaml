@@ -25,8 +25,8 @@ policy:
 # The quadrotor's controller as the twin flies it: aero.yaml's gains but for the height loop,
 # which is back at the PX4 defaults (MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0, MPC_Z_VEL_I_ACC 2.0).
 # aero.yaml raises them for issue 3's 5 N load-step bar; with the feet on the ground that stiff
-# loop fights the legs.  On the default flight, seeds 0-3, the stiff loop lost 2 of 4 flights
-# (the airframe down at 17.0 and 34.5 s), these gains 1 of 4 (19.4 s).
+# loop fights the legs.  On the default flight, seeds 0-3, the stiff loop lost 3 of 4 flights
+# (the airframe down at 36.6, 20.1 and 23.1 s), these gains none.
 flight_controller:
   position: {p_z: 1.0}
   velocity: {p_z: 4.0, i_z: 2.0}

@@ -224,12 +224,14 @@ class CoupledLegs:
         )
 
     # --- readings ----------------------------------------------------------------------------
-    def composite_inertia(self) -> tuple[float, np.ndarray]:
-        """Mass (kg) and the diagonal of the inertia (kg m^2, base axes) of the whole robot,
-        airframe and legs in their present pose, about its centre of mass: what the flight
-        controller should assume for the loaded vehicle."""
+    def composite_inertia(self, *, rigid_only: bool = False) -> tuple[float, np.ndarray]:
+        """Mass (kg) and the diagonal of the inertia (kg m^2, base axes) about their centre of
+        mass of the whole robot, airframe and legs in their present pose, or with ``rigid_only``
+        of the parts bolted together (airframe, connector and hip servos) without the legs."""
         m, d = self.model, self.data
         bodies = [b for b in range(1, m.nbody) if m.body_rootid[b] == self._base]
+        if rigid_only:
+            bodies = [self._base, self._airframe]
         mass = m.body_mass[bodies]
         com = (mass[:, None] * d.xipos[bodies]).sum(0) / mass.sum()
         inertia = np.zeros((3, 3))

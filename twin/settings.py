@@ -7,6 +7,7 @@ them through the one loader and checks that they agree (one physics step for bot
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -139,3 +140,13 @@ def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Set
         )
     setup = Setup(twin_cfg, aero, legs_cfg, estimation, scen, policy, path)
     return setup
+
+
+def with_physics_rate(setup: Setup, rate_hz: int) -> Setup:
+    """The same set-up with both engines at ``rate_hz`` (to measure the coupling step)."""
+    aero = validate(
+        setup.aero.model_dump() | {"physics_rate_hz": rate_hz}, AeroConfig, "physics rate"
+    )
+    sim = setup.legs.sim.model_copy(update={"physics_dt_s": 1.0 / rate_hz})
+    legs = setup.legs.model_copy(update={"sim": sim})
+    return dataclasses.replace(setup, aero=aero, legs=legs)

@@ -96,11 +96,14 @@ class Twin:
         )
         self.legs = CoupledLegs(setup.legs, c, airframe)
         self.mass_kg = quad.params.mass_kg + self.legs.mass_kg
-        # The controller is set up for the loaded vehicle, as one tunes PX4 for its payload: the
-        # whole robot's mass and inertia (legs in the zero posture; they swing about it).  The
-        # legs hang below the CG and bring several times the airframe's pitch inertia.
+        # The controller knows the robot's whole mass (its thrust feed-forward) but the inertia
+        # of the bolted parts only (airframe, connector, hip servos).  The legs hang on servos:
+        # at the attitude loop's upper frequencies the airframe turns without them, and gains
+        # scaled to the composite inertia (3x the airframe's in pitch) saturate the mixer, which
+        # then gives up collective and the robot sinks.  On the default flight, seeds 0-3, the
+        # composite inertia lost 1 of 4 flights, the bolted parts' none.
         self.legs.place(np.zeros(3), (1.0, 0.0, 0.0, 0.0), np.zeros(len(JOINTS)))
-        _, inertia = self.legs.composite_inertia()
+        _, inertia = self.legs.composite_inertia(rigid_only=True)
         loaded = dataclasses.replace(
             quad.params, mass_kg=self.mass_kg, inertia_kgm2=tuple(float(v) for v in inertia)
         )
@@ -198,13 +201,15 @@ class Twin:
                 obs = self.obs.build(self.v_forward_est, self.prev_action)
                 self.prev_action = self.policy.act(obs)
                 targets = self.obs.action_to_targets(self.prev_action)
-            if shadow is None:
+            if shadow is None or stand:
                 legs.data.ctrl[:] = targets
-            else:
+            if shadow is not None:
+                # standing, the shadow stands still too: its feet stay planted for the first
+                # step, and the estimate's noise does not drag them
                 shadow.data.ctrl[:] = targets
-                shadow.set_body_velocity(max(self.v_forward_est, 0.0))
+                shadow.set_body_velocity(0.0 if stand else max(self.v_forward_est, 0.0))
 
-        if shadow is not None:
+        if shadow is not None and not stand:
             # the servos follow the shadow's joint angles, streamed every physics step
             self._shadow_step(shadow.model, shadow.data)
             legs.data.ctrl[:] = shadow.data.qpos[shadow.idx.joint_qpos]
