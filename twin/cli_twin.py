@@ -90,6 +90,9 @@ def fly_cmd(
     video: Annotated[bool, typer.Option(help="Render flight.mp4 (MuJoCo offscreen).")] = False,
     realtime: Annotated[bool, typer.Option(help="Pace the loop to the wall clock.")] = False,
     check: Annotated[bool, typer.Option(help="Exit 1 unless every bar holds.")] = False,
+    compare: Annotated[
+        bool, typer.Option(help="Also run `twin legs eval` at the segment speeds.")
+    ] = True,
 ) -> None:
     """Fly a scripted scenario with the whole twin in the loop (JSBSim quadrotor, MuJoCo legs,
     tether loads, mocap, Kalman filter, policy) and write the run folder."""
@@ -154,8 +157,9 @@ def fly_cmd(
         ref_position_m=rec.ref.position_m,
         segment=rec.ref.segment,
     )
-    log("comparing with `twin legs eval` at the segment speeds ...")
-    summary = summarise(setup, twin, rec, seed=seed)
+    if compare:
+        log("comparing with `twin legs eval` at the segment speeds ...")
+    summary = summarise(setup, twin, rec, seed=seed, compare=compare)
     names = [s.name for s in setup.scenario.segments]
     walking = [
         i for i, s in enumerate(setup.scenario.segments) if s.legs == "policy" and s.speed_mps > 0

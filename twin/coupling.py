@@ -51,7 +51,7 @@ class Airframe:
 
 def scene_spec(cfg: LegsConfig, coupling: CouplingConfig, airframe: Airframe) -> mujoco.MjSpec:
     """The legs' model with the paper's slide joint replaced by a free base that carries the
-    airframe (mass, inertia and a drawing), a textured floor and a camera that follows."""
+    airframe (mass, inertia and a drawing), a textured floor and a sky."""
     spec = mujoco.MjSpec.from_string(mjcf(cfg))
     spec.delete(spec.joint("base_x"))
     base = spec.body("base")
@@ -122,11 +122,15 @@ def _dress_scene(spec: mujoco.MjSpec) -> None:
     floor = spec.geom("floor")
     floor.material = "floor"
     floor.rgba = [1, 1, 1, 1]
-    spec.worldbody.add_camera(
-        name="follow",
-        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-        pos=[0.6, -2.2, 1.0],
-        xyaxes=[1, 0.27, 0, 0, 0.3, 1],
+    # a sky for the video (twin/video.py follows the base with its own camera)
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.4, 0.6, 0.8],
+        rgb2=[0.0, 0.0, 0.0],
+        width=512,
+        height=3072,
     )
 
 

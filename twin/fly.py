@@ -23,6 +23,10 @@ from twin.scenario import Reference, reference
 from twin.settings import Setup
 from twin.sim import Twin
 
+# a hard landing of the airframe on its legs peaks at tens of times the weight; a hundred is a
+# solver that has lost the state
+_DIVERGED_LOAD_WEIGHTS = 100.0
+
 LOG_COLUMNS = [
     "t_s", "segment",
     "ref_x_m", "ref_y_m", "ref_z_m", "ref_speed_mps", "ref_yaw_rad",
@@ -166,6 +170,8 @@ def lost_reason(twin: Twin, rec) -> str | None:
     r = twin.quad.fast_readings()
     if not (np.isfinite(r).all() and np.isfinite(rec.load_world_n).all()):
         return "the simulation diverged (non-finite state)"
+    if np.linalg.norm(rec.load_world_n) > _DIVERGED_LOAD_WEIGHTS * twin.weight_n():
+        return "the simulation diverged (tether load beyond any impact)"
     if np.cos(r[6]) * np.cos(r[7]) < 0.0:
         return "the airframe turned over"
     if rec.cg_pos_m[2] < twin.lever_m:
@@ -235,9 +241,11 @@ def _figures(rec: FlightRecord, mask: np.ndarray, trim_s: float) -> dict[str, An
     return out
 
 
-def summarise(setup: Setup, twin: Twin, rec: FlightRecord, *, seed: int) -> dict[str, Any]:
+def summarise(
+    setup: Setup, twin: Twin, rec: FlightRecord, *, seed: int, compare: bool = True
+) -> dict[str, Any]:
     """The flight's ``summary.json``: whole flight, each segment, the estimator, the end state,
-    and the same policy's ``twin legs eval`` figures at each walking speed for comparison."""
+    and (``compare``) the same policy's ``twin legs eval`` figures at each walking speed."""
     ref = rec.ref
     trim = setup.legs.eval.midstance_trim_s
     segments = []
@@ -255,7 +263,7 @@ def summarise(setup: Setup, twin: Twin, rec: FlightRecord, *, seed: int) -> dict
             "end_s": float((np.flatnonzero(in_seg)[-1] + 1) * rec.dt_s),
         }
         row |= _figures(rec, steady, trim)
-        if seg.legs == "policy" and seg.speed_mps > 0 and seg.yaw_rate_dps == 0:
+        if compare and seg.legs == "policy" and seg.speed_mps > 0 and seg.yaw_rate_dps == 0:
             v = seg.speed_mps
             if v not in legs_eval:
                 r = run_constant_speed(twin.policy, setup.legs, v, seed)

@@ -25,7 +25,7 @@ DEFAULT_HEIGHT_PX = 480
 DEFAULT_FPS = 25  # 40 ms a frame: a whole number of the twin's 1 ms physics steps
 
 # The view: from the robot's right side, a little ahead, slightly above, following the base.
-CAMERA_DISTANCE_M = 2.5
+CAMERA_DISTANCE_M = 1.8
 CAMERA_AZIMUTH_DEG = 110.0  # 90 looks along +y (world y left), i.e. a pure side view
 CAMERA_ELEVATION_DEG = -15.0
 

@@ -1,0 +1,120 @@
+"""``twin fly`` end to end on a short scenario: the run folder, the summary's keys that other
+tools read, the plots and the video; and bad input as one line with exit code 2."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from legs.metrics import gait_metrics
+
+REPO = Path(__file__).resolve().parents[2]
+
+SHORT = {
+    "name": "short",
+    "description": "take off, walk 2 s at 0.5 m/s, stop",
+    "accel_mps2": 0.5,
+    "climb_mps": 0.05,
+    "settle_s": 0.5,
+    "segments": [
+        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
+        {"name": "walk", "duration_s": 2.5, "speed_mps": 0.5},
+        {"name": "stop", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
+    ],
+}
+
+
+def _twin(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = os.environ | {"PYTHONPATH": str(REPO)}
+    return subprocess.run(
+        [sys.executable, "-m", "twin", *args], capture_output=True, text=True, cwd=cwd, env=env
+    )
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("fly")
+    scen = tmp / "short.yaml"
+    scen.write_text(yaml.safe_dump(SHORT))
+    out = tmp / "run"
+    res = _twin("fly", "--scenario", str(scen), "--out", str(out), "--json", "--video",
+                "--no-compare", cwd=tmp)  # fmt: skip
+    return res, out
+
+
+def test_fly_writes_the_run_folder(flown) -> None:
+    res, out = flown
+    assert res.returncode == 0, res.stderr
+    for name in (
+        "config.yaml",
+        "summary.json",
+        "flight.csv",
+        "physics.npz",
+        "flight.mp4",
+        "body_path_speed.png",
+        "velocity_estimate.png",
+        "feet.png",
+        "thrust_load.png",
+    ):
+        assert (out / name).is_file(), name  # fmt: skip
+    with (out / "flight.csv").open() as f:
+        rows = list(csv.reader(f))
+    assert rows[0][:2] == ["t_s", "segment"]
+    assert len(rows) - 1 == pytest.approx(4.5 * 100, abs=1)  # the log rate over the flight
+    import imageio.v2 as iio
+
+    frames = iio.get_reader(out / "flight.mp4").count_frames()
+    assert frames == pytest.approx(4.5 * 25, abs=2)
+
+
+def test_the_summary_has_the_keys_other_tools_read(flown) -> None:
+    res, out = flown
+    summary = json.loads(res.stdout)
+    assert summary == json.loads((out / "summary.json").read_text())
+    assert summary["completed"] is True
+    assert summary["realtime_factor"] > 0
+    assert summary["peak_tether_load_n"] >= summary["flight"]["mean_tether_load_n"] > 0
+    legs_keys = set(gait_metrics(np.zeros((4, 2), bool), np.zeros((4, 2, 3)),
+                                 np.zeros((4, 2, 3)), 0.001, midstance_trim_s=0.0))  # fmt: skip
+    assert [s["name"] for s in summary["segments"]] == ["takeoff", "walk", "stop"]
+    for seg in summary["segments"]:
+        assert legs_keys <= set(seg)  # the same figures, the same keys as `twin legs eval`
+        for key in ("speed_mps", "velocity_rmse_mps", "tracking_error_m", "peak_tether_load_n"):
+            assert key in seg
+    walk = summary["segments"][1]
+    # 2.5 s less the 1 s ramp and the 0.5 s settle
+    assert walk["speed_mps"] == 0.5 and walk["window_s"] == pytest.approx(1.0, abs=0.01)
+    assert 0 < walk["velocity_rmse_mps"] < 0.2
+    # the hip follows the reference to within a few centimetres
+    assert walk["tracking_error_m"] < 0.1
+
+
+def test_the_physics_record_matches_the_summary(flown) -> None:
+    _, out = flown
+    summary = json.loads((out / "summary.json").read_text())
+    with np.load(out / "physics.npz") as z:
+        load = np.linalg.norm(z["load_world_n"], axis=1)
+        assert len(load) == 4500
+        assert load.max() == pytest.approx(summary["peak_tether_load_n"])
+
+
+def test_bad_input_is_one_line_and_exit_2(tmp_path) -> None:
+    bad = dict(SHORT, segments=[dict(SHORT["segments"][0], sped_mps=1.0)])
+    scen = tmp_path / "bad.yaml"
+    scen.write_text(yaml.safe_dump(bad))
+    res = _twin("fly", "--scenario", str(scen), "--out", str(tmp_path / "r"), cwd=tmp_path)
+    assert res.returncode == 2
+    assert res.stderr.strip().count("\n") == 0
+    assert "bad.yaml: segments.0.sped_mps: unknown key" in res.stderr
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "keep.txt").write_text("earlier run")
+    res = _twin("fly", "--out", str(tmp_path / "full"), cwd=tmp_path)
+    assert res.returncode == 2 and (tmp_path / "full" / "keep.txt").read_text() == "earlier run"

@@ -1,0 +1,92 @@
+"""Scenario files and the reference they make: speed ramps at the scenario's acceleration, the
+heading turns at the segment's yaw rate, the steady part starts settle_s after a change."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from twin.config import load, validate
+from twin.errors import InputError
+from twin.scenario import Scenario, Segment, reference
+
+REPO = Path(__file__).resolve().parents[2]
+DT = 0.001
+
+
+def _scenario(**kw) -> Scenario:
+    base = dict(
+        name="t",
+        description="test",
+        accel_mps2=0.5,
+        climb_mps=0.1,
+        settle_s=1.0,
+        segments=[
+            Segment(name="stand", duration_s=1.0, speed_mps=0.0, legs="stand"),
+            Segment(name="walk", duration_s=4.0, speed_mps=1.0),
+            Segment(name="turn", duration_s=2.0, speed_mps=1.0, yaw_rate_dps=45.0),
+        ],
+    )
+    return Scenario(**(base | kw))
+
+
+def test_speed_ramps_at_the_scenario_acceleration_and_integrates_to_position() -> None:
+    ref = reference(_scenario(), 0.47, DT)
+    assert ref.n == 7000
+    walk = ref.segment == 1
+    dv = np.diff(ref.speed_mps[walk])
+    assert dv.max() == pytest.approx(0.5 * DT)  # the 0.5 m/s^2 ramp
+    assert ref.speed_mps[walk][-1] == pytest.approx(1.0)
+    # x is the integral of the speed along x while the heading is 0
+    x_end = ref.position_m[np.flatnonzero(walk)[-1], 0]
+    assert x_end == pytest.approx(np.sum(ref.speed_mps[walk]) * DT, rel=1e-9)
+    assert (ref.position_m[:, 2] == 0.47).all()
+
+
+def test_the_heading_turns_at_the_yaw_rate_and_the_path_follows_it() -> None:
+    ref = reference(_scenario(), 0.47, DT)
+    turn = ref.segment == 2
+    assert ref.yaw_rad[turn][-1] == pytest.approx(math.radians(90.0), rel=1e-3)
+    v = ref.velocity_mps[turn][-1]
+    assert math.atan2(v[1], v[0]) == pytest.approx(ref.yaw_rad[turn][-1])  # velocity along it
+
+
+def test_steady_starts_settle_s_after_the_last_change() -> None:
+    ref = reference(_scenario(), 0.47, DT)
+    walk = np.flatnonzero(ref.segment == 1)
+    ramp_end = walk[0] + round(1.0 / 0.5 / DT)  # 2 s to reach 1 m/s
+    first_steady = walk[np.flatnonzero(ref.steady[walk])[0]]
+    assert first_steady == pytest.approx(ramp_end + round(1.0 / DT), abs=2)
+    assert ref.stand[: walk[0]].all() and not ref.stand[walk].any()
+
+
+def test_height_offsets_ramp_at_the_climb_rate() -> None:
+    scen = _scenario(
+        segments=[
+            Segment(name="up", duration_s=2.0, speed_mps=0.0, legs="stand"),
+            Segment(name="hi", duration_s=2.0, speed_mps=0.0, height_offset_m=0.1, legs="stand"),
+        ]
+    )
+    ref = reference(scen, 0.47, DT)
+    z = ref.position_m[:, 2]
+    assert np.diff(z).max() == pytest.approx(0.1 * DT)
+    assert z[-1] == pytest.approx(0.57)
+    assert ref.head(100).n == 100
+
+
+def test_the_shipped_scenario_loads_and_bad_ones_name_the_key() -> None:
+    scen = load(REPO / "configs" / "scenarios" / "walk.yaml", Scenario)
+    speeds = [s.speed_mps for s in scen.segments]
+    assert {0.5, 0.75, 1.0} <= set(speeds) and speeds[-1] == 0.0
+    assert any(s.yaw_rate_dps for s in scen.segments)
+    data = scen.model_dump()
+    data["segments"][1]["sped_mps"] = 1.0
+    with pytest.raises(InputError, match=r"segments\.1\.sped_mps: unknown key"):
+        validate(data, Scenario, "walk.yaml")
+    data = scen.model_dump()
+    data["segments"][1]["speed_mps"] = 2.5
+    with pytest.raises(InputError, match=r"segments\.1\.speed_mps"):
+        validate(data, Scenario, "walk.yaml")

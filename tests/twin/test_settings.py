@@ -1,0 +1,70 @@
+"""The twin's config: one loader for all its files, and one-line errors that name the file and
+key when they disagree."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from twin.errors import InputError
+from twin.settings import load_setup, with_physics_rate
+
+REPO = Path(__file__).resolve().parents[2]
+CONFIGS = REPO / "configs"
+
+
+def _write_twin(tmp_path: Path, edit) -> Path:
+    data = yaml.safe_load((CONFIGS / "twin.yaml").read_text())
+    data["files"] = {
+        k: (str(CONFIGS / v) if k != "policy" else v) for k, v in data["files"].items()
+    }
+    edit(data)
+    path = tmp_path / "twin.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_the_default_setup_loads_consistently() -> None:
+    s = load_setup()
+    assert s.dt_us == 1000
+    assert s.ticks(20, "rates.policy_hz") == 50
+    assert s.ticks(100, "mocap.rate_hz") == 10
+    # the twin's controller flies the height loop at PX4's defaults, the rest as aero.yaml
+    assert s.aero.controller.position.p_z == 1.0
+    assert s.aero.controller.attitude.p[0] == 10.0
+    fast = with_physics_rate(s, 2000)
+    assert fast.dt_us == 500 and fast.legs.sim.frame_skip == 100
+
+
+def test_a_rate_that_is_not_whole_steps_is_bad_input() -> None:
+    with pytest.raises(InputError, match=r"rates\.policy_hz: 30 Hz is not a whole number"):
+        load_setup().ticks(30, "rates.policy_hz")
+
+
+def test_an_unknown_controller_section_names_the_key(tmp_path) -> None:
+    path = _write_twin(tmp_path, lambda d: d["flight_controller"].update({"altitude": {}}))
+    with pytest.raises(InputError, match=r"flight_controller\.altitude: not a section"):
+        load_setup(path)
+
+
+def test_a_bad_controller_gain_is_caught_by_aero_s_own_model(tmp_path) -> None:
+    path = _write_twin(tmp_path, lambda d: d["flight_controller"]["position"].update(p_zz=1.0))
+    with pytest.raises(InputError, match=r"controller\.position\.p_zz: unknown key"):
+        load_setup(path)
+
+
+def test_a_missing_policy_file_is_bad_input(tmp_path) -> None:
+    path = _write_twin(tmp_path, lambda d: d["files"].update(policy="nope/walker.npz"))
+    with pytest.raises(InputError, match=r"files\.policy: .*nope/walker\.npz not found"):
+        load_setup(path)
+
+
+def test_engines_at_different_steps_are_bad_input(tmp_path) -> None:
+    legs = yaml.safe_load((CONFIGS / "legs.yaml").read_text())
+    legs["sim"]["physics_dt_s"] = 0.0005
+    (tmp_path / "legs.yaml").write_text(yaml.safe_dump(legs))
+    path = _write_twin(tmp_path, lambda d: d["files"].update(legs=str(tmp_path / "legs.yaml")))
+    with pytest.raises(InputError, match=r"sim\.physics_dt_s: 0\.0005 s differs"):
+        load_setup(path)
