@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint venv clean
+.PHONY: demo test lint venv gl clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -17,13 +17,19 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/twin legs eval
+	$(BIN)/twin fly
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-test: $(STAMP) lint
+# MuJoCo renders `twin fly --video` (and its tests) offscreen with Mesa's OSMesa, a Debian
+# package.  grep reads all of ldconfig's output (no -q): an early exit would fail the pipe.
+gl:
+	@ldconfig -p | grep libOSMesa >/dev/null || { apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6; }
+
+test: $(STAMP) gl lint
 	$(BIN)/pytest
 
 clean:

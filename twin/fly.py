@@ -289,7 +289,8 @@ def summarise(
     end_n = max(1, round(0.5 / rec.dt_s))  # the last half second
     sim_s = ref.n * rec.dt_s
     load = np.linalg.norm(rec.load_world_n, axis=1)
-    both_down = bool(rec.contact[-end_n:].all())
+    both_down_frac = float(rec.contact[-end_n:].all(axis=1).mean()) if ref.n else 0.0
+    both_down = both_down_frac == 1.0
     summary: dict[str, Any] = {
         "scenario": setup.scenario.name,
         "seed": seed,
@@ -314,7 +315,8 @@ def summarise(
             "velocity_rmse_mps": _rms(rec.v_est_mps - rec.v_true_mps),
         },
         "end": {
-            "both_feet_down": both_down,
+            "both_feet_down": both_down,  # over the whole last half second
+            "both_feet_down_frac": both_down_frac,
             "hip_height_m": float(rec.hip_pos_m[-1, 2]),
             "position_error_m": float(np.linalg.norm(rec.hip_pos_m[-1] - ref.position_m[-1])),
             "ground_share": float(1.0 - rec.thrust_n[-1] / twin.weight_n()),

@@ -172,8 +172,16 @@ class Twin:
         pos, vel, q = self._attachment(r)
         rot = quat_to_rotmat(q)  # body FLU -> world; its transpose takes world to FLU
         f_own, m_own = quad.own_loads_frd()
+        # JSBSim moves the airframe by the velocity a step began with, MuJoCo by the one it ends
+        # with: MuJoCo's base stands one step's travel ahead, or each step's re-sync would pull
+        # it back by a dt^2 against the stiff foot contacts (it made standing feet chatter)
         legs.drive(
-            pos, q, vel, frd_to_flu(r[9:12]), rot @ frd_to_flu(f_own), rot @ frd_to_flu(m_own)
+            pos + vel * self.dt_s,
+            q,
+            vel,
+            frd_to_flu(r[9:12]),
+            rot @ frd_to_flu(f_own),
+            rot @ frd_to_flu(m_own),
         )
         yaw = yaw_ned_to_world(r[8])
 
