@@ -270,18 +270,7 @@ def summarise(
                 legs_eval[v] = gait_metrics(
                     r.contact, r.foot_pos_m, r.foot_vel_mps, rec.dt_s, midstance_trim_s=trim
                 )
-            row["legs_eval"] = {
-                k: legs_eval[v][k]
-                for k in (
-                    "stance_foot_speed_mean_mps",
-                    "stance_foot_speed_median_mps",
-                    "stance_foot_speed_p95_mps",
-                    "midstance_foot_speed_mean_mps",
-                    "slip_per_step_m",
-                    "stride_m",
-                    "cadence_hz",
-                )
-            }
+            row["legs_eval"] = legs_eval[v]  # the same keys, for the same policy
         segments.append(row)
     walking = ~ref.stand
     flight = _figures(rec, walking, trim)
