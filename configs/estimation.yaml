@@ -12,14 +12,22 @@ mocap:
   outlier_magnitude_m: 0.10    # estimate: a swap jumps by about a marker spacing (5-20 cm on a Phantom-sized rigid body)
 estimator:
   model: constant_velocity     # choice: the policy needs velocity only; constant_acceleration is there for tuning
-  # choice, m^2/s^3, tuned twice.  On a smooth 0-0.5-0.75-1.0 m/s flight with 0.5 m/s^2 ramps
-  # (the ramp test in tests/twin/test_estimator.py) RMSE is 0.0144-0.0159 m/s over 0.005-0.02,
-  # 0.019 at 0.05, 0.046 at 1.  On the twin's default flight (`twin fly`, whose airframe the walking
-  # legs shake by about 0.1 m/s at 1.5-2 Hz), replayed through this mocap model for seeds 0-2:
-  # 0.044 at 0.01, 0.039 at 0.03, 0.037 at 0.1-0.3, 0.049 at 1.  0.2 is for the twin.
-  accel_noise_psd: 0.2
+  # choice, m^2/s^3, tuned twice, with measurement_noise_std_m below.  On a smooth 0-0.5-0.75-
+  # 1.0 m/s flight with 0.5 m/s^2 ramps (the ramp test in tests/twin/test_estimator.py) and R at
+  # the true 0.5 mm: RMSE 0.0144-0.0159 m/s over 0.005-0.02, 0.019 at 0.05, 0.046 at 1.  On the
+  # twin's default flight (`twin fly`), whose airframe the walking legs shake by about 0.1 m/s at
+  # 1.5-2 Hz and kick at every foot strike, replayed through this mocap model for seeds 0-2:
+  # with R 0.5 mm, 0.044 at 0.01, 0.037 at 0.1, 0.034 at 0.2; with R 1 mm, 0.028 at 0.2;
+  # with R 2 mm, 0.028 at 0.2, 0.027 at 0.4.  Flown in the loop (seeds 0-3) R 2 mm / 0.4 gives
+  # 0.026-0.029 m/s, R 0.5 mm / 0.2 gave 0.031-0.035.
+  accel_noise_psd: 0.4
   jerk_noise_psd: 1.0          # choice, m^2/s^5: the same sweep (0.5-100) for constant_acceleration: RMSE 0.011-0.012 m/s at 0.5-1, 0.018 at 5; 1 for the quicker response
-  measurement_noise_std_m: 0.0005  # = mocap.position_noise_std_m: the filter's assumed R, not the truth
+  # The filter's R, 4x the mocap's 0.5 mm: it stands for what a constant-velocity model cannot
+  # follow, the foot strikes' jolts.  With R at the true noise the NIS gate also threw out about
+  # 60 good frames a flight, those just after strikes, and the estimate lagged; at 2 mm it throws
+  # out 7 (the model's 0.1 % outliers, 10 cm jumps, still score 70 times the gate).  The price:
+  # the reported covariance is conservative (mean NIS 0.3 against 3 for a consistent filter).
+  measurement_noise_std_m: 0.002
   gate_probability: 0.999      # choice: one good frame in 1000 wrongly rejected (chi-square, 3 dof: NIS gate 16.3)
   max_prediction_s: 0.1        # choice: two policy periods (20 Hz); at the controller's ~0.5 m/s^2 an open-loop prediction may be off by 0.05 m/s by then
   initial_velocity_std_mps: 1.0     # choice: the paper's walking speeds reach 1.0 m/s (paper.md, Fig. 5)

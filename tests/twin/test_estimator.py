@@ -207,7 +207,8 @@ def test_a_10cm_outlier_is_rejected_without_moving_the_estimate(cfg):
     jump = 0.10 * np.array([0.0, 0.6, 0.8])
     assert not with_outlier.update(_frame(300, v * 3.0 + jump))
     without.update(_frame(300, v * 3.0, valid=False))  # the same frame, simply missing
-    assert with_outlier.rejected_outliers == 1 and with_outlier.last_nis > 1e4
+    assert with_outlier.rejected_outliers == 1
+    assert with_outlier.last_nis > 10 * cfg.gate_threshold  # rejected by far, not by a hair
     for k in range(301, 305):
         for est in (with_outlier, without):
             est.update(_frame(k, v * k * DT_S))
