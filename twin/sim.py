@@ -2,7 +2,7 @@
 lockstep at the physics rate and runs mocap, estimator and policy at their own rates.
 
 One physics step, at time t (both engines at t):
-1. read the quadrotor (JSBSim) and drive the leg base's carrier to the attachment pose;
+1. read the quadrotor (JSBSim) and drive the leg base (with the airframe's replica) to its state
 2. mocap captures the body at its rate; frames that have arrived (latency) update the filter;
 3. at the policy rate the policy reads the estimated forward velocity and the joint angles and
    sets the servo targets (from the NumPy export, no PyTorch);
