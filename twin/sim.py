@@ -2,15 +2,15 @@
 lockstep at the physics rate and runs mocap, estimator and policy at their own rates.
 
 One physics step, at time t (both engines at t):
-1. read the quadrotor (JSBSim) and drive the leg base (with the airframe's replica) to its state
-2. mocap captures the body at its rate; frames that have arrived (latency) update the filter;
-3. at the policy rate the policy reads the estimated forward velocity and the joint angles and
-   sets the servo targets (from the NumPy export, no PyTorch);
-4. MuJoCo steps to t + dt; the tether's force on the base, reversed, is the legs' load;
-5. the flight controller reads the vehicle at t, the load goes into JSBSim at the attachment
-   point, and JSBSim steps to t + dt.
-The load that JSBSim integrates over [t, t + dt] is the one MuJoCo computed from the state at t:
-the explicit coupling has no delay beyond the step itself.
+1. read the quadrotor (JSBSim) and set the leg base, which carries the airframe's replica, to its
+   state and the forces it feels;
+2. mocap captures the CG at its rate; frames that have arrived (latency) update the filter;
+3. at the policy rate the policy reads the estimated forward velocity and sets the servo targets
+   (from the NumPy export, no PyTorch): of the twin's servos, or of its shadow model, whose joint
+   angles the twin's servos then follow every step;
+4. MuJoCo steps to t + dt; the force between the replica and the rest is the legs' load;
+5. the flight controller reads the vehicle at t, and JSBSim steps to t + dt with the load at the
+   attachment point (``Quadrotor.step_with_load``: in this same step, not the next).
 """
 
 from __future__ import annotations
