@@ -157,8 +157,8 @@ def fly_cmd(
         ref_position_m=rec.ref.position_m,
         segment=rec.ref.segment,
     )
-    if realtime and twin.fell_behind:
-        log(f"fell behind the wall clock {twin.fell_behind} times (checked every 0.1 s)")
+    if realtime and rec.fell_behind:
+        log(f"fell behind the wall clock {rec.fell_behind} times (checked every 0.1 s)")
     if compare:
         log("comparing with `twin legs eval` at the segment speeds ...")
     summary = summarise(setup, twin, rec, seed=seed, compare=compare)

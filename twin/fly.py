@@ -61,6 +61,7 @@ class FlightRecord:
     v_true_mps: np.ndarray  # true forward velocity at the same instant
     wall_s: float
     lost: tuple[float, str] | None  # when and why the flight ended early
+    fell_behind: int  # --realtime: checks (every 0.1 s) that found the loop behind the clock
 
 
 def fly(
@@ -142,7 +143,6 @@ def fly(
         thrust, log_t = thrust[:keep], log_t[:keep]
         cut = [i for i, t in enumerate(pol_ticks) if t < n]
         pol_ticks, v_est, v_true = pol_ticks[: len(cut)], v_est[: len(cut)], v_true[: len(cut)]
-    twin.fell_behind = fell_behind
     record = FlightRecord(
         ref=ref,
         dt_s=dt_s,
@@ -160,6 +160,7 @@ def fly(
         v_true_mps=np.array(v_true),
         wall_s=wall_s,
         lost=lost,
+        fell_behind=fell_behind,
     )
     return twin, record
 
@@ -288,7 +289,7 @@ def summarise(
         "wall_s": rec.wall_s,
         "realtime_factor": sim_s / rec.wall_s,
         "physics_steps": ref.n,
-        "fell_behind": getattr(twin, "fell_behind", 0),
+        "fell_behind": rec.fell_behind,
         "completed": rec.lost is None,
         "lost_at_s": rec.lost[0] if rec.lost else None,
         "lost_reason": rec.lost[1] if rec.lost else None,

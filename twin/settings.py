@@ -19,7 +19,7 @@ from legs.config import LegsConfig
 from twin.config import REPO_ROOT, default_config, load, validate
 from twin.coupling import CouplingConfig
 from twin.errors import InputError
-from twin.estimator import EstimationFile
+from twin.estimator import EstimationFile, load_estimation
 from twin.scenario import Scenario
 
 _Pos = Annotated[float, Field(gt=0.0)]
@@ -111,8 +111,6 @@ def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Set
     files = twin_cfg.files
     aero_file = load(base / files.aero, AeroFile)
     legs_cfg = load(base / files.legs, LegsConfig)
-    from twin.estimator import load_estimation
-
     estimation = load_estimation(base / files.estimation)
     scenario_path = Path(scenario) if scenario is not None else base / files.scenario
     scen = load(scenario_path, Scenario)
