@@ -35,7 +35,7 @@ def _register() -> None:
 
 def main() -> None:
     """Console entry point: bad input is one line on stderr and exit code 2, never a traceback."""
-    from twin.video import prepare_offscreen_gl
+    from twin.flights.video import prepare_offscreen_gl
 
     prepare_offscreen_gl()  # before anything imports mujoco: it picks its GL backend at import
     _register()

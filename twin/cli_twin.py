@@ -98,8 +98,8 @@ def fly_cmd(
     tether loads, mocap, Kalman filter, policy) and write the run folder."""
     from tqdm import tqdm
 
-    from twin import plots
-    from twin.fly import LOG_COLUMNS, fly, summarise
+    from twin.flights import plots
+    from twin.flights.fly import LOG_COLUMNS, fly, summarise
 
     setup = _setup(config, scenario)
     run = RunDir.create("fly", out)
@@ -119,7 +119,7 @@ def fly_cmd(
     with run.series("flight", LOG_COLUMNS) as series:
         try:
             if video:
-                from twin.video import VideoWriter
+                from twin.flights.video import VideoWriter
 
                 frame_every = setup.ticks(VIDEO_FPS, "video fps")
 
@@ -194,8 +194,8 @@ def bench_cmd(
     ``twin bench legs`` and ``twin bench aero`` measure the parts."""
     if ctx.invoked_subcommand is not None:
         return
-    from twin.bench import bench_twin
     from twin.errors import InputError
+    from twin.flights.bench import bench_twin
 
     if seconds <= 0:
         raise InputError("--seconds: must be > 0")

@@ -17,10 +17,10 @@ from pydantic import BaseModel, ConfigDict, Field
 from aero.config import AeroConfig, AeroFile
 from legs.config import LegsConfig
 from twin.config import REPO_ROOT, default_config, load, validate
-from twin.coupling import CouplingConfig
+from twin.cosim.scene import CouplingConfig
 from twin.errors import InputError
-from twin.estimator import EstimationFile, load_estimation
-from twin.scenario import Scenario
+from twin.flights.scenario import Scenario
+from twin.onboard.estimator import EstimationFile, load_estimation
 
 _Pos = Annotated[float, Field(gt=0.0)]
 

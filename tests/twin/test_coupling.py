@@ -12,9 +12,9 @@ import pytest
 
 from aero.frames import ned_to_world, world_to_ned
 from aero.quadrotor import G0_MPS2
-from twin.scenario import Scenario, Segment, reference
+from twin.flights.robot import Twin
+from twin.flights.scenario import Scenario, Segment, reference
 from twin.settings import load_setup, with_physics_rate
-from twin.sim import Twin
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ import dataclasses
 
 import numpy as np
 
-from twin.fly import fly
-from twin.scenario import Segment
+from twin.flights.fly import fly
+from twin.flights.scenario import Segment
 from twin.settings import load_setup
 
 

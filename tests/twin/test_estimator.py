@@ -11,7 +11,7 @@ from scipy.linalg import solve_discrete_are
 
 from twin.config import validate
 from twin.errors import InputError
-from twin.estimator import (
+from twin.onboard.estimator import (
     EstimationFile,
     EstimatorConfig,
     VelocityEstimator,
@@ -19,7 +19,7 @@ from twin.estimator import (
     load_estimation,
     transition,
 )
-from twin.mocap import MocapConfig, MocapFrame, MocapModel, simulate
+from twin.onboard.mocap import MocapConfig, MocapFrame, MocapModel, simulate
 
 PERIOD_US = 10_000  # 100 Hz mocap
 DT_S = PERIOD_US / 1e6

@@ -5,8 +5,8 @@ import pytest
 
 from twin.config import validate
 from twin.errors import InputError
-from twin.estimator import EstimationFile, load_estimation
-from twin.mocap import MocapConfig, MocapModel, simulate
+from twin.onboard.estimator import EstimationFile, load_estimation
+from twin.onboard.mocap import MocapConfig, MocapModel, simulate
 
 PHYSICS_DT_US = 1000  # DESIGN.md, Time: physics 1 kHz
 

@@ -1,4 +1,4 @@
-"""twin.video: the GL backend choice, an MP4 of a small scene read back, the one-line error.
+"""twin.flights.video: the GL backend choice, an MP4 of a small scene read back, the one-line error.
 
 MuJoCo reads MUJOCO_GL once, at import, and this process has imported it already, so whatever
 renders runs in a fresh interpreter with the environment of a machine without a display.
@@ -17,8 +17,8 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from twin import video
 from twin.errors import InputError
+from twin.flights import video
 
 ROOT = Path(__file__).resolve().parents[2]
 N_FRAMES = 10
@@ -40,7 +40,7 @@ SCENE = """
 RENDER = """
 import json, sys
 from pathlib import Path
-from twin.video import prepare_offscreen_gl, VideoWriter, VideoError
+from twin.flights.video import prepare_offscreen_gl, VideoWriter, VideoError
 backend = prepare_offscreen_gl()
 import mujoco
 m = mujoco.MjModel.from_xml_string(sys.argv[1])

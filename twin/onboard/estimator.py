@@ -50,7 +50,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from scipy.stats import chi2
 
 from twin.config import default_config, read_yaml, validate
-from twin.mocap import MocapConfig, MocapFrame
+from twin.onboard.mocap import MocapConfig, MocapFrame
 
 _US_PER_S = 1_000_000
 _EYE3 = np.eye(3)

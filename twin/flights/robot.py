@@ -36,9 +36,9 @@ from aero.quadrotor import G0_MPS2, Quadrotor
 from legs.env import Observation
 from legs.export import NumpyPolicy
 from legs.model import JOINTS, LegModel
-from twin.coupling import Airframe, CoupledLegs
-from twin.estimator import VelocityEstimator
-from twin.mocap import MocapModel
+from twin.cosim.scene import Airframe, CoupledLegs
+from twin.onboard.estimator import VelocityEstimator
+from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
 
 

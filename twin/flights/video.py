@@ -90,7 +90,7 @@ def _make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Ren
         # GLFW would fail with a FatalError after a screenful of warnings; say why instead.
         raise VideoError(
             "video: no DISPLAY and MuJoCo's GL backend is GLFW (MUJOCO_GL is read when mujoco "
-            "is first imported: call twin.video.prepare_offscreen_gl() before that); "
+            "is first imported: call twin.flights.video.prepare_offscreen_gl() before that); "
             + _INSTALL_HINT
         )
     # A bigger picture than the model's offscreen framebuffer (default 640 x 480) needs a

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from twin.fly import FlightRecord
+from twin.flights.fly import FlightRecord
 
 _FOOT = ("left", "right")
 FOOT_WINDOW_S = 3.0  # foot speed is shown over this much of each walking segment's steady part

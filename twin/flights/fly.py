@@ -19,9 +19,9 @@ import numpy as np
 
 from legs.evaluate import run_constant_speed
 from legs.metrics import gait_metrics
-from twin.scenario import Reference, reference
+from twin.flights.robot import Twin
+from twin.flights.scenario import Reference, reference
 from twin.settings import Setup
-from twin.sim import Twin
 
 # a hard landing of the airframe on its legs peaks at tens of times the weight; a hundred is a
 # solver that has lost the state

@@ -1,0 +1,1 @@
+"""What runs on the robot's computer: mocap frames -> estimator -> policy -> servo targets."""
