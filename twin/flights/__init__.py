@@ -1,1 +1,1 @@
-"""Scripted flights, `twin fly`, plots, video and benches over the plant, autopilot and onboard loop."""
+"""Scripted flights, `twin fly`, plots, video and benches over the plant and its loops."""

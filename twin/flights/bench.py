@@ -4,7 +4,7 @@ is shared and noisy, so only the ratios between figures of the same run mean muc
 - raw JSBSim: the twin's quadrotor model, ``FGFDMExec.run`` in a Python loop at hover;
 - raw MuJoCo: the twin's MuJoCo scene (free leg base with the airframe's replica, legs, floor),
   ``mj_step`` with ``nstep`` (MuJoCo's own C loop), feet on the ground;
-- the twin: :meth:`twin.flights.robot.Twin.step` on the default scenario's walking part: both engines,
+- the twin: `twin.flights.robot.Twin.step` on the default walk: both engines,
   coupling, mocap, estimator, policy (and, in the shadow loop, the policy's own model).
 """
 
