@@ -148,6 +148,11 @@ def quat_roll(q: Sequence[float]) -> float:
     return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
 
 
+def quat_yaw(w: float, x: float, y: float, z: float) -> float:
+    """The yaw angle (rad) of the z-y-x Euler set of (w, x, y, z)."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def rotate(q: Sequence[float], v: ArrayLike) -> Vec:
     """Rotate a body vector into the world frame of ``q``."""
     return quat_to_rotmat(q) @ np.asarray(v, dtype=float)
@@ -200,3 +205,37 @@ class LocalNed:
             self.lon0 + east / self.r_east,
             self.h0 - down,
         )
+
+
+# -- the plant's edges, on floats (they run every physics step) -------------------------------
+def velocity_flu_to_frd(v_flu: Sequence[float]) -> tuple[float, float, float]:
+    """A body vector FLU to FRD, as floats (:func:`flu_to_frd` without the array)."""
+    x, y, z = v_flu
+    return float(x), float(-y), float(-z)
+
+
+def wrench_frd_to_flu(w_frd: Sequence[float]) -> tuple[float, ...]:
+    """Force and moment (six values) from body FRD to FLU, as floats."""
+    fx, fy, fz, mx, my, mz = w_frd
+    return fx, -fy, -fz, mx, -my, -mz
+
+
+def readings_from_world(
+    out: NDArray[np.float64],
+    pos_world: Sequence[float],
+    vel_world: Sequence[float],
+    q_flu_to_world: Sequence[float],
+    rates_flu: Sequence[float],
+) -> None:
+    """A z-up world state to a flight controller's NED readings, written into ``out[0:12]``:
+    north, east, down (m), v_n, v_e, v_d (m/s), roll, pitch, yaw (rad), p, q, r (rad/s, FRD).
+    NED's origin is the world's."""
+    x, y, z = pos_world
+    vx, vy, vz = vel_world
+    w, qx, qy, qz = q_flu_to_world
+    p, q, r = rates_flu
+    roll, pitch, yaw = quat_to_euler((w, qx, -qy, -qz))  # quat_world_to_ned
+    out[0], out[1], out[2] = x, -y, -z
+    out[3], out[4], out[5] = vx, -vy, -vz
+    out[6], out[7], out[8] = roll, pitch, yaw
+    out[9], out[10], out[11] = p, -q, -r

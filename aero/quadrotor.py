@@ -44,6 +44,17 @@ _TURB_TYPE = {"none": 0, "milspec": 3, "tustin": 4}
 # JSBSim cosine-gust frames (FGWinds::eGustFrame): gfNone, gfBody, gfWind, gfLocal (= NED)
 _GUST_FRAME_NED = 3
 N_ROTORS = 4
+# With host propagation another engine integrates the rigid body (twin/cosim): JSBSim's
+# propagation, its ground contact (the host's floor carries the feet), the external load (the
+# legs are in the host's multibody), the gravity-adding accelerations and the I/O are off.
+_HOST_OWNED_MODELS = (
+    "FGPropagate",
+    "FGGroundReactions",
+    "FGExternalReactions",
+    "FGAccelerations",
+    "FGInput",
+    "FGOutput",
+)
 
 
 @dataclass(frozen=True)
@@ -130,14 +141,25 @@ class Quadrotor:
     ``jsbsim.FGFDMExec``, there for benchmarks and debugging, not as an interface.
     """
 
-    def __init__(self, config: AeroConfig, *, single_step_integrators: bool = False):
+    def __init__(
+        self,
+        config: AeroConfig,
+        *,
+        single_step_integrators: bool = False,
+        host_propagation: bool = False,
+    ):
         """``single_step_integrators``: integrate with one-step methods (rectangular Euler for
         the rates, trapezoidal for the positions) instead of JSBSim's default Adams-Bashforth
         2/3 for translation.  Multi-step methods extrapolate the force history, which is right
         for smooth aerodynamics and wrong for a load that a co-simulated contact changes from
-        one step to the next: the coupled twin needs them off."""
+        one step to the next.
+
+        ``host_propagation``: JSBSim is the airframe's force model only and another engine
+        (the twin's MuJoCo) integrates the rigid body; drive it with :meth:`step_at` instead
+        of :meth:`step`.  See :meth:`step_at` for how the host's state reaches JSBSim."""
         self.config = config
         self._single_step = single_step_integrators
+        self.host_propagation = host_propagation
         self.dt = config.dt_us * 1e-6  # the integer-microsecond step (DESIGN.md, Time)
         jsbsim.FGJSBBase().debug_lvl = 0  # JSBSim prints its banner on stdout otherwise
         fdm = jsbsim.FGFDMExec(str(MODEL_ROOT), None)
@@ -226,6 +248,17 @@ class Quadrotor:
         self._load_setters = tuple(
             n.set_double_value for n in (self._fx, self._fy, self._fz, self._ml, self._mm, self._mn)
         )
+        # host propagation (step_at): the air velocity goes in through the steady wind
+        self._wind_setters = tuple(
+            node(f"atmosphere/wind-{k}-fps").set_double_value for k in ("north", "east", "down")
+        )
+        self._total_wind = tuple(
+            node(f"atmosphere/total-wind-{k}-fps").get_double_value
+            for k in ("north", "east", "down")
+        )
+        self._set_agl = node("position/h-agl-ft").set_double_value
+        self._loads = self._totals[0:3] + self._totals[6:9]
+        self._rpm_getters = tuple(n.get_double_value for n in self._rpm)
         self._started = False
         self._rotor_plane_height_m = _rotor_plane_height_m()
         self.reset()
@@ -245,9 +278,12 @@ class Quadrotor:
         f["ic/long-gc-deg"] = c.start.longitude_deg
         f["ic/terrain-elevation-ft"] = c.start.ground_elevation_m / FT_M
         f["ic/h-agl-ft"] = c.start.height_m / FT_M
-        f["ic/psi-true-deg"] = c.start.yaw_deg
-        f["ic/phi-deg"] = c.start.roll_deg
-        f["ic/theta-deg"] = c.start.pitch_deg
+        # host propagation: JSBSim's own state stays level, heading north, at rest (see
+        # step_at); the host's attitude and velocity reach the force models as airspeed
+        host = self.host_propagation
+        f["ic/psi-true-deg"] = 0.0 if host else c.start.yaw_deg
+        f["ic/phi-deg"] = 0.0 if host else c.start.roll_deg
+        f["ic/theta-deg"] = 0.0 if host else c.start.pitch_deg
         for name in ("u-fps", "v-fps", "w-fps", "p-rad_sec", "q-rad_sec", "r-rad_sec"):
             f["ic/" + name] = 0.0
         self._set_payload()
@@ -269,6 +305,10 @@ class Quadrotor:
         if not f.run_ic():
             raise RuntimeError("JSBSim initial conditions failed")
         self._set_wind()  # after run_ic, which clears the atmosphere's wind
+        for model in _HOST_OWNED_MODELS:
+            # JSBSim 1.3's switches for hosts that own the propagation (FGFDMExec::Run skips a
+            # disabled model): the host integrates the body, its ground and the legs' load
+            f[f"simulation/models/{model}/enabled"] = 0.0 if host else 1.0
         self.origin = LocalNed(
             self._lat.get_double_value(),
             self._lon.get_double_value(),
@@ -294,6 +334,12 @@ class Quadrotor:
     def _set_wind(self) -> None:
         w = self.config.wind
         f = self.fdm
+        # the air the host's body moves through (step_at): the configured steady wind, and
+        # JSBSim's gust and turbulence of the last step (none yet)
+        self._air_steady_ned_fps = tuple(v / FT_M for v in w.steady_ned_mps)
+        self._air_extra_ned_fps = (0.0, 0.0, 0.0)
+        self._wind_set_ned_fps = self._air_steady_ned_fps
+        self._still_air = w.turbulence.kind == "none" and not any(w.steady_ned_mps)
         n, e, d = w.steady_ned_mps
         f["atmosphere/wind-north-fps"] = n / FT_M
         f["atmosphere/wind-east-fps"] = e / FT_M
@@ -471,6 +517,86 @@ class Quadrotor:
         f.resume_integration()
         self._run()
 
+    def step_at(
+        self,
+        vel_body_frd_mps: tuple[float, float, float],
+        q_body_to_ned: tuple[float, float, float, float],
+        height_agl_m: float,
+    ) -> None:
+        """One physics step of the force models (motors, rotors, battery, drag, wind) at the
+        host's state: the CG's velocity over the ground in body axes, the attitude and the
+        CG's height above the ground (``host_propagation`` only).  Then :meth:`loads_frd`
+        holds the forces for the step.
+
+        JSBSim 1.3's Python binding has no setter for the propagated velocity or attitude
+        (``velocities/*`` and ``attitude/*`` are read-only; only the position is writable).
+        Its force models see the body's motion through one quantity, the air velocity in
+        body axes (``velocities/*-aero-fps``, FGAuxiliary: ``vUVW - Tl2b * total wind``), so
+        JSBSim's own state is held level, heading north and at rest (``Tl2b = I``,
+        ``vUVW = 0``) and the steady-wind property carries the motion: written as
+        ``-(v_body - R^T W) - extra``, with ``W`` the air's velocity (configured steady wind
+        plus JSBSim's gust and turbulence, ``extra``, of the last step), it makes the air
+        velocity JSBSim computes the one of the host's state.  The height goes to
+        ``position/h-agl-ft`` (the atmosphere).  Left out: the rotors' gyroscopic moment
+        (FGPropeller takes the body rates from JSBSim's held state): at most a few mN m
+        here, where pitch authority is 1.9 N m, because the four rotors' angular momenta
+        cancel but for the yaw differential."""
+        u, v, w = vel_body_frd_mps
+        u, v, w = u / FT_M, v / FT_M, w / FT_M
+        if not self._still_air:
+            en, ee, ed = self._air_extra_ned_fps
+            sn, se, sd = self._air_steady_ned_fps
+            an, ae, ad = sn + en, se + ee, sd + ed
+            # the air's velocity in body axes: R^T W, R the body-to-NED rotation of q
+            qw, qx, qy, qz = q_body_to_ned
+            u -= (
+                (1 - 2 * (qy * qy + qz * qz)) * an
+                + 2 * (qx * qy + qw * qz) * ae
+                + 2 * (qx * qz - qw * qy) * ad
+            )
+            v -= (
+                2 * (qx * qy - qw * qz) * an
+                + (1 - 2 * (qx * qx + qz * qz)) * ae
+                + 2 * (qy * qz + qw * qx) * ad
+            )
+            w -= (
+                2 * (qx * qz + qw * qy) * an
+                + 2 * (qy * qz - qw * qx) * ae
+                + (1 - 2 * (qx * qx + qy * qy)) * ad
+            )
+            u, v, w = u + en, v + ee, w + ed  # JSBSim adds its gust and turbulence again
+        s_n, s_e, s_d = self._wind_setters
+        s_n(-u)
+        s_e(-v)
+        s_d(-w)
+        self._set_agl(height_agl_m / FT_M)
+        self._run()
+        if not self._still_air:
+            tn, te, td = (g() for g in self._total_wind)
+            self._air_extra_ned_fps = (tn + u, te + v, td + w)
+
+    def loads_frd(self) -> tuple[float, float, float, float, float, float]:
+        """Force (N) and moment about the airframe's CG (N m), body FRD, that the force models
+        gave in the last step, gravity apart: rotors, drag, and with ``host_propagation``
+        nothing else (the legs and the ground are the host's)."""
+        gfx, gfy, gfz, gl, gm, gn = self._loads
+        return (
+            gfx() * LBF_N,
+            gfy() * LBF_N,
+            gfz() * LBF_N,
+            gl() * LBFFT_NM,
+            gm() * LBFFT_NM,
+            gn() * LBFFT_NM,
+        )
+
+    def battery_readings(self) -> tuple[float, float]:
+        """Battery voltage (V) and current (A), as a flight controller reads them."""
+        return self._getters[12](), self._getters[13]()
+
+    def rotor_rpm(self) -> tuple[float, float, float, float]:
+        g0, g1, g2, g3 = self._rpm_getters
+        return g0(), g1(), g2(), g3()
+
     # -- readings ---------------------------------------------------------------------------
     @property
     def time_s(self) -> float:
@@ -558,6 +684,12 @@ class Quadrotor:
             ((ml - el) * LBFFT_NM, (mm - em) * LBFFT_NM, (mn - en) * LBFFT_NM),
         )
 
+    @property
+    def attachment_from_cg_frd_m(self) -> tuple[float, float, float]:
+        """The legs' attachment point relative to the CG (body FRD, m)."""
+        x, y, z = self._attach_from_cg_frd_m
+        return float(x), float(y), float(z)
+
     def rotor_hubs_frd_m(self) -> tuple[tuple[float, float, float], ...]:
         """Rotor hub positions in body FRD relative to the CG (for drawing the vehicle)."""
         z = -self._rotor_plane_height_m - self._cg_frd_m[2]
@@ -594,6 +726,7 @@ class Quadrotor:
         f["atmosphere/cosine-gust/steady-duration-sec"] = hold_s
         f["atmosphere/cosine-gust/end-duration-sec"] = fall_s
         f["atmosphere/cosine-gust/start"] = 1
+        self._still_air = False
 
     def air_velocity_ned_mps(self) -> NDArray[np.float64]:
         """Total wind (steady + gust + turbulence) in NED, m/s."""

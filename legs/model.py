@@ -137,7 +137,7 @@ class LegModel:
         mujoco.mj_resetData(self.model, self.data)
         if joint_angles_rad is not None:
             self.data.qpos[self.idx.joint_qpos] = joint_angles_rad
-            self.data.ctrl[:] = joint_angles_rad
+            self.data.ctrl[: len(JOINTS)] = joint_angles_rad
             self.data.act[:] = joint_angles_rad  # servo filter starts at the pose
         mujoco.mj_forward(self.model, self.data)
 

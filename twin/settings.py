@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from aero.config import AeroConfig, AeroFile
 from legs.config import LegsConfig
+from twin.clock import divider
 from twin.config import REPO_ROOT, default_config, load, validate
 from twin.cosim.scene import CouplingConfig
 from twin.errors import InputError
@@ -92,14 +93,7 @@ class Setup:
 
     def ticks(self, rate_hz: float, what: str) -> int:
         """Physics steps per period of a loop at ``rate_hz``; a whole number or bad input."""
-        period_us = 1e6 / rate_hz
-        n = period_us / self.dt_us
-        if abs(n - round(n)) > 1e-9 or round(n) < 1:
-            raise InputError(
-                f"{self.source}: {what}: {rate_hz:g} Hz is not a whole number of "
-                f"{self.dt_us} us physics steps"
-            )
-        return round(n)
+        return divider(rate_hz, self.dt_us, what, self.source)
 
 
 def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Setup:

@@ -1,0 +1,426 @@
+"""The plant: the robot's physics, JSBSim and MuJoCo in lockstep, stepped on four motor commands
+(normalised ESC duty) and four servo targets.
+
+MuJoCo integrates the whole multibody (airframe, connector, legs, contacts) implicitly; JSBSim
+is the airframe's force model (motors, rotors, battery, drag, wind) evaluated at MuJoCo's state
+every step (``Quadrotor(host_propagation=True)``).  One physics step at time t:
+
+1. MuJoCo's position and velocity stages at t (``mj_step1``: kinematics, contacts found, the
+   pose and velocity sensors); what an autopilot reads (:meth:`Plant.readings`) comes from here;
+2. JSBSim's force models at that state with the motor commands: rotor speeds and the battery
+   advance a step, the airframe's wrench comes out;
+3. the wrench and the servo targets go in, and MuJoCo's acceleration stage and integrator run
+   (``mj_step2``: contact forces, the IMU and the tether load at t, then t -> t + dt).
+
+:meth:`Plant.step` returns the :class:`PlantState` of instant t, every field of the same
+instant.  Frames: the state is in MuJoCo's world (x forward at the start, y left, z up, ground
+at z = 0) and body FLU; the readings for an autopilot are NED / FRD, converted in
+``aero.frames`` (DESIGN.md, Frames).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from aero.config import AeroConfig
+from aero.frames import (
+    frd_to_flu,
+    quat_world_to_ned,
+    quat_yaw,
+    readings_from_world,
+    velocity_flu_to_frd,
+    wrench_frd_to_flu,
+)
+from aero.quadrotor import G0_MPS2, Quadrotor
+from legs.config import LegsConfig
+from legs.model import JOINTS, LegModel
+from twin.cosim.scene import CG_SITE, WRENCH, Airframe, CouplingConfig, scene_spec
+
+N_MOTORS = 4
+N_SERVOS = len(JOINTS)
+READINGS_LEN = 14  # the layout of aero.Quadrotor.fast_readings, what FlightController reads
+
+
+def _sensor(model: mujoco.MjModel, name: str) -> slice:
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    if sid < 0:
+        raise KeyError(name)
+    adr, dim = int(model.sensor_adr[sid]), int(model.sensor_dim[sid])
+    return slice(adr, adr + dim)
+
+
+@dataclass(frozen=True)
+class _Index:
+    """Addresses into sensordata and ctrl, resolved once by name."""
+
+    cg_pos: slice
+    cg_quat: slice
+    cg_vel: slice
+    cg_vel_body: slice
+    gyro: slice
+    accelerometer: slice
+    cg_acc: slice
+    hip_pos: slice
+    hip_vel: slice
+    tether_force: slice
+    tether_torque: slice
+    joint_pos: slice
+    joint_vel: slice
+    foot_pos: slice
+    foot_vel: slice
+    touch: slice
+    wrench: slice  # into ctrl
+    servos: slice  # into ctrl
+
+
+class PlantState:
+    """The robot at one instant, as :meth:`Plant.step` left it: world frame (z up) and body FLU,
+    SI units.  Fields are views into the plant's buffers, valid until the plant's next
+    :meth:`Plant.readings` or :meth:`Plant.step`; :meth:`copy` keeps one.
+
+    Pose, velocity and joints are those the step started from; accelerations, the IMU, foot
+    forces and the tether load are what MuJoCo solved for that instant with the wrench JSBSim
+    gave for it; rotor speeds and battery are JSBSim's at that instant (before its step).
+    """
+
+    __slots__ = ("time_us", "_s", "_jsb", "_wrench", "_i", "_hip_from_cg_flu")
+
+    def __init__(self, time_us, sensordata, jsbsim, wrench, index, hip_from_cg_flu):
+        self.time_us: int = time_us
+        self._s: np.ndarray = sensordata
+        self._jsb: np.ndarray = jsbsim  # rpm x4, battery V, A, SoC
+        self._wrench: np.ndarray = wrench  # JSBSim's, FLU at the CG: force, moment
+        self._i: _Index = index
+        self._hip_from_cg_flu: np.ndarray = hip_from_cg_flu
+
+    def copy(self) -> PlantState:
+        return PlantState(
+            self.time_us,
+            self._s.copy(),
+            self._jsb.copy(),
+            self._wrench.copy(),
+            self._i,
+            self._hip_from_cg_flu,
+        )
+
+    @property
+    def time_s(self) -> float:
+        return self.time_us * 1e-6
+
+    # the airframe (its CG)
+    @property
+    def position_m(self) -> np.ndarray:
+        """The airframe's CG, world (what motion capture tracks)."""
+        return self._s[self._i.cg_pos]
+
+    @property
+    def quat(self) -> np.ndarray:
+        """Attitude (w, x, y, z), body FLU to world."""
+        return self._s[self._i.cg_quat]
+
+    @property
+    def velocity_mps(self) -> np.ndarray:
+        """The CG's velocity, world."""
+        return self._s[self._i.cg_vel]
+
+    @property
+    def acceleration_mps2(self) -> np.ndarray:
+        """The CG's acceleration, world."""
+        return self._s[self._i.cg_acc]
+
+    @property
+    def rates_flu_radps(self) -> np.ndarray:
+        """Body rates, FLU: what a gyro reads."""
+        return self._s[self._i.gyro]
+
+    @property
+    def specific_force_flu_mps2(self) -> np.ndarray:
+        """What an accelerometer at the CG reads (body FLU; +g up when at rest)."""
+        return self._s[self._i.accelerometer]
+
+    @property
+    def yaw_rad(self) -> float:
+        """Heading, counter-clockwise from the world's x."""
+        w, x, y, z = self._s[self._i.cg_quat]
+        return quat_yaw(w, x, y, z)
+
+    # the attachment point (the legs' base, the hip)
+    @property
+    def hip_position_m(self) -> np.ndarray:
+        return self._s[self._i.hip_pos]
+
+    @property
+    def hip_velocity_mps(self) -> np.ndarray:
+        return self._s[self._i.hip_vel]
+
+    @property
+    def tether_force_flu_n(self) -> np.ndarray:
+        """Force the rest of the robot (connector, legs, the ground through them) puts on the
+        airframe, body FLU.  MuJoCo's force sensor gives the airframe's interaction with its
+        parent including the motors' wrench (actuator forces are not external forces in
+        ``mj_rnePostConstraint``); the wrench is taken out."""
+        return self._s[self._i.tether_force] - self._wrench[:3]
+
+    @property
+    def tether_torque_flu_nm(self) -> np.ndarray:
+        """Moment of that load about the hip, body FLU."""
+        r = self._hip_from_cg_flu
+        f = self._wrench[:3]
+        m_hip = self._wrench[3:] - np.cross(r, f)  # the wrench's moment about the hip
+        return self._s[self._i.tether_torque] - m_hip
+
+    @property
+    def airframe_wrench_flu(self) -> np.ndarray:
+        """JSBSim's force (N) and moment about the CG (N m) on the airframe, FLU: rotors and
+        drag, gravity apart."""
+        return self._wrench
+
+    # the legs
+    @property
+    def joint_angles_rad(self) -> np.ndarray:
+        return self._s[self._i.joint_pos]
+
+    @property
+    def joint_velocities_radps(self) -> np.ndarray:
+        return self._s[self._i.joint_vel]
+
+    @property
+    def foot_positions_m(self) -> np.ndarray:
+        """(2, 3) world: left, right."""
+        return self._s[self._i.foot_pos].reshape(2, 3)
+
+    @property
+    def foot_velocities_mps(self) -> np.ndarray:
+        return self._s[self._i.foot_vel].reshape(2, 3)
+
+    @property
+    def foot_forces_n(self) -> np.ndarray:
+        """Normal force of the ground on each foot (touch sensors): left, right."""
+        return self._s[self._i.touch]
+
+    @property
+    def foot_contacts(self) -> np.ndarray:
+        return self._s[self._i.touch] > 0.0
+
+    # JSBSim's
+    @property
+    def rotor_rpm(self) -> np.ndarray:
+        return self._jsb[0:4]
+
+    @property
+    def battery_voltage_v(self) -> float:
+        return float(self._jsb[4])
+
+    @property
+    def battery_current_a(self) -> float:
+        return float(self._jsb[5])
+
+    @property
+    def battery_soc(self) -> float:
+        return float(self._jsb[6])
+
+
+class Plant:
+    """The robot's physics.  Call :meth:`readings` (what an autopilot reads now) and then
+    :meth:`step` with four motor commands and four servo targets, once per physics step.
+
+    ``aero`` configures JSBSim's vehicle; its start height and attitude are not used (the robot
+    starts standing, :meth:`reset`), nor its point-mass payload (the legs are in MuJoCo).
+    """
+
+    def __init__(
+        self,
+        aero: AeroConfig,
+        legs: LegsConfig,
+        coupling: CouplingConfig,
+        *,
+        seed: int = 0,
+    ):
+        # the rotors start still (a standing start); JSBSim's own state is held (host_propagation)
+        start = aero.start.model_copy(update={"spin_up_s": 0.0})
+        self.aero_config = aero.model_copy(
+            update={
+                "seed": seed,
+                "payload": aero.payload.model_copy(update={"point_mass": False}),
+                "start": start,
+            }
+        )
+        self.coupling = coupling
+        quad = Quadrotor(self.aero_config, host_propagation=True)
+        self.quad = quad
+        self.dt_us = self.aero_config.dt_us
+        self.dt_s = self.dt_us * 1e-6
+        attach = np.array(quad.attachment_from_cg_frd_m)
+        cg_flu = frd_to_flu(-attach)  # the CG seen from the hip
+        rotors = tuple(
+            tuple(float(v) for v in frd_to_flu(np.array(r) - attach))
+            for r in quad.rotor_hubs_frd_m()
+        )
+        airframe = Airframe(
+            tuple(float(v) for v in cg_flu),
+            rotors,
+            quad.params.prop_diameter_m / 2,
+            quad.params.mass_kg,
+            quad.params.inertia_kgm2,
+        )
+        self.airframe = airframe
+        self.spec = scene_spec(legs, coupling, airframe)
+        self.model = self.spec.compile()
+        self.legs = LegModel(legs, self.model)
+        self.data = self.legs.data
+        m = self.model
+        if abs(m.opt.timestep - self.dt_s) > 1e-12:
+            raise ValueError(f"MuJoCo's step {m.opt.timestep} s is not JSBSim's {self.dt_s} s")
+        self.lever_m = float(cg_flu[2])  # the CG stands this high above the hip, level
+        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "base_free")
+        self._bq, self._bv = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
+        self._airframe = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "airframe")
+        w0 = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, WRENCH[0])
+        s0 = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, JOINTS[0])
+        leg_idx = self.legs.idx
+        self.idx = _Index(
+            cg_pos=_sensor(m, "cg_pos"),
+            cg_quat=_sensor(m, "cg_quat"),
+            cg_vel=_sensor(m, "cg_vel"),
+            cg_vel_body=_sensor(m, "cg_vel_body"),
+            gyro=_sensor(m, "gyro"),
+            accelerometer=_sensor(m, "accelerometer"),
+            cg_acc=_sensor(m, "cg_acc"),
+            hip_pos=_sensor(m, "hip_pos"),
+            hip_vel=_sensor(m, "hip_vel"),
+            tether_force=_sensor(m, "tether_force"),
+            tether_torque=_sensor(m, "tether_torque"),
+            joint_pos=leg_idx.s_joint_pos,
+            joint_vel=leg_idx.s_joint_vel,
+            foot_pos=leg_idx.s_foot_pos,
+            foot_vel=leg_idx.s_foot_vel,
+            touch=leg_idx.s_touch,
+            wrench=slice(w0, w0 + len(WRENCH)),
+            servos=slice(s0, s0 + N_SERVOS),
+        )
+        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, CG_SITE) < 0:
+            raise ValueError("the scene has no CG site")
+        self.mass_kg = float(m.body_mass.sum())  # the whole robot
+        self.airframe_mass_kg = airframe.mass_kg
+        self._readings = np.zeros(READINGS_LEN)
+        self._jsb = np.zeros(7)
+        self._wrench = np.zeros(6)
+        self._ctrl_wrench = self.data.ctrl[self.idx.wrench]  # a view
+        self._ctrl_servos = self.data.ctrl[self.idx.servos]
+        self._state = PlantState(
+            0,
+            self.data.sensordata,
+            self._jsb,
+            self._wrench,
+            self.idx,
+            -np.asarray(cg_flu),
+        )
+        self._step1 = mujoco.mj_step1
+        self._step2 = mujoco.mj_step2
+        self.reset()
+
+    # --- set-up ------------------------------------------------------------------------------
+    def reset(self, joint_angles_rad: np.ndarray | None = None) -> None:
+        """A standing start: the hip at the ride height and level, heading along x, the legs
+        in the zero posture (or ``joint_angles_rad``) with the feet on the ground and their
+        servos holding it, the rotors still."""
+        pose = np.zeros(N_SERVOS) if joint_angles_rad is None else np.asarray(joint_angles_rad)
+        self.quad.reset()
+        d, b = self.data, self._bq
+        self.legs.reset(pose)
+        d.qpos[b : b + 3] = (0.0, 0.0, self.coupling.ride_height_m)
+        d.qpos[b + 3 : b + 7] = (1.0, 0.0, 0.0, 0.0)
+        d.ctrl[self.idx.wrench] = 0.0
+        mujoco.mj_forward(self.model, d)
+        self.time_us = 0
+        self._fresh = False
+        self._wrench[:] = 0.0
+
+    # --- the loop ----------------------------------------------------------------------------
+    def _positions_and_velocities(self) -> None:
+        if not self._fresh:
+            self._step1(self.model, self.data)
+            self._fresh = True
+
+    def readings(self) -> np.ndarray:
+        """What a flight controller reads now, as ``aero.Quadrotor.fast_readings`` lays it out
+        (NED position of the CG above the world origin on the ground, NED velocity, roll,
+        pitch, yaw, FRD body rates, battery voltage and current).  A view: valid until the
+        next step."""
+        self._positions_and_velocities()
+        s, i, r = self.data.sensordata, self.idx, self._readings
+        readings_from_world(r, s[i.cg_pos], s[i.cg_vel], s[i.cg_quat], s[i.gyro])
+        r[12], r[13] = self.quad.battery_readings()
+        return r
+
+    def cg_pose_now(self) -> tuple[np.ndarray, float]:
+        """The airframe CG's position (world, a view valid until the next step) and heading
+        (counter-clockwise from x) now: what motion capture sees."""
+        self._positions_and_velocities()
+        s, i = self.data.sensordata, self.idx
+        w, x, y, z = s[i.cg_quat]
+        return s[i.cg_pos], quat_yaw(w, x, y, z)
+
+    def step(self, motors, servos) -> PlantState:
+        """One physics step with four ESC duties in [0, 1] (rotors 0..3 as in
+        ``aero.Quadrotor.set_esc``) and four servo targets (rad, ``legs.model.JOINTS``).
+        Returns the state at the step's start."""
+        self._positions_and_velocities()
+        s, i, quad = self.data.sensordata, self.idx, self.quad
+        jsb = self._jsb
+        jsb[0:4] = quad.rotor_rpm()
+        jsb[4], jsb[5] = quad.battery_readings()
+        jsb[6] = quad.battery_soc()
+        quad.set_esc(motors)
+        quad.step_at(
+            velocity_flu_to_frd(s[i.cg_vel_body]),
+            quat_world_to_ned(s[i.cg_quat]),
+            s[i.cg_pos][2],
+        )
+        w = self._wrench
+        w[:] = wrench_frd_to_flu(quad.loads_frd())
+        self._ctrl_wrench[:] = w
+        self._ctrl_servos[:] = servos
+        self._step2(self.model, self.data)
+        self._fresh = False
+        state = self._state
+        state.time_us = self.time_us
+        self.time_us += self.dt_us
+        return state
+
+    # --- readings ----------------------------------------------------------------------------
+    def bolted_inertia_kgm2(self) -> tuple[float, float, float]:
+        """The diagonal of the inertia (kg m^2, body axes, about their common CG) of the parts
+        bolted together: airframe, connector and hip servos, without the legs (what a flight
+        controller's gains are scaled to; see ``twin.flights.robot``)."""
+        m, d = self.model, self.data
+        bodies = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "base"), self._airframe]
+        mass = m.body_mass[bodies]
+        com = (mass[:, None] * d.xipos[bodies]).sum(0) / mass.sum()
+        inertia = np.zeros((3, 3))
+        for b in bodies:
+            rot = d.ximat[b].reshape(3, 3)
+            r = d.xipos[b] - com
+            inertia += rot @ np.diag(m.body_inertia[b]) @ rot.T
+            inertia += m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+        base_rot = d.xmat[bodies[0]].reshape(3, 3)
+        diag = np.diag(base_rot.T @ inertia @ base_rot)
+        return float(diag[0]), float(diag[1]), float(diag[2])
+
+    def weight_n(self) -> float:
+        return self.mass_kg * G0_MPS2
+
+    def ground_force_n(self) -> float:
+        """Vertical force of the ground on the feet in the last step (N), from MuJoCo's
+        contacts."""
+        m, d = self.model, self.data
+        total = 0.0
+        f6 = np.zeros(6)
+        for k in range(d.ncon):
+            mujoco.mj_contactForce(m, d, k, f6)
+            frame = d.contact[k].frame.reshape(3, 3)
+            total += float((frame.T @ f6[:3])[2])
+        return abs(total)

@@ -1,0 +1,101 @@
+"""The onboard loop: what runs on the robot's computer, unchanged on hardware.  Mocap frames in,
+servo targets out, behind one :meth:`Onboard.tick` per physics step:
+
+mocap frames -> velocity estimator (as frames arrive) -> policy (at its rate, NumPy weights, no
+PyTorch) -> servo targets (streamed every tick).
+
+Two ways to close the policy around the legs (``configs/twin.yaml``, ``policy.joint_angles``):
+``measured`` reads the robot's joint sensors and sends the policy's targets; ``shadow`` is the
+paper's loop on hardware (III.B): the policy drives a copy of its training model, whose body
+moves at the estimated forward velocity, and the robot's servos follow that copy's joint angles,
+streamed every tick.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import mujoco
+import numpy as np
+
+from legs.config import LegsConfig
+from legs.env import Observation
+from legs.export import NumpyPolicy
+from legs.model import JOINTS, LegModel
+from twin.onboard.estimator import EstimatorConfig, VelocityEstimator
+from twin.onboard.mocap import MocapFrame
+
+
+class Onboard:
+    """The robot's computer.  ``policy_ticks``: physics ticks per policy step (the clock's
+    divider).  ``joint_sensors``: the robot's legs, read in the ``measured`` loop (on hardware,
+    the servos' reported positions)."""
+
+    def __init__(
+        self,
+        legs: LegsConfig,
+        estimator: EstimatorConfig,
+        policy: NumpyPolicy,
+        *,
+        policy_ticks: int,
+        loop: str,
+        joint_sensors: LegModel | None = None,
+    ):
+        if loop not in ("shadow", "measured"):
+            raise ValueError(f"loop must be 'shadow' or 'measured', not {loop!r}")
+        if loop == "measured" and joint_sensors is None:
+            raise ValueError("the measured loop needs the robot's joint sensors")
+        self.policy = policy
+        self.policy_ticks = policy_ticks
+        self.estimator = VelocityEstimator(estimator)
+        self.shadow = LegModel(legs) if loop == "shadow" else None
+        # the legs the policy reads: its own training model (shadow) or the robot's
+        policy_legs = self.shadow if self.shadow is not None else joint_sensors
+        assert policy_legs is not None
+        self.obs = Observation(legs, policy.observation, policy_legs)
+        self.zero_pose = np.zeros(len(JOINTS))
+        self._targets = np.zeros(len(JOINTS))
+        self._shadow_step = mujoco.mj_step
+        self.reset()
+
+    def reset(self) -> None:
+        self.tick_count = 0
+        self.estimator = VelocityEstimator(self.estimator.cfg)
+        if self.shadow is not None:
+            self.shadow.reset(self.zero_pose)
+        self.prev_action = self.obs.targets_to_action(self.zero_pose)
+        self._targets[:] = self.zero_pose
+        self.v_forward_est = 0.0
+        self.v_forward_std = float("inf")
+
+    def tick(self, time_us: int, frames: Iterable[MocapFrame], *, stand: bool) -> np.ndarray:
+        """One physics tick at ``time_us``: the frames that arrived, whether the legs should
+        stand (hold the zero posture) or walk; returns the four servo targets (rad), a view
+        valid until the next tick."""
+        est = self.estimator
+        for frame in frames:
+            est.update(frame)
+        shadow = self.shadow
+        if self.tick_count % self.policy_ticks == 0:
+            e = est.estimate(time_us)
+            self.v_forward_est = e.forward_velocity(est.yaw_rad) if e.initialised else 0.0
+            self.v_forward_std = e.forward_velocity_std(est.yaw_rad) if e.initialised else 0.0
+            if stand:
+                self._targets[:] = self.zero_pose
+                self.prev_action = self.obs.targets_to_action(self.zero_pose)
+            else:
+                # the policy's range of body speeds is its training range (clipped in build)
+                obs = self.obs.build(self.v_forward_est, self.prev_action)
+                self.prev_action = self.policy.act(obs)
+                self._targets[:] = self.obs.action_to_targets(self.prev_action)
+            if shadow is not None:
+                # standing, the shadow stands still too: its feet stay planted for the first
+                # step, and the estimate's noise does not drag them
+                shadow.data.ctrl[:] = self._targets
+                shadow.set_body_velocity(0.0 if stand else max(self.v_forward_est, 0.0))
+        self.tick_count += 1
+        if shadow is not None and not stand:
+            # the servos follow the shadow's joint angles, streamed every tick
+            self._shadow_step(shadow.model, shadow.data)
+            return shadow.data.qpos[shadow.idx.joint_qpos]
+        return self._targets
