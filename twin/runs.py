@@ -9,9 +9,11 @@ from __future__ import annotations
 import csv
 import datetime as dt
 import json
+import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from twin.errors import InputError
@@ -19,14 +21,18 @@ from twin.errors import InputError
 DEFAULT_RUNS_DIR = Path("runs")
 
 
-def _jsonable(obj: Any) -> Any:
-    """Numpy scalars and arrays to plain Python, for json and yaml."""
+def jsonable(obj: Any, *, finite: bool = True) -> Any:
+    """Plain Python for json and yaml: numpy scalars and arrays to numbers and lists, paths to
+    strings and, with ``finite``, any NaN or +-inf (a figure that never settled) to ``None``:
+    JSON has neither, so a summary says ``null``."""
     if hasattr(obj, "tolist"):
-        return obj.tolist()
+        obj = obj.tolist()  # numpy: scalars to Python numbers, arrays to nested lists
+    if isinstance(obj, float):
+        return None if finite and not math.isfinite(obj) else obj
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v, finite=finite) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v, finite=finite) for v in obj]
     if isinstance(obj, Path):
         return str(obj)
     return obj
@@ -65,15 +71,25 @@ class RunDir:
         return cls(path)
 
     def write_config(self, config: dict[str, Any], name: str = "config.yaml") -> Path:
-        """The resolved config, as the run used it."""
+        """The resolved config, as the run used it.
+
+        YAML has ``.inf`` and ``.nan``, so non-finite values stay: the file loads back as the
+        same config (null would mean "not set", or fail validation).
+        """
         p = self.path / name
-        p.write_text(yaml.safe_dump(_jsonable(config), sort_keys=False))
+        p.write_text(yaml.safe_dump(jsonable(config, finite=False), sort_keys=False))
         return p
 
     def write_summary(self, summary: dict[str, Any]) -> Path:
         """``summary.json``: the same object that ``--json`` prints."""
         p = self.path / "summary.json"
-        p.write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+        p.write_text(json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n")
+        return p
+
+    def write_arrays(self, name: str, **arrays: Any) -> Path:
+        """``<name>.npz``, compressed: whole arrays at the end of a run (the physics record)."""
+        p = self.path / f"{name}.npz"
+        np.savez_compressed(p, **arrays)
         return p
 
     def series(self, name: str, columns: list[str]) -> SeriesWriter:
@@ -108,4 +124,4 @@ class SeriesWriter:
 
 def dumps_summary(summary: dict[str, Any]) -> str:
     """One JSON object on one line, for ``--json`` on stdout."""
-    return json.dumps(_jsonable(summary))
+    return json.dumps(jsonable(summary), allow_nan=False)

@@ -100,4 +100,11 @@ def test_bad_seed_is_a_one_line_input_error(tmp_path: Path) -> None:
     r = _twin("aero", "check", "--seed", "-3", "--out", str(tmp_path / "c"))
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--seed" in lines[0] and "-3" in lines[0]
+    # in the config file, the key is named
+    p = _config_with_seed(tmp_path, -3)
+    r = _twin("aero", "check", "--config", str(p), "--out", str(tmp_path / "d"))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "vehicle.seed" in lines[0] and "-3" in lines[0]
+    assert not (tmp_path / "c").exists() and not (tmp_path / "d").exists()

@@ -46,3 +46,56 @@ def test_an_earlier_run_is_never_overwritten(tmp_path):
     with pytest.raises(InputError, match="not empty"):
         RunDir.create("x", tmp_path / "run")
     assert json.loads((run.path / "summary.json").read_text()) == {"a": 1}
+
+
+def test_json_has_null_where_a_figure_is_not_finite(tmp_path):
+    summary = {
+        "nan": float("nan"),
+        "inf": np.float32("inf"),
+        "array": np.array([1.0, np.nan, -np.inf]),
+        "nested": {"seg": [{"v": np.float64("nan")}], "t": (1.5, float("-inf"))},
+        "scalar_array": np.array(np.nan),
+        "ok": np.int64(3),
+        "flag": np.bool_(True),
+    }
+    expected = {
+        "nan": None,
+        "inf": None,
+        "array": [1.0, None, None],
+        "nested": {"seg": [{"v": None}], "t": [1.5, None]},
+        "scalar_array": None,
+        "ok": 3,
+        "flag": True,
+    }
+
+    def strict(text):  # a standard JSON reader: NaN and Infinity are not JSON
+        def refuse(c):
+            raise ValueError(c)
+
+        return json.loads(text, parse_constant=refuse)
+
+    run = RunDir.create("x", tmp_path / "run")
+    run.write_summary(summary)
+    assert strict((tmp_path / "run" / "summary.json").read_text()) == expected
+    line = runs.dumps_summary(summary)
+    assert "\n" not in line and strict(line) == expected
+
+
+def test_config_keeps_yaml_infinity(tmp_path):
+    # YAML has .inf: the resolved config loads back as the same config, not with nulls
+    import yaml
+
+    run = RunDir.create("x", tmp_path / "run")
+    run.write_config({"limit": float("inf"), "gain": np.float64(2.0)})
+    assert yaml.safe_load((tmp_path / "run" / "config.yaml").read_text()) == {
+        "limit": float("inf"),
+        "gain": 2.0,
+    }
+
+
+def test_arrays_go_in_one_npz(tmp_path):
+    run = RunDir.create("x", tmp_path / "run")
+    p = run.write_arrays("physics", dt_s=0.001, hip_pos_m=np.ones((3, 2)))
+    assert p == tmp_path / "run" / "physics.npz"
+    with np.load(p) as z:
+        assert float(z["dt_s"]) == 0.001 and z["hip_pos_m"].shape == (3, 2)

@@ -6,6 +6,10 @@ import sys
 
 import typer
 
+# Each command module defines its commands and imports nothing from here; this module only
+# composes them. They import their heavy modules (mujoco, JSBSim, SB3) inside the command
+# functions, so that `twin --help` stays fast and `main` can prepare GL before mujoco loads.
+from twin.cli import aero, fly, legs
 from twin.errors import EXIT_BAD_INPUT, InputError
 
 app = typer.Typer(
@@ -14,23 +18,17 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
 )
-legs_app = typer.Typer(
-    help="The legs: train and evaluate the walking policy.", no_args_is_help=True
-)
-aero_app = typer.Typer(help="The quadrotor: model and controller checks.", no_args_is_help=True)
 bench_app = typer.Typer(
     help="Speed benchmarks, as ratios against raw engines; alone, the whole twin's.",
     invoke_without_command=True,
 )
-app.add_typer(legs_app, name="legs")
-app.add_typer(aero_app, name="aero")
+bench_app.callback()(fly.bench_cmd)
+bench_app.command("aero")(aero.bench_cmd)
+bench_app.command("legs")(legs.bench_cmd)
+app.command("fly")(fly.fly_cmd)
+app.add_typer(legs.app, name="legs")
+app.add_typer(aero.app, name="aero")
 app.add_typer(bench_app, name="bench")
-
-
-def _register() -> None:
-    # Command modules register themselves on the groups above; imported here so that
-    # `twin --help` stays fast and each package's commands live next to each other.
-    from twin import cli_aero, cli_legs, cli_twin  # noqa: F401
 
 
 def main() -> None:
@@ -38,7 +36,6 @@ def main() -> None:
     from twin.flights.video import prepare_offscreen_gl
 
     prepare_offscreen_gl()  # before anything imports mujoco: it picks its GL backend at import
-    _register()
     try:
         code = app(standalone_mode=False)
     except InputError as exc:

@@ -9,17 +9,13 @@ from typing import Annotated, Any
 
 import typer
 
-from twin.cli import aero_app, bench_app
-from twin.cli_common import ConfigOpt, JsonOpt, OutOpt, finish, log
+from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, finish, log
+from twin.cli.common import ConfigSeedOpt as SeedOpt
 from twin.config import default_config, load, validate
 from twin.errors import EXIT_CHECK_FAILED
-from twin.runs import RunDir
+from twin.runs import RunDir, jsonable
 
-# --seed as every command takes it, but with no default: left out, the config's seed holds
-SeedOpt = Annotated[
-    int | None,
-    typer.Option("--seed", help="Random seed (default: vehicle.seed of the config)."),
-]
+app = typer.Typer(help="The quadrotor: model and controller checks.", no_args_is_help=True)
 
 
 def _config(path: Path | None, seed: int | None):
@@ -36,22 +32,11 @@ def _config(path: Path | None, seed: int | None):
     return validate(data, AeroFile, f"{path} with --seed {seed}")
 
 
-def _finite(obj: Any) -> Any:
-    """JSON has no infinity: a figure that never settled is reported as null."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_finite(v) for v in obj]
-    return obj
-
-
 def _le(x: float | None, bar: float) -> bool:
     return x is not None and x <= bar
 
 
-@aero_app.command("check")
+@app.command("check")
 def check_cmd(
     config: ConfigOpt = None, out: OutOpt = None, seed: SeedOpt = None, json_: JsonOpt = False
 ) -> None:
@@ -95,7 +80,7 @@ def check_cmd(
             )
         elif name == "gust":
             res["gust"], series["gust"] = C.gust(v, ch)
-    res = _finite(res)
+    res = jsonable(res)  # JSON has no infinity: a figure that never settled is null
     bars = {
         **{
             f"hover_thrust_{h['mass_kg']:g}kg": abs(
@@ -244,7 +229,6 @@ def _check_table(s: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-@bench_app.command("aero")
 def bench_cmd(
     config: ConfigOpt = None,
     out: OutOpt = None,

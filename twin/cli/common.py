@@ -20,7 +20,29 @@ ConfigOpt = Annotated[
 OutOpt = Annotated[
     Path | None, typer.Option("--out", help="Run folder (default: runs/<UTC time>-<command>/).")
 ]
-SeedOpt = Annotated[int, typer.Option("--seed", help="Random seed; same seed, same run.")]
+# numpy's generators and gymnasium take any seed >= 0, numpy's legacy one (SB3) < 2**32, and
+# JSBSim's simulation/randomseed is a C int: every engine takes 0 .. 2**31 - 1.
+SEED_MAX = 2**31 - 1
+
+
+def check_seed(value: int | None) -> int | None:
+    """Parse-time check of ``--seed``, so that a bad one is a usage error before any work."""
+    if value is not None and not 0 <= value <= SEED_MAX:
+        raise typer.BadParameter(f"must be from 0 to {SEED_MAX} (got {value})")
+    return value
+
+
+SeedOpt = Annotated[
+    int,
+    typer.Option("--seed", help="Random seed; same seed, same run.", callback=check_seed),
+]
+# --seed with no default: left out, the config's seed holds (twin aero check, twin bench aero)
+ConfigSeedOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--seed", help="Random seed (default: vehicle.seed of the config).", callback=check_seed
+    ),
+]
 JsonOpt = Annotated[
     bool, typer.Option("--json", help="Print one machine-readable JSON object on stdout.")
 ]

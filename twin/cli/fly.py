@@ -9,8 +9,7 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
-from twin.cli import app, bench_app
-from twin.cli_common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
 from twin.errors import EXIT_CHECK_FAILED
 from twin.runs import RunDir
 
@@ -77,7 +76,6 @@ def _fly_table(s: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-@app.command("fly")
 def fly_cmd(
     config: ConfigOpt = None,
     scenario: Annotated[
@@ -144,8 +142,8 @@ def fly_cmd(
             bar.close()
             if writer is not None:
                 writer.close()
-    np.savez_compressed(
-        run.path / "physics.npz",
+    run.write_arrays(
+        "physics",
         dt_s=rec.dt_s,
         hip_pos_m=rec.hip_pos_m,
         hip_vel_mps=rec.hip_vel_mps,
@@ -181,7 +179,6 @@ def fly_cmd(
         raise typer.Exit(EXIT_CHECK_FAILED)
 
 
-@bench_app.callback()
 def bench_cmd(
     ctx: typer.Context,
     config: ConfigOpt = None,

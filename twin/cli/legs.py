@@ -8,13 +8,14 @@ from typing import Annotated
 
 import typer
 
-from twin.cli import bench_app, legs_app
-from twin.cli_common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
 from twin.config import default_config, load
 from twin.errors import EXIT_CHECK_FAILED, InputError
 from twin.runs import RunDir
 
-SHIPPED_POLICY = Path(__file__).resolve().parents[1] / "legs" / "policies" / "walker.npz"
+SHIPPED_POLICY = Path(__file__).resolve().parents[2] / "legs" / "policies" / "walker.npz"
+
+app = typer.Typer(help="The legs: train and evaluate the walking policy.", no_args_is_help=True)
 
 
 def _config(path: Path | None):
@@ -35,7 +36,7 @@ def _parse_speeds(text: str | None, default: list[float]) -> list[float]:
     return speeds
 
 
-@legs_app.command("train")
+@app.command("train")
 def train_cmd(
     config: ConfigOpt = None,
     out: OutOpt = None,
@@ -97,7 +98,7 @@ def train_cmd(
     finish(run, summary, json_, table)
 
 
-@legs_app.command("eval")
+@app.command("eval")
 def eval_cmd(
     config: ConfigOpt = None,
     out: OutOpt = None,
@@ -199,7 +200,7 @@ def _eval_table(s: dict) -> str:
     return "\n".join(lines)
 
 
-@legs_app.command("export")
+@app.command("export")
 def export_cmd(
     model: Annotated[Path, typer.Option(help="An SB3 model or checkpoint .zip.")],
     out: Annotated[Path, typer.Option("--out", help="The policy .npz to write.")],
@@ -239,8 +240,7 @@ def export_cmd(
     finish(None, {"policy": str(out)} | meta, json_, f"policy written to {out}")
 
 
-@bench_app.command("legs")
-def bench_legs_cmd(
+def bench_cmd(
     config: ConfigOpt = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
