@@ -44,6 +44,12 @@ class Setpoint:
     ``yaw_rad`` None holds the yaw the vehicle had when armed (or last commanded).
     ``thrust_n`` None in RATE/ATTITUDE mode gives the hover thrust, tilt-compensated.
     ``velocity_ned_mps`` is the setpoint in VELOCITY mode and a feed-forward in POSITION mode.
+    ``ground_contact`` (POSITION and VELOCITY modes): the vehicle stands on the ground with the
+    thrust still on, as PX4's ``flying_but_ground_contact``: the horizontal velocity setpoint
+    is zero and the horizontal velocity and body-rate integrators hold (reset them when the
+    contact begins: :meth:`FlightController.reset_ground_integrators`), so that they do not
+    wind up against the ground's friction and tilt the vehicle off its feet.  Height is
+    controlled as usual.
     """
 
     mode: Mode = Mode.POSITION
@@ -54,6 +60,7 @@ class Setpoint:
     yaw_rad: float | None = None
     rates_frd_radps: Vec3 = (0.0, 0.0, 0.0)
     thrust_n: float | None = None
+    ground_contact: bool = False
 
 
 # N and N m: far above the rounding of the allocation round trip (1e-15 of ~10 N), far below
@@ -77,7 +84,8 @@ SP_YAW_GIVEN = 10
 SP_RATES = 11  # 3, FRD rad/s
 SP_THRUST = 14  # N
 SP_THRUST_GIVEN = 15
-N_SETPOINT = 16
+SP_GROUND = 16  # 1.0: ground contact (Setpoint.ground_contact)
+N_SETPOINT = 17
 _PACK_READINGS = struct.Struct(f"{N_READINGS}d").pack_into
 _PACK_SETPOINT = struct.Struct(f"{N_SETPOINT}d").pack_into
 
@@ -143,7 +151,8 @@ P_R_BATT = 48  # ohm
 P_R_EFF = 49  # ohm: a motor's resistance plus its share of the pack's, all four at full duty
 P_B = 50  # 16, row-major: [T, tau_x, tau_y, tau_z] = B @ rotor thrusts
 P_BINV = 66  # 16, row-major
-N_PARAMS = 82
+P_TORQUE_FF = 82  # 3, N m FRD: a known steady moment to hold (FlightController.torque_feedforward)
+N_PARAMS = 85
 
 
 def _lpf_alpha(cutoff_hz: float, dt: float) -> float:
@@ -228,9 +237,10 @@ def _position(p: F64Array, r: F64Array, sp: F64Array) -> tuple[float, float, flo
 
 
 def _velocity(
-    s: F64Array, p: F64Array, r: F64Array, vsx: float, vsy: float, vsz: float
+    s: F64Array, p: F64Array, r: F64Array, vsx: float, vsy: float, vsz: float, ground: bool
 ) -> tuple[float, float, float]:
-    """Velocity PID (derivative on the measurement) to an acceleration setpoint (NED)."""
+    """Velocity PID (derivative on the measurement) to an acceleration setpoint (NED);
+    ``ground``: the horizontal integrators hold (see ``Setpoint.ground_contact``)."""
     dt = p[P_DT]
     if s[S_VEL_PREV_SET] == 0.0:
         for k in range(3):
@@ -256,8 +266,9 @@ def _velocity(
     exl = ex - (ax - axl) / p_xy
     eyl = ey - (ay - ayl) / p_xy
     il = p[P_VEL_I_LIM]
-    s[S_I_VEL] = _clamp(s[S_I_VEL] + p[P_VEL_I_XY] * exl * dt, -il, il)
-    s[S_I_VEL + 1] = _clamp(s[S_I_VEL + 1] + p[P_VEL_I_XY] * eyl * dt, -il, il)
+    if not ground:
+        s[S_I_VEL] = _clamp(s[S_I_VEL] + p[P_VEL_I_XY] * exl * dt, -il, il)
+        s[S_I_VEL + 1] = _clamp(s[S_I_VEL + 1] + p[P_VEL_I_XY] * eyl * dt, -il, il)
     # z: stop integrating into a saturated collective (NED: ez < 0 asks for more thrust)
     sat = s[S_SAT_THRUST]
     if not ((sat > 0.0 and ez < 0.0) or (sat < 0.0 and ez > 0.0)):
@@ -332,7 +343,7 @@ def _attitude(
 
 
 def _rates(
-    s: F64Array, p: F64Array, r: F64Array, spx: float, spy: float, spz: float
+    s: F64Array, p: F64Array, r: F64Array, spx: float, spy: float, spz: float, hold_i: bool
 ) -> tuple[float, float, float]:
     """PX4 mc_rate_control: PID with the derivative on the measured rate, as angular
     acceleration times inertia.  Anti-windup as PX4's RateControl::updateIntegral: in an
@@ -356,9 +367,12 @@ def _rates(
         elif s[S_SAT_NEG + k] != 0.0 and ei < 0.0:
             ei = 0.0
         lim = p[P_RATE_I_LIM + k]
+        if hold_i:
+            ei = 0.0
         ik = _clamp(s[S_I_RATE + k] + p[P_RATE_I + k] * ei * dt, -lim, lim)
         s[S_I_RATE + k] = ik
         u = p[P_INERTIA + k] * (p[P_RATE_P + k] * e + ik - p[P_RATE_D + k] * s[S_RATE_D + k])
+        u += p[P_TORQUE_FF + k]
         if k == 0:
             out0 = u
         elif k == 1:
@@ -465,7 +479,10 @@ def _update(s: F64Array, p: F64Array, r: F64Array, sp: F64Array, duties: F64Arra
             vx, vy, vz = _position(p, r, sp)
         else:
             vx, vy, vz = sp[SP_VEL], sp[SP_VEL + 1], sp[SP_VEL + 2]
-        ax, ay, az = _velocity(s, p, r, vx, vy, vz)
+        ground = sp[SP_GROUND] != 0.0
+        if ground:
+            vx, vy = 0.0, 0.0
+        ax, ay, az = _velocity(s, p, r, vx, vy, vz, ground)
         qw, qx, qy, qz, thrust = _thrust_attitude(p, s[S_YAW_HOLD], ax, ay, az)
     else:
         # hover thrust over cos(tilt), the tilt capped at the limit so that a vehicle on
@@ -487,7 +504,7 @@ def _update(s: F64Array, p: F64Array, r: F64Array, sp: F64Array, duties: F64Arra
     s[S_RATE_SP] = rx
     s[S_RATE_SP + 1] = ry
     s[S_RATE_SP + 2] = rz
-    tx, ty, tz = _rates(s, p, r, rx, ry, rz)
+    tx, ty, tz = _rates(s, p, r, rx, ry, rz, sp[SP_GROUND] != 0.0)
     _mix(s, p, thrust, tx, ty, tz, r[12], r[13], duties)
 
 
@@ -662,6 +679,40 @@ class FlightController:
         """The body inertia (kg m^2, about FRD x, y, z) the rate loop's torques assume."""
         return tuple(self._params[P_INERTIA : P_INERTIA + 3].tolist())  # type: ignore[return-value]
 
+    def reset_ground_integrators(self) -> None:
+        """Zero the body-rate and the horizontal velocity integrators, as PX4 does when the
+        vehicle has ground contact (``resetIntegral``): what they learnt in flight (a drag or
+        wind trim, a rate trim) is no trim for a vehicle on its feet, and would tilt it.  The
+        vertical velocity integrator, the hover thrust trim, is kept."""
+        s = self._state
+        s[S_I_RATE : S_I_RATE + 3] = 0.0
+        s[S_I_VEL : S_I_VEL + 2] = 0.0
+
+    @property
+    def torque_feedforward_frd_nm(self) -> tuple[float, float, float]:
+        """A steady body torque (N m, FRD) added to the rate loop's output: a moment the
+        vehicle is known to need, such as a payload's weight hanging off the CG, which the rate
+        integrators would otherwise take seconds to learn.  Zero by default."""
+        return tuple(self._params[P_TORQUE_FF : P_TORQUE_FF + 3].tolist())  # type: ignore[return-value]
+
+    @torque_feedforward_frd_nm.setter
+    def torque_feedforward_frd_nm(self, value: tuple[float, float, float]) -> None:
+        self._params[P_TORQUE_FF : P_TORQUE_FF + 3] = value
+
+    def set_inertia(self, inertia_kgm2: tuple[float, float, float]) -> None:
+        """Change the inertia the rate loop's torques assume (a gain schedule: the twin's robot
+        turns as its bolted parts in flight and as a whole standing).  Bumpless: the rate
+        integrators and their limits are rescaled so that the torque they give, and may give,
+        stay what they were."""
+        p, s = self._params, self._state
+        for k in range(3):
+            old, new = p[P_INERTIA + k], float(inertia_kgm2[k])
+            if new <= 0.0:
+                raise ValueError(f"inertia must be > 0, got {inertia_kgm2}")
+            s[S_I_RATE + k] *= old / new
+            p[P_RATE_I_LIM + k] *= old / new
+            p[P_INERTIA + k] = new
+
     # -- state ------------------------------------------------------------------------------
     def arm(self, readings: tuple[float, ...] | F64Array | None) -> None:
         """Reset integrators and filters (PX4 resets them on arming) and hold the current yaw
@@ -781,6 +832,7 @@ class FlightController:
             rz,
             0.0 if thrust is None else thrust,
             0.0 if thrust is None else 1.0,
+            1.0 if sp.ground_contact else 0.0,
         )
         _update(self._state, self._params, r, a, self._duties)
         return self._duties.tolist()

@@ -30,5 +30,31 @@ policy:
 flight_controller:
   position: {p_z: 1.0}
   velocity: {p_z: 4.0, i_z: 2.0}
+  # PX4 MC_RR_INT_LIM / MC_PR_INT_LIM 0.30 of the normalised torque: with the rotors' roll and
+  # pitch authority at hover collective, 1.9 N m (README, from the mixer's rotor limits), and
+  # the bolted parts' 0.0106 kg m^2, 0.3 * 1.9 / 0.0106 = 54 rad/s^2.  aero.yaml's 10 rad/s^2
+  # (0.1 N m here) cannot hold the legs' weight 6.5 cm behind the hip (a 0.26 N m nose-up trim
+  # in flight): the airframe drifts back and pitches.
+  rate: {i_limit_radps2: [54.0, 54.0, 8.0]}
+autopilot:
+  # The inertia the rate loop's torques assume (its gains are angular accelerations).  Walking,
+  # the bolted parts' (airframe, connector, hip servos: 0.0110 / 0.0106 / 0.0155 kg m^2): the
+  # legs hang on servos and at the attitude loop's upper frequencies the airframe turns without
+  # them (the whole robot's lost the walk of seed 1 at 24.7 s).  Standing, the whole robot's
+  # (0.046 / 0.046 / 0.019 kg m^2, 4.2-4.4 times in roll and pitch): the feet are pinned by the
+  # ground and the legs, held by servos stronger than the rotors' pitch authority, turn with the
+  # body about the feet, so the bolted gains are 4 times too soft and the robot rocks off its
+  # feet (measured, with everything else as here: standing at 3 mm below ride height both feet
+  # down 27 % of 10 s, and the default flight ended with both down 23-25 % of its last second on
+  # seeds 0-3; 100 % with these).  The schedule is bumpless: FlightController.set_inertia keeps
+  # the integrators' torque.
+  walk_inertia: bolted
+  stand_inertia: composite
+  # Standing, the autopilot knows the feet are on the ground (PX4's flying_but_ground_contact):
+  # no horizontal position hold, the horizontal velocity and rate integrators reset when the
+  # legs stand and held after: what they learnt walking (drag trim, a tilt) would tilt the robot
+  # onto one foot, and against the feet's friction they would wind up (measured without it: the
+  # default flight ended with both feet down 0 % of its last second on seeds 0, 2 and 3).
+  stand_ground_contact: true
 bars:
   velocity_rmse_mps: 0.03         # issue 4: the estimator's forward-velocity RMSE on the default scenario

@@ -58,6 +58,20 @@ class PolicyLoopConfig(_Strict):
     joint_angles: Literal["measured", "shadow"]
 
 
+class AutopilotConfig(_Strict):
+    """How the twin flies the built-in autopilot (twin/flights/robot.py).
+
+    ``inertia``: what the rate loop's torques assume (its gains are angular accelerations),
+    ``bolted`` (airframe, connector, hip servos) or ``composite`` (the whole robot, legs in
+    their pose), walking and standing.  ``stand_ground_contact``: while the legs stand, the
+    autopilot knows the feet are on the ground (``aero.controller.Setpoint.ground_contact``).
+    """
+
+    walk_inertia: Literal["bolted", "composite"]
+    stand_inertia: Literal["bolted", "composite"]
+    stand_ground_contact: bool
+
+
 class BarsConfig(_Strict):
     """What ``twin fly --check`` holds a flight to."""
 
@@ -72,6 +86,7 @@ class TwinConfig(_Strict):
     # gains of aero.yaml's vehicle.controller that the twin flies with instead, by section
     # (validated against aero's model once merged)
     flight_controller: dict[str, dict[str, Any]] = {}
+    autopilot: AutopilotConfig
     bars: BarsConfig
 
 

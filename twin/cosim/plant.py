@@ -110,6 +110,16 @@ class PlantState:
     def time_s(self) -> float:
         return self.time_us * 1e-6
 
+    @property
+    def raw_sensors(self) -> np.ndarray:
+        """MuJoCo's sensordata of the instant, for recorders (:meth:`Plant.states_from`)."""
+        return self._s
+
+    @property
+    def raw_jsbsim(self) -> np.ndarray:
+        """JSBSim's readings of the instant: rotor rpm x4, battery V, A, state of charge."""
+        return self._jsb
+
     # the airframe (its CG)
     @property
     def position_m(self) -> np.ndarray:
@@ -394,10 +404,31 @@ class Plant:
     # --- readings ----------------------------------------------------------------------------
     def bolted_inertia_kgm2(self) -> tuple[float, float, float]:
         """The diagonal of the inertia (kg m^2, body axes, about their common CG) of the parts
-        bolted together: airframe, connector and hip servos, without the legs (what a flight
-        controller's gains are scaled to; see ``twin.flights.robot``)."""
+        bolted together: airframe, connector and hip servos, without the legs."""
+        base = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "base")
+        return self._inertia_of([base, self._airframe])
+
+    def composite_inertia_kgm2(self) -> tuple[float, float, float]:
+        """The same of the whole robot in its present pose, legs included."""
+        return self._inertia_of(list(range(1, self.model.nbody)))
+
+    def hanging_moment_frd_nm(self) -> tuple[float, float, float]:
+        """The moment (N m, body FRD, about the airframe's CG) that the weight of everything
+        hung from the airframe (connector, hip servos, legs in their present pose) puts on it
+        with the body level: the steady moment an autopilot must hold in flight (the legs'
+        weight is behind the hip in the zero posture)."""
         m, d = self.model, self.data
-        bodies = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "base"), self._airframe]
+        c = d.xipos[self._airframe]
+        g = m.opt.gravity
+        total = np.zeros(3)
+        for b in range(1, m.nbody):
+            if b != self._airframe:
+                total += np.cross(d.xipos[b] - c, m.body_mass[b] * g)
+        x, y, z = d.xmat[self._airframe].reshape(3, 3).T @ total  # world to body FLU
+        return float(x), float(-y), float(-z)  # FLU to FRD (aero.frames.flu_to_frd)
+
+    def _inertia_of(self, bodies: list[int]) -> tuple[float, float, float]:
+        m, d = self.model, self.data
         mass = m.body_mass[bodies]
         com = (mass[:, None] * d.xipos[bodies]).sum(0) / mass.sum()
         inertia = np.zeros((3, 3))
@@ -406,12 +437,57 @@ class Plant:
             r = d.xipos[b] - com
             inertia += rot @ np.diag(m.body_inertia[b]) @ rot.T
             inertia += m.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
-        base_rot = d.xmat[bodies[0]].reshape(3, 3)
+        base_rot = d.xmat[self._airframe].reshape(3, 3)
         diag = np.diag(base_rot.T @ inertia @ base_rot)
         return float(diag[0]), float(diag[1]), float(diag[2])
 
     def weight_n(self) -> float:
         return self.mass_kg * G0_MPS2
+
+    def step_probe(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The buffers a :class:`PlantState` reads (sensordata, wrench, JSBSim's readings), to
+        size a recorder's arrays."""
+        return self.data.sensordata, self._wrench, self._jsb
+
+    def states_from(
+        self, sensors: np.ndarray, wrench: np.ndarray, jsbsim: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """Recorded rows of :attr:`PlantState.raw_sensors`, ``airframe_wrench_flu`` and
+        ``raw_jsbsim`` (n rows each) as named arrays, world frame: the same quantities as the
+        state's fields, vectorised, plus the tether load in world axes."""
+        i = self.idx
+        n = len(sensors)
+        quat = sensors[:, i.cg_quat]
+        w, x, y, z = quat.T
+        rot = np.empty((n, 3, 3))  # body FLU to world (aero.frames.quat_to_rotmat, vectorised)
+        rot[:, 0, 0] = 1 - 2 * (y * y + z * z)
+        rot[:, 0, 1] = 2 * (x * y - w * z)
+        rot[:, 0, 2] = 2 * (x * z + w * y)
+        rot[:, 1, 0] = 2 * (x * y + w * z)
+        rot[:, 1, 1] = 1 - 2 * (x * x + z * z)
+        rot[:, 1, 2] = 2 * (y * z - w * x)
+        rot[:, 2, 0] = 2 * (x * z - w * y)
+        rot[:, 2, 1] = 2 * (y * z + w * x)
+        rot[:, 2, 2] = 1 - 2 * (x * x + y * y)
+        tether = sensors[:, i.tether_force] - wrench[:, :3]
+        touch = sensors[:, i.touch]
+        return {
+            "position_m": sensors[:, i.cg_pos],
+            "quat": quat,
+            "velocity_mps": sensors[:, i.cg_vel],
+            "yaw_rad": np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)),
+            "hip_position_m": sensors[:, i.hip_pos],
+            "hip_velocity_mps": sensors[:, i.hip_vel],
+            "tether_force_flu_n": tether,
+            "tether_force_world_n": np.einsum("nij,nj->ni", rot, tether),
+            "foot_positions_m": sensors[:, i.foot_pos].reshape(n, 2, 3),
+            "foot_velocities_mps": sensors[:, i.foot_vel].reshape(n, 2, 3),
+            "foot_forces_n": touch,
+            "foot_contacts": touch > 0.0,
+            "joint_angles_rad": sensors[:, i.joint_pos],
+            "rotor_rpm": jsbsim[:, 0:4],
+            "battery_voltage_v": jsbsim[:, 4],
+        }
 
     def ground_force_n(self) -> float:
         """Vertical force of the ground on the feet in the last step (N), from MuJoCo's

@@ -1,9 +1,10 @@
 """``twin bench``: the full twin's speed against the raw engines, measured in one run (the machine
 is shared and noisy, so only the ratios between figures of the same run mean much).
 
-- raw JSBSim: the twin's quadrotor model, ``FGFDMExec.run`` in a Python loop at hover;
-- raw MuJoCo: the twin's MuJoCo scene (free leg base with the airframe's replica, legs, floor),
-  ``mj_step`` with ``nstep`` (MuJoCo's own C loop), feet on the ground;
+- raw JSBSim: the twin's quadrotor model, ``FGFDMExec.run`` in a Python loop at hover, with
+  JSBSim propagating the vehicle itself (all its models on);
+- raw MuJoCo: the plant's MuJoCo model (the whole robot, its sensors and wrench motors, the
+  floor), ``mj_step`` with ``nstep`` (MuJoCo's own C loop), feet on the ground;
 - the twin: `twin.flights.robot.Twin.step` on the default walk: both engines,
   coupling, mocap, estimator, policy (and, in the shadow loop, the policy's own model).
 """
@@ -37,7 +38,8 @@ def bench_twin(setup: Setup, *, seconds: float, seed: int) -> dict[str, float]:
     twin = Twin(setup, seed=seed)
     dt_s = twin.dt_s
 
-    quad = Quadrotor(twin.quad.config, single_step_integrators=True)
+    # raw JSBSim: the vehicle as the twin configures it, but JSBSim propagating it itself
+    quad = Quadrotor(twin.plant.aero_config, single_step_integrators=True)
     quad.set_esc((quad.hover_duty(),) * N_ROTORS)
     run = quad.fdm.run
     chunk = 1000
@@ -48,32 +50,34 @@ def bench_twin(setup: Setup, *, seconds: float, seed: int) -> dict[str, float]:
 
     raw_jsbsim = _rate(jsbsim_chunk, seconds, chunk)
 
-    legs = twin.legs
-    m, d = legs.model, legs.data
-    r = twin.quad.fast_readings()
-    pos, _, q = twin._attachment(r)
-    legs.place(pos, q, twin.zero_pose)
-    # the airframe's replica held up by its share of the weight, the legs standing
-    d.xfrc_applied[legs._airframe, 2] = m.body_mass[legs._airframe] * -m.opt.gravity[2]
-    qpos0, qvel0 = d.qpos.copy(), d.qvel.copy()
+    # raw MuJoCo: the plant's own model (its sensors and motors too), standing, the airframe
+    # held up by a constant wrench of its share of the weight
+    plant = twin.plant
+    m = plant.model
+    d = mujoco.MjData(m)
+    mujoco.mj_copyData(d, m, plant.data)
+    d.ctrl[plant.idx.wrench] = (0.0, 0.0, plant.airframe_mass_kg * -m.opt.gravity[2], 0, 0, 0)
+    qpos0, qvel0, act0 = d.qpos.copy(), d.qvel.copy(), d.act.copy()
 
     def mujoco_chunk() -> None:
-        d.qpos[:], d.qvel[:] = qpos0, qvel0
+        d.qpos[:], d.qvel[:], d.act[:] = qpos0, qvel0, act0
         mujoco.mj_step(m, d, nstep=chunk)
 
     raw_mujoco = _rate(mujoco_chunk, seconds, chunk)
 
     twin.reset()
     ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, dt_s)
+    step = twin.follow(ref)
     start = int(np.flatnonzero(~ref.stand)[0])  # walking, not the take-off
     for k in range(start):
-        twin.step(ref.position_m[k], ref.velocity_mps[k], ref.yaw_rad[k], stand=ref.stand[k])
+        step(k)
     k = start
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds and k < ref.n:
-        twin.step(ref.position_m[k], ref.velocity_mps[k], ref.yaw_rad[k], stand=ref.stand[k])
-        k += 1
-        n += 1
+        for _ in range(100):  # the clock is read every 100 steps
+            step(k)
+            k += 1
+        n += 100
     twin_rate = n / (time.perf_counter() - t0)
     both_raw = 1.0 / (1.0 / raw_jsbsim + 1.0 / raw_mujoco)
     return {

@@ -10,7 +10,7 @@ over its *steady* part (the reference speed and height at the segment's value fo
 
 from __future__ import annotations
 
-import time
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -26,6 +26,9 @@ from twin.settings import Setup
 # a hard landing of the airframe on its legs peaks at tens of times the weight; a hundred is a
 # solver that has lost the state
 _DIVERGED_LOAD_WEIGHTS = 100.0
+# the flight ends standing (issue 8): both feet down this share of its last second
+_END_WINDOW_S = 1.0
+_END_BOTH_DOWN_FRAC = 0.95
 
 LOG_COLUMNS = [
     "t_s", "segment",
@@ -54,8 +57,9 @@ class FlightRecord:
     foot_pos_m: np.ndarray  # (n, 2, 3)
     foot_vel_mps: np.ndarray
     contact: np.ndarray  # (n, 2)
-    thrust_n: np.ndarray  # (n_log,) at the log rate
-    log_t_s: np.ndarray
+    foot_force_n: np.ndarray  # (n, 2) the ground's normal force on each foot
+    thrust_n: np.ndarray  # (n,) the rotors' thrust along the body axis (JSBSim's)
+    log_t_s: np.ndarray  # (n,) the time of each of those
     policy_tick: np.ndarray  # physics-step index of each policy step
     v_est_mps: np.ndarray  # forward velocity the policy read
     v_true_mps: np.ndarray  # true forward velocity at the same instant
@@ -79,138 +83,128 @@ def fly(
     simulated seconds done, about ten times per simulated second.  ``realtime`` paces the loop
     to the wall clock."""
     twin = Twin(setup, seed=seed)
+    plant = twin.plant
     dt_s = twin.dt_s
     ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, dt_s)
     n = ref.n
-    legs = twin.legs.legs
-    idx = legs.idx
-    sd = legs.data.sensordata
-    hip_pos = np.zeros((n, 3))
-    hip_vel = np.zeros((n, 3))
-    yaw = np.zeros(n)
-    load = np.zeros((n, 3))
-    sens = np.zeros((n, legs.model.nsensordata))
+    # every physics step of the plant's state, one instant per row (PlantState's buffers)
+    probe = plant.step_probe()
+    sens = np.zeros((n, probe[0].size))
+    wrench = np.zeros((n, 6))
+    jsb = np.zeros((n, probe[2].size))
     log_every = setup.ticks(setup.twin.rates.log_hz, "rates.log_hz")
-    n_log = (n + log_every - 1) // log_every
-    thrust = np.zeros(n_log)
-    log_t = np.zeros(n_log)
     pol_ticks, v_est, v_true = [], [], []
     progress_every = max(1, round(0.1 / dt_s))
-    fell_behind = 0
+    pacer = Pacer(realtime=realtime, check_every_s=progress_every * dt_s)
     lost: tuple[float, str] | None = None
-    wall0 = time.perf_counter()
-    step = twin.step
+    step = twin.follow(ref)  # the reference converted once: the loop only looks it up
     for k in range(n):
-        rec = step(ref.position_m[k], ref.velocity_mps[k], ref.yaw_rad[k], stand=ref.stand[k])
-        sens[k] = sd  # computed by mj_step from the state the step started from
-        hip_pos[k] = rec.hip_pos_m
-        hip_vel[k] = rec.hip_vel_mps
-        yaw[k] = rec.yaw_rad
-        load[k] = rec.load_world_n
+        state = step(k)
+        sens[k] = state.raw_sensors
+        wrench[k] = state.airframe_wrench_flu
+        jsb[k] = state.raw_jsbsim
         if k % twin.policy_ticks == 0:
             pol_ticks.append(k)
             v_est.append(twin.v_forward_est)
-            c, s = np.cos(rec.yaw_rad), np.sin(rec.yaw_rad)
-            v_true.append(rec.cg_vel_mps[0] * c + rec.cg_vel_mps[1] * s)
+            v_true.append(forward_speed(state.velocity_mps, state.yaw_rad))
         if k % log_every == 0:
-            why = lost_reason(twin, rec)
+            why = lost_reason(twin, state)
             if why is not None:
                 # keep the flight up to the last good log row: what follows is the crash
                 n = max(0, k - log_every)
                 lost = (n * dt_s, why)
                 break
-            i = k // log_every
-            thrust[i] = float(twin.quad.rotor_thrust_n().sum())
-            log_t[i] = k * dt_s
             if on_log_row is not None:
-                on_log_row(_log_row(twin, ref, k, rec, sens[k], idx, thrust[i]))
+                on_log_row(_log_row(twin, ref, k, state))
         if frame_every and k % frame_every == 0 and on_frame is not None:
             on_frame(twin)
         if k % progress_every == 0:
             if progress is not None:
                 progress(k * dt_s)
-            if realtime:
-                ahead = k * dt_s - (time.perf_counter() - wall0)
-                if ahead > 0:
-                    time.sleep(ahead)
-                elif ahead < -dt_s * progress_every:
-                    fell_behind += 1
-    wall_s = time.perf_counter() - wall0
+            pacer.tick(k * dt_s)
+    wall_s = pacer.elapsed_s()
     if lost is not None:  # keep what was flown
         ref = ref.head(n)
-        hip_pos, hip_vel, yaw, load, sens = hip_pos[:n], hip_vel[:n], yaw[:n], load[:n], sens[:n]
-        keep = (n + log_every - 1) // log_every
-        thrust, log_t = thrust[:keep], log_t[:keep]
+        sens, wrench, jsb = sens[:n], wrench[:n], jsb[:n]
         cut = [i for i, t in enumerate(pol_ticks) if t < n]
         pol_ticks, v_est, v_true = pol_ticks[: len(cut)], v_est[: len(cut)], v_true[: len(cut)]
+    states = plant.states_from(sens, wrench, jsb)
     record = FlightRecord(
         ref=ref,
         dt_s=dt_s,
-        hip_pos_m=hip_pos,
-        hip_vel_mps=hip_vel,
-        yaw_rad=yaw,
-        load_world_n=load,
-        foot_pos_m=sens[:, idx.s_foot_pos].reshape(n, 2, 3),
-        foot_vel_mps=sens[:, idx.s_foot_vel].reshape(n, 2, 3),
-        contact=sens[:, idx.s_touch] > 0.0,
-        thrust_n=thrust,
-        log_t_s=log_t,
-        policy_tick=np.array(pol_ticks),
+        hip_pos_m=states["hip_position_m"],
+        hip_vel_mps=states["hip_velocity_mps"],
+        yaw_rad=states["yaw_rad"],
+        load_world_n=states["tether_force_world_n"],
+        foot_pos_m=states["foot_positions_m"],
+        foot_vel_mps=states["foot_velocities_mps"],
+        contact=states["foot_contacts"],
+        foot_force_n=states["foot_forces_n"],
+        thrust_n=wrench[:, 2].copy(),
+        log_t_s=np.arange(len(wrench)) * dt_s,
+        policy_tick=np.array(pol_ticks, dtype=int),
         v_est_mps=np.array(v_est),
         v_true_mps=np.array(v_true),
         wall_s=wall_s,
         lost=lost,
-        fell_behind=fell_behind,
+        fell_behind=pacer.fell_behind,
     )
     return twin, record
 
 
-def lost_reason(twin: Twin, rec) -> str | None:
+def forward_speed(vel_world: np.ndarray, yaw_rad: float) -> float:
+    """The velocity's component along the heading (m/s)."""
+    return float(vel_world[0] * math.cos(yaw_rad) + vel_world[1] * math.sin(yaw_rad))
+
+
+def lost_reason(twin: Twin, state: PlantState) -> str | None:
     """Why the flight cannot go on, or None: the state is no longer finite, or the airframe has
     turned over or come down on the ground."""
-    r = twin.quad.fast_readings()
-    if not (np.isfinite(r).all() and np.isfinite(rec.load_world_n).all()):
+    q = state.quat
+    if not (np.isfinite(state.raw_sensors).all() and np.isfinite(state.raw_jsbsim).all()):
         return "the simulation diverged (non-finite state)"
-    if np.linalg.norm(rec.load_world_n) > _DIVERGED_LOAD_WEIGHTS * twin.weight_n():
+    if np.linalg.norm(state.tether_force_flu_n) > _DIVERGED_LOAD_WEIGHTS * twin.weight_n():
         return "the simulation diverged (tether load beyond any impact)"
-    if np.cos(r[6]) * np.cos(r[7]) < 0.0:
+    # the body's z axis points down: 1 - 2 (x^2 + y^2) is its world z component
+    if 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]) < 0.0:
         return "the airframe turned over"
-    if rec.cg_pos_m[2] < twin.lever_m:
+    if state.position_m[2] < twin.lever_m:
         return "the airframe came down on the ground"
     return None
 
 
-def _log_row(twin: Twin, ref: Reference, k: int, rec, sens_row, idx, thrust_n: float) -> list:
-    r = twin.quad.fast_readings()
-    c, s = np.cos(rec.yaw_rad), np.sin(rec.yaw_rad)
-    v_true = rec.cg_vel_mps[0] * c + rec.cg_vel_mps[1] * s
+def _log_row(twin: Twin, ref: Reference, k: int, state: PlantState) -> list:
+    """One log row, every value of the instant ``k`` (the plant's state at its start, the
+    onboard loop's estimate as the policy read it, the estimator's counters)."""
+    roll, pitch, yaw = quat_to_euler(state.quat)
     est = twin.estimator
-    fp = sens_row[idx.s_foot_pos].reshape(2, 3)
-    fv = np.linalg.norm(sens_row[idx.s_foot_vel].reshape(2, 3), axis=1)
-    touch = sens_row[idx.s_touch] > 0.0
+    fp = state.foot_positions_m
+    fv = np.linalg.norm(state.foot_velocities_mps, axis=1)
+    touch = state.foot_contacts
+    load = rotate(state.quat, state.tether_force_flu_n)
     row = [
         k * twin.dt_s,
         int(ref.segment[k]),
         *ref.position_m[k],
         ref.speed_mps[k],
         ref.yaw_rad[k],
-        *rec.hip_pos_m,
-        *rec.hip_vel_mps,
-        rec.yaw_rad,
-        r[6],
-        r[7],
-        v_true,
+        *state.hip_position_m,
+        *state.hip_velocity_mps,
+        yaw,
+        roll,
+        pitch,
+        forward_speed(state.velocity_mps, yaw),
         twin.v_forward_est,
         twin.v_forward_std,
-        thrust_n,
-        *rec.load_world_n,
-        float(np.linalg.norm(rec.load_world_n)),
-        twin.ground_force_n(),
+        float(state.airframe_wrench_flu[2]),
+        *load,
+        float(np.linalg.norm(load)),
+        float(state.foot_forces_n.sum()),
     ]
     for f in range(2):
         row += [fp[f, 0], fp[f, 2], fv[f], int(touch[f])]
-    row += list(sens_row[idx.s_joint_pos])
-    row += [est.accepted, est.rejected_outliers, est.dropped, r[12]]
+    row += list(state.joint_angles_rad)
+    row += [est.accepted, est.rejected_outliers, est.dropped, state.battery_voltage_v]
     return [float(v) for v in row]
 
 
@@ -276,11 +270,12 @@ def summarise(
     walking = ~ref.stand
     flight = _figures(rec, walking, trim)
     est = twin.estimator
-    end_n = max(1, round(0.5 / rec.dt_s))  # the last half second
+    end_n = max(1, round(_END_WINDOW_S / rec.dt_s))
     sim_s = ref.n * rec.dt_s
     load = np.linalg.norm(rec.load_world_n, axis=1)
     both_down_frac = float(rec.contact[-end_n:].all(axis=1).mean()) if ref.n else 0.0
-    both_down = both_down_frac == 1.0
+    ground = rec.foot_force_n[-end_n:].sum(axis=1)
+    both_down = both_down_frac >= _END_BOTH_DOWN_FRAC
     summary: dict[str, Any] = {
         "scenario": setup.scenario.name,
         "seed": seed,
@@ -305,17 +300,22 @@ def summarise(
             "velocity_rmse_mps": _rms(rec.v_est_mps - rec.v_true_mps),
         },
         "end": {
-            "both_feet_down": both_down,  # over the whole last half second
+            "window_s": _END_WINDOW_S,
+            "both_feet_down": both_down,
             "both_feet_down_frac": both_down_frac,
+            "ground_force_mean_n": float(ground.mean()) if len(ground) else None,
+            "ground_force_std_n": float(ground.std()) if len(ground) else None,
             "hip_height_m": float(rec.hip_pos_m[-1, 2]),
             "position_error_m": float(np.linalg.norm(rec.hip_pos_m[-1] - ref.position_m[-1])),
-            "ground_share": float(1.0 - rec.thrust_n[-1] / twin.weight_n()),
+            "ground_share": float(ground.mean() / twin.weight_n()) if len(ground) else None,
         },
     }
     bar = setup.twin.bars.velocity_rmse_mps
     summary["bars"] = {
         "the flight completed": rec.lost is None,
         f"velocity_rmse_mps <= {bar:g}": summary["estimator"]["velocity_rmse_mps"] <= bar,
-        "both feet down at the end": both_down and rec.lost is None,
+        f"both feet down >= {_END_BOTH_DOWN_FRAC:.0%} of the last {_END_WINDOW_S:g} s": (
+            both_down and rec.lost is None
+        ),
     }
     return summary

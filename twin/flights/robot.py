@@ -16,6 +16,7 @@ controller replaces the autopilot, ``twin sitl`` the setpoints, hardware the pla
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 
@@ -24,6 +25,7 @@ from aero.frames import ned_to_world, world_to_ned, yaw_world_to_ned
 from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
 from twin.onboard.loop import Onboard
+from twin.flights.scenario import Reference
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
 
@@ -40,13 +42,23 @@ class Twin:
         self.dt_s = plant.dt_s
         self.lever_m = plant.lever_m
         self.mass_kg = plant.mass_kg
-        # The autopilot knows the robot's whole mass (its thrust feed-forward) but the inertia
-        # of the bolted parts only (airframe, connector, hip servos): the legs hang on servos,
-        # and at the attitude loop's upper frequencies the airframe turns without them.
+        # The autopilot knows the robot's whole mass (its thrust feed-forward); the inertia its
+        # rate loop assumes is scheduled, walking and standing (configs/twin.yaml, autopilot)
+        ap = setup.twin.autopilot
+        inertia = {
+            "bolted": plant.bolted_inertia_kgm2(),
+            "composite": plant.composite_inertia_kgm2(),
+        }
+        self._walk_inertia, self._stand_inertia = inertia[ap.walk_inertia], inertia[ap.stand_inertia]
+        self._stand_ground_contact = ap.stand_ground_contact
         vehicle = dataclasses.replace(
-            plant.quad.params, mass_kg=plant.mass_kg, inertia_kgm2=plant.bolted_inertia_kgm2()
+            plant.quad.params, mass_kg=plant.mass_kg, inertia_kgm2=self._walk_inertia
         )
         self.fc = FlightController(setup.aero.controller, vehicle, plant.dt_s)
+        # the legs' weight hangs 6.5 cm behind the hip in the zero posture: a known moment,
+        # held from the start instead of learnt by the rate integrators over seconds
+        mx, my, mz = plant.hanging_moment_frd_nm()
+        self.fc.torque_feedforward_frd_nm = (-mx, -my, -mz)
         rng = np.random.default_rng(seed)
         est_cfg = setup.estimation
         self.mocap = MocapModel(est_cfg.mocap, rng)
@@ -70,7 +82,9 @@ class Twin:
         self.tick = 0
         self.time_us = 0
         self.plant.reset()
+        self.fc.set_inertia(self._walk_inertia)
         self.fc.arm(self.plant.readings())
+        self._standing: bool | None = None
         self.onboard.reset()
         rng = self.mocap._rng
         self.mocap = MocapModel(self.setup.estimation.mocap, rng)
@@ -117,14 +131,36 @@ class Twin:
         start (valid until the next step)."""
         sp = self.sp
         sp.position_ned_m = self.setpoint_ned(hip_ref_m)
-        vx, vy, vz = vel_ref_mps
-        sp.velocity_ned_mps = (float(vx), float(-vy), float(-vz))
+        sp.velocity_ned_mps = tuple(float(v) for v in world_to_ned(vel_ref_mps))
         sp.yaw_rad = yaw_world_to_ned(yaw_ref_rad)
         return self.step_setpoint(sp, stand=stand)
 
+    def follow(self, ref: Reference) -> Callable[[int], PlantState]:
+        """A scenario's reference (``twin.flights.scenario``) converted once to the autopilot's
+        setpoints; the function it returns does physics step ``k`` of it."""
+        sp = self.sp
+        pos = [self.setpoint_ned(p) for p in ref.position_m]
+        vel = [(float(x), float(-y), float(-z)) for x, y, z in ref.velocity_mps]  # world -> NED
+        yaw = [yaw_world_to_ned(float(y)) for y in ref.yaw_rad]
+        stand = ref.stand.tolist()
+        step = self.step_setpoint
+
+        def step_k(k: int) -> PlantState:
+            sp.position_ned_m, sp.velocity_ned_mps, sp.yaw_rad = pos[k], vel[k], yaw[k]
+            return step(sp, stand=stand[k])
+
+        return step_k
+
     def step_setpoint(self, sp: Setpoint, *, stand: bool) -> PlantState:
-        """:meth:`step` with the autopilot's setpoint (NED) as it is."""
+        """:meth:`step` with the autopilot's setpoint (NED); standing, the autopilot is told of
+        the ground and its rate loop takes the standing inertia."""
         plant, t = self.plant, self.time_us
+        if stand is not self._standing:
+            self._standing = stand
+            self.fc.set_inertia(self._stand_inertia if stand else self._walk_inertia)
+            sp.ground_contact = stand and self._stand_ground_contact
+            if sp.ground_contact:
+                self.fc.reset_ground_integrators()
         duties = self.fc.update(plant.readings(), sp)
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
