@@ -537,10 +537,13 @@ class Quadrotor:
         ``-(v_body - R^T W) - extra``, with ``W`` the air's velocity (configured steady wind
         plus JSBSim's gust and turbulence, ``extra``, of the last step), it makes the air
         velocity JSBSim computes the one of the host's state.  The height goes to
-        ``position/h-agl-ft`` (the atmosphere).  Left out: the rotors' gyroscopic moment
-        (FGPropeller takes the body rates from JSBSim's held state): at most a few mN m
-        here, where pitch authority is 1.9 N m, because the four rotors' angular momenta
-        cancel but for the yaw differential."""
+        ``position/h-agl-ft`` (the atmosphere).  Left out, because FGPropeller takes the
+        body rates from JSBSim's held state (and the rates, like the turbulence's rotation,
+        are read-only properties): the rotors' gyroscopic moment and each rotor's inflow from
+        the body rates (FGPropeller's ``AeroPQR x r``, a rate damping).  Measured against
+        JSBSim's own propagation in a manoeuvre to 25 deg and 4.5 rad/s
+        (tests/aero/test_host_propagation.py): thrust within 0.37 %, moments within 18 mN m,
+        where the pitch authority is 1.9 N m."""
         u, v, w = vel_body_frd_mps
         u, v, w = u / FT_M, v / FT_M, w / FT_M
         if not self._still_air:

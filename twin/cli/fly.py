@@ -22,17 +22,6 @@ def _setup(config: Path | None, scenario: Path | None):
     return load_setup(config, scenario=scenario)
 
 
-def _resolved_config(setup) -> dict[str, Any]:
-    return {
-        "twin": setup.twin.model_dump(),
-        "scenario": setup.scenario.model_dump(),
-        "aero": setup.aero.model_dump(),
-        "legs": setup.legs.model_dump(),
-        "estimation": setup.estimation.model_dump(),
-        "policy_path": str(setup.policy_path),
-    }
-
-
 def _fmt(v: Any, digits: int = 4) -> str:
     if isinstance(v, float):
         return "-" if not np.isfinite(v) else f"{v:.{digits}f}"
@@ -97,11 +86,13 @@ def fly_cmd(
     from tqdm import tqdm
 
     from twin.flights import plots
-    from twin.flights.fly import LOG_COLUMNS, fly, summarise
+    from twin.flights.fly import LOG_COLUMNS, fly, resolved_config, summarise
+    from twin.flights.robot import Twin
 
     setup = _setup(config, scenario)
     run = RunDir.create("fly", out)
-    run.write_config(_resolved_config(setup))
+    twin = Twin(setup, seed=seed)
+    run.write_config(resolved_config(setup, twin))
     total_s = setup.scenario.duration_s
     log(f"flying '{setup.scenario.name}' ({total_s:g} s) in {run.path} ...")
     bar = tqdm(total=round(total_s, 1), unit="sim s", leave=False, disable=None)
@@ -125,13 +116,17 @@ def fly_cmd(
                     nonlocal writer
                     if writer is None:
                         writer = VideoWriter(
-                            twin.legs.model, twin.legs.data, run.path / "flight.mp4", fps=VIDEO_FPS
+                            twin.plant.model,
+                            twin.plant.data,
+                            run.path / "flight.mp4",
+                            fps=VIDEO_FPS,
                         )
                     writer.capture()
 
             twin, rec = fly(
                 setup,
                 seed=seed,
+                twin=twin,
                 on_log_row=series.write,
                 on_frame=on_frame,
                 frame_every=frame_every,
@@ -152,6 +147,8 @@ def fly_cmd(
         foot_pos_m=rec.foot_pos_m,
         foot_vel_mps=rec.foot_vel_mps,
         contact=rec.contact,
+        foot_force_n=rec.foot_force_n,
+        thrust_n=rec.thrust_n,
         ref_position_m=rec.ref.position_m,
         segment=rec.ref.segment,
     )
@@ -198,7 +195,9 @@ def bench_cmd(
         raise InputError("--seconds: must be > 0")
     setup = _setup(config, None)
     run = RunDir.create("bench", out)
-    run.write_config(_resolved_config(setup))
+    run.write_config(
+        {"twin": setup.twin.model_dump(), "aero": setup.aero.model_dump(), "seed": seed}
+    )
     log(f"measuring, {seconds:g} s per figure ...")
     summary = bench_twin(setup, seconds=seconds, seed=seed)
     table = "\n".join(f"{k:>24}: {_fmt(v, 3)}" for k, v in summary.items())

@@ -86,15 +86,16 @@ class PlantState:
     gave for it; rotor speeds and battery are JSBSim's at that instant (before its step).
     """
 
-    __slots__ = ("time_us", "_s", "_jsb", "_wrench", "_i", "_hip_from_cg_flu")
+    __slots__ = ("time_us", "_s", "_jsb", "_wrench", "_i", "_hip_from_cg_flu", "_gravity")
 
-    def __init__(self, time_us, sensordata, jsbsim, wrench, index, hip_from_cg_flu):
+    def __init__(self, time_us, sensordata, jsbsim, wrench, index, hip_from_cg_flu, gravity):
         self.time_us: int = time_us
         self._s: np.ndarray = sensordata
         self._jsb: np.ndarray = jsbsim  # rpm x4, battery V, A, SoC
         self._wrench: np.ndarray = wrench  # JSBSim's, FLU at the CG: force, moment
         self._i: _Index = index
         self._hip_from_cg_flu: np.ndarray = hip_from_cg_flu
+        self._gravity: np.ndarray = gravity  # world, m/s^2
 
     def copy(self) -> PlantState:
         return PlantState(
@@ -104,6 +105,7 @@ class PlantState:
             self._wrench.copy(),
             self._i,
             self._hip_from_cg_flu,
+            self._gravity,
         )
 
     @property
@@ -138,8 +140,9 @@ class PlantState:
 
     @property
     def acceleration_mps2(self) -> np.ndarray:
-        """The CG's acceleration, world."""
-        return self._s[self._i.cg_acc]
+        """The CG's acceleration, world (MuJoCo's frame acceleration carries gravity's offset:
+        it is taken out)."""
+        return self._s[self._i.cg_acc] + self._gravity
 
     @property
     def rates_flu_radps(self) -> np.ndarray:
@@ -285,6 +288,19 @@ class Plant:
         if abs(m.opt.timestep - self.dt_s) > 1e-12:
             raise ValueError(f"MuJoCo's step {m.opt.timestep} s is not JSBSim's {self.dt_s} s")
         self.lever_m = float(cg_flu[2])  # the CG stands this high above the hip, level
+        # what the vehicle's config says of the start, as the plant starts (reset)
+        self.aero_config = self.aero_config.model_copy(
+            update={
+                "start": start.model_copy(
+                    update={
+                        "height_m": coupling.ride_height_m + self.lever_m,
+                        "roll_deg": 0.0,
+                        "pitch_deg": 0.0,
+                        "yaw_deg": 0.0,
+                    }
+                )
+            }
+        )
         j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "base_free")
         self._bq, self._bv = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
         self._airframe = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "airframe")
@@ -327,6 +343,7 @@ class Plant:
             self._wrench,
             self.idx,
             -np.asarray(cg_flu),
+            np.array(m.opt.gravity),
         )
         self._step1 = mujoco.mj_step1
         self._step2 = mujoco.mj_step2

@@ -18,8 +18,9 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from aero.quadrotor import G0_MPS2
 from legs.config import LegsConfig
-from legs.model import LegModel, mjcf
+from legs.model import mjcf
 
 # The airframe's shell has no collision geometry: sizes for the picture only, as fractions of
 # the rotor arm (Phantom 3: a body about a third of the motor-to-motor span).
@@ -58,6 +59,9 @@ def scene_spec(cfg: LegsConfig, coupling: CouplingConfig, airframe: Airframe) ->
     airframe (mass, inertia, the motors of its wrench, its sensors and a drawing), a textured
     floor and a sky."""
     spec = mujoco.MjSpec.from_string(mjcf(cfg))
+    # standard gravity, as JSBSim's figures and the autopilot's weight take it (MuJoCo's
+    # default is 9.81)
+    spec.option.gravity = [0.0, 0.0, -G0_MPS2]
     spec.delete(spec.joint("base_x"))
     base = spec.body("base")
     base.add_freejoint(name="base_free")
@@ -77,9 +81,7 @@ def scene_spec(cfg: LegsConfig, coupling: CouplingConfig, airframe: Airframe) ->
     for k, name in enumerate(WRENCH):
         gear = [0.0] * 6
         gear[k] = 1.0
-        spec.add_actuator(
-            name=name, target=CG_SITE, trntype=mujoco.mjtTrn.mjTRN_SITE, gear=gear
-        )
+        spec.add_actuator(name=name, target=CG_SITE, trntype=mujoco.mjtTrn.mjTRN_SITE, gear=gear)
     sensors = (
         ("cg_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS, CG_SITE),  # world
         ("cg_quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT, CG_SITE),  # body FLU -> world
@@ -157,5 +159,3 @@ def _dress_scene(spec: mujoco.MjSpec) -> None:
         width=512,
         height=3072,
     )
-
-

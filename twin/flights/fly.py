@@ -17,8 +17,11 @@ from typing import Any
 
 import numpy as np
 
+from aero.frames import quat_to_euler, rotate
 from legs.evaluate import run_constant_speed
 from legs.metrics import gait_metrics
+from twin.clock import Pacer
+from twin.cosim.plant import PlantState
 from twin.flights.robot import Twin
 from twin.flights.scenario import Reference, reference
 from twin.settings import Setup
@@ -68,10 +71,25 @@ class FlightRecord:
     fell_behind: int  # --realtime: checks (every 0.1 s) that found the loop behind the clock
 
 
+def resolved_config(setup: Setup, twin: Twin) -> dict[str, Any]:
+    """The configuration that flies, for the run folder: the twin's files as loaded, with the
+    quadrotor as the plant runs it (the legs' weight in MuJoCo, not a point mass; a standing
+    start, its CG the lever above the hip at the ride height; the seed)."""
+    return {
+        "twin": setup.twin.model_dump(),
+        "scenario": setup.scenario.model_dump(),
+        "aero": twin.plant.aero_config.model_dump(),
+        "legs": setup.legs.model_dump(),
+        "estimation": setup.estimation.model_dump(),
+        "policy_path": str(setup.policy_path),
+    }
+
+
 def fly(
     setup: Setup,
     *,
     seed: int,
+    twin: Twin | None = None,
     on_log_row: Callable[[list[float]], None] | None = None,
     on_frame: Callable[[Twin], None] | None = None,
     frame_every: int = 0,
@@ -81,8 +99,9 @@ def fly(
     """Fly ``setup.scenario``.  ``on_log_row`` gets each log row (``LOG_COLUMNS``) as it is
     made, ``on_frame`` the twin every ``frame_every`` physics steps (video), ``progress`` the
     simulated seconds done, about ten times per simulated second.  ``realtime`` paces the loop
-    to the wall clock."""
-    twin = Twin(setup, seed=seed)
+    to the wall clock.  ``twin``: one built for ``setup`` and ``seed`` (to write its resolved
+    config first), else a new one."""
+    twin = Twin(setup, seed=seed) if twin is None else twin
     plant = twin.plant
     dt_s = twin.dt_s
     ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, dt_s)

@@ -24,8 +24,8 @@ from aero.controller import FlightController, Mode, Setpoint
 from aero.frames import ned_to_world, world_to_ned, yaw_world_to_ned
 from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
-from twin.onboard.loop import Onboard
 from twin.flights.scenario import Reference
+from twin.onboard.loop import Onboard
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
 
@@ -49,7 +49,10 @@ class Twin:
             "bolted": plant.bolted_inertia_kgm2(),
             "composite": plant.composite_inertia_kgm2(),
         }
-        self._walk_inertia, self._stand_inertia = inertia[ap.walk_inertia], inertia[ap.stand_inertia]
+        self._walk_inertia, self._stand_inertia = (
+            inertia[ap.walk_inertia],
+            inertia[ap.stand_inertia],
+        )
         self._stand_ground_contact = ap.stand_ground_contact
         vehicle = dataclasses.replace(
             plant.quad.params, mass_kg=plant.mass_kg, inertia_kgm2=self._walk_inertia
@@ -104,9 +107,7 @@ class Twin:
         return self.onboard.v_forward_std
 
     # --- frames at the autopilot's edge ------------------------------------------------------
-    def setpoint_ned(
-        self, hip_world_m: np.ndarray
-    ) -> tuple[float, float, float]:
+    def setpoint_ned(self, hip_world_m: np.ndarray) -> tuple[float, float, float]:
         """The CG position setpoint (NED, origin on the ground under the world origin) that
         puts the hip at ``hip_world_m`` with the body level."""
         n, e, d = world_to_ned(hip_world_m)
@@ -151,9 +152,12 @@ class Twin:
 
         return step_k
 
-    def step_setpoint(self, sp: Setpoint, *, stand: bool) -> PlantState:
+    def step_setpoint(
+        self, sp: Setpoint, *, stand: bool, servos: np.ndarray | None = None
+    ) -> PlantState:
         """:meth:`step` with the autopilot's setpoint (NED); standing, the autopilot is told of
-        the ground and its rate loop takes the standing inertia."""
+        the ground and its rate loop takes the standing inertia.  ``servos``: targets that
+        replace the onboard loop's (tests, hardware-in-the-loop), the mocap still running."""
         plant, t = self.plant, self.time_us
         if stand is not self._standing:
             self._standing = stand
@@ -165,7 +169,9 @@ class Twin:
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
             self.mocap.capture(t, pos, yaw)
-        servos = self.onboard.tick(t, self.mocap.poll(t), stand=stand)
+        frames = self.mocap.poll(t)
+        if servos is None:
+            servos = self.onboard.tick(t, frames, stand=stand)
         state = plant.step(duties, servos)
         self.tick += 1
         self.time_us += self.dt_us
