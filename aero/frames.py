@@ -220,22 +220,43 @@ def wrench_frd_to_flu(w_frd: Sequence[float]) -> tuple[float, ...]:
     return fx, -fy, -fz, mx, -my, -mz
 
 
-def readings_from_world(
+def readings_from_sensors(
     out: NDArray[np.float64],
-    pos_world: Sequence[float],
-    vel_world: Sequence[float],
-    q_flu_to_world: Sequence[float],
-    rates_flu: Sequence[float],
+    s: NDArray[np.float64],
+    i_pos: int,
+    i_vel: int,
+    i_quat: int,
+    i_rates: int,
 ) -> None:
-    """A z-up world state to a flight controller's NED readings, written into ``out[0:12]``:
-    north, east, down (m), v_n, v_e, v_d (m/s), roll, pitch, yaw (rad), p, q, r (rad/s, FRD).
-    NED's origin is the world's."""
-    x, y, z = pos_world
-    vx, vy, vz = vel_world
-    w, qx, qy, qz = q_flu_to_world
-    p, q, r = rates_flu
-    roll, pitch, yaw = quat_to_euler((w, qx, -qy, -qz))  # quat_world_to_ned
-    out[0], out[1], out[2] = x, -y, -z
-    out[3], out[4], out[5] = vx, -vy, -vz
-    out[6], out[7], out[8] = roll, pitch, yaw
-    out[9], out[10], out[11] = p, -q, -r
+    """A z-up world state, read from a sensor array at the given offsets (position, velocity,
+    attitude quaternion FLU to world, body rates FLU), to a flight controller's NED readings,
+    written into ``out[0:12]``: north, east, down (m), v_n, v_e, v_d (m/s), roll, pitch, yaw
+    (rad), p, q, r (rad/s, FRD).  NED's origin is the world's.  Compiled with numba by
+    :func:`compiled_readings_from_sensors` for the physics loop."""
+    out[0] = s[i_pos]
+    out[1] = -s[i_pos + 1]
+    out[2] = -s[i_pos + 2]
+    out[3] = s[i_vel]
+    out[4] = -s[i_vel + 1]
+    out[5] = -s[i_vel + 2]
+    # quat_world_to_ned then quat_to_euler
+    w, x, y, z = s[i_quat], s[i_quat + 1], -s[i_quat + 2], -s[i_quat + 3]
+    out[6] = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    out[7] = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    out[8] = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    out[9] = s[i_rates]
+    out[10] = -s[i_rates + 1]
+    out[11] = -s[i_rates + 2]
+
+
+_compiled_readings = None
+
+
+def compiled_readings_from_sensors():
+    """:func:`readings_from_sensors` compiled with numba (once per process, cached on disk)."""
+    global _compiled_readings
+    if _compiled_readings is None:
+        import numba
+
+        _compiled_readings = numba.njit(cache=True)(readings_from_sensors)
+    return _compiled_readings

@@ -259,6 +259,11 @@ class Quadrotor:
         self._set_agl = node("position/h-agl-ft").set_double_value
         self._loads = self._totals[0:3] + self._totals[6:9]
         self._rpm_getters = tuple(n.get_double_value for n in self._rpm)
+        self._host_getters = self._rpm_getters + (
+            self._vbat.get_double_value,
+            self._ibat.get_double_value,
+            self._soc.get_double_value,
+        )
         self._started = False
         self._rotor_plane_height_m = _rotor_plane_height_m()
         self.reset()
@@ -591,6 +596,12 @@ class Quadrotor:
             gm() * LBFFT_NM,
             gn() * LBFFT_NM,
         )
+
+    def host_readings(self) -> tuple[float, ...]:
+        """Rotor speeds (rpm x4), battery voltage (V), current (A) and state of charge as
+        JSBSim last computed them: what a host records each step."""
+        r0, r1, r2, r3, v, a, soc = self._host_getters
+        return r0(), r1(), r2(), r3(), v(), a(), soc()
 
     def battery_readings(self) -> tuple[float, float]:
         """Battery voltage (V) and current (A), as a flight controller reads them."""

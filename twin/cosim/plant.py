@@ -27,10 +27,10 @@ import numpy as np
 
 from aero.config import AeroConfig
 from aero.frames import (
+    compiled_readings_from_sensors,
     frd_to_flu,
     quat_world_to_ned,
     quat_yaw,
-    readings_from_world,
     velocity_flu_to_frd,
     wrench_frd_to_flu,
 )
@@ -333,9 +333,9 @@ class Plant:
         self.airframe_mass_kg = airframe.mass_kg
         self._readings = np.zeros(READINGS_LEN)
         self._jsb = np.zeros(7)
-        self._wrench = np.zeros(6)
-        self._ctrl_wrench = self.data.ctrl[self.idx.wrench]  # a view
+        self._ctrl_wrench = self.data.ctrl[self.idx.wrench]  # views
         self._ctrl_servos = self.data.ctrl[self.idx.servos]
+        self._wrench = self._ctrl_wrench
         self._state = PlantState(
             0,
             self.data.sensordata,
@@ -345,6 +345,16 @@ class Plant:
             -np.asarray(cg_flu),
             np.array(m.opt.gravity),
         )
+        self._fill_readings = compiled_readings_from_sensors()
+        i = self.idx
+        self._readings_at = (i.cg_pos.start, i.cg_vel.start, i.cg_quat.start, i.gyro.start)
+        self._pose_span = slice(i.cg_pos.start, i.cg_vel_body.stop)
+        if not (
+            i.cg_quat.start == i.cg_pos.stop
+            and i.cg_vel.start == i.cg_quat.stop
+            and i.cg_vel_body.start == i.cg_vel.stop
+        ):
+            raise ValueError("scene.py: the CG's sensors must come in the order pos, quat, vel")
         self._step1 = mujoco.mj_step1
         self._step2 = mujoco.mj_step2
         self.reset()
@@ -364,12 +374,13 @@ class Plant:
         mujoco.mj_forward(self.model, d)
         self.time_us = 0
         self._fresh = False
-        self._wrench[:] = 0.0
+        self._jsb_next = self.quad.host_readings()
 
     # --- the loop ----------------------------------------------------------------------------
     def _positions_and_velocities(self) -> None:
         if not self._fresh:
             self._step1(self.model, self.data)
+            self._jsb[:] = self._jsb_next
             self._fresh = True
 
     def readings(self) -> np.ndarray:
@@ -377,10 +388,14 @@ class Plant:
         (NED position of the CG above the world origin on the ground, NED velocity, roll,
         pitch, yaw, FRD body rates, battery voltage and current).  A view: valid until the
         next step."""
-        self._positions_and_velocities()
-        s, i, r = self.data.sensordata, self.idx, self._readings
-        readings_from_world(r, s[i.cg_pos], s[i.cg_vel], s[i.cg_quat], s[i.gyro])
-        r[12], r[13] = self.quad.battery_readings()
+        if not self._fresh:
+            self._step1(self.model, self.data)
+            self._jsb[:] = self._jsb_next
+            self._fresh = True
+        r = self._readings
+        self._fill_readings(r, self.data.sensordata, *self._readings_at)
+        jsb = self._jsb
+        r[12], r[13] = jsb[4], jsb[5]
         return r
 
     def cg_pose_now(self) -> tuple[np.ndarray, float]:
@@ -395,25 +410,24 @@ class Plant:
         """One physics step with four ESC duties in [0, 1] (rotors 0..3 as in
         ``aero.Quadrotor.set_esc``) and four servo targets (rad, ``legs.model.JOINTS``).
         Returns the state at the step's start."""
-        self._positions_and_velocities()
-        s, i, quad = self.data.sensordata, self.idx, self.quad
-        jsb = self._jsb
-        jsb[0:4] = quad.rotor_rpm()
-        jsb[4], jsb[5] = quad.battery_readings()
-        jsb[6] = quad.battery_soc()
+        if not self._fresh:
+            self._step1(self.model, self.data)
+            self._jsb[:] = self._jsb_next
+            self._fresh = True
+        quad = self.quad
         quad.set_esc(motors)
-        quad.step_at(
-            velocity_flu_to_frd(s[i.cg_vel_body]),
-            quat_world_to_ned(s[i.cg_quat]),
-            s[i.cg_pos][2],
-        )
-        w = self._wrench
-        w[:] = wrench_frd_to_flu(quad.loads_frd())
-        self._ctrl_wrench[:] = w
+        # the CG's pose and velocities, contiguous in sensordata (scene.py's sensor order)
+        x, y, z, qw, qx, qy, qz, _, _, _, u, v, w = self.data.sensordata[self._pose_span].tolist()
+        quad.step_at(velocity_flu_to_frd((u, v, w)), quat_world_to_ned((qw, qx, qy, qz)), z)
+        # the wrench goes straight into the motors' controls, where the state reads it
+        self._ctrl_wrench[:] = wrench_frd_to_flu(quad.loads_frd())
         self._ctrl_servos[:] = servos
         self._step2(self.model, self.data)
         self._fresh = False
         state = self._state
+        # JSBSim's readings for the next instant (its step has ended there); the state
+        # returned keeps this instant's until the next step
+        self._jsb_next = quad.host_readings()
         state.time_us = self.time_us
         self.time_us += self.dt_us
         return state

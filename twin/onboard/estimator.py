@@ -57,6 +57,35 @@ _EYE3 = np.eye(3)
 _FQ_CACHE_SIZE = 256  # distinct step lengths kept; the loop only ever uses a handful
 
 
+def _inv3_py(s: np.ndarray) -> np.ndarray:
+    """The inverse of a 3 x 3 matrix by its cofactors (S = H P H^T + R, well conditioned:
+    R is a fixed positive diagonal)."""
+    a, b, c = s[0, 0], s[0, 1], s[0, 2]
+    d, e, f = s[1, 0], s[1, 1], s[1, 2]
+    g, h, i = s[2, 0], s[2, 1], s[2, 2]
+    co_a, co_b, co_c = e * i - f * h, f * g - d * i, d * h - e * g
+    inv_det = 1.0 / (a * co_a + b * co_b + c * co_c)
+    out = np.empty((3, 3))
+    out[0, 0], out[0, 1], out[0, 2] = co_a, c * h - b * i, b * f - c * e
+    out[1, 0], out[1, 1], out[1, 2] = co_b, a * i - c * g, c * d - a * f
+    out[2, 0], out[2, 1], out[2, 2] = co_c, b * g - a * h, a * e - b * d
+    return out * inv_det
+
+
+def _inv3(s: np.ndarray) -> np.ndarray:
+    """:func:`_inv3_py`, compiled with numba on first use (the estimator runs at the mocap
+    rate in the physics loop)."""
+    global _inv3_compiled
+    if _inv3_compiled is None:
+        import numba
+
+        _inv3_compiled = numba.njit(cache=True)(_inv3_py)
+    return _inv3_compiled(s)
+
+
+_inv3_compiled = None
+
+
 class EstimatorConfig(BaseModel):
     """The velocity estimator's model and tuning (``estimator:``)."""
 
@@ -160,6 +189,9 @@ class VelocityEstimator:
         self.kf = KalmanFilter(dim_x=3 * self._n, dim_z=3)
         self.kf.H = np.hstack([_EYE3, np.zeros((3, 3 * self._n - 3))])
         self.kf.R = cfg.measurement_noise_std_m**2 * _EYE3
+        # filterpy's documented hook for the inverse of S (3 x 3 here): numpy's general inverse
+        # costs a third of an update in Python overhead alone
+        self.kf.inv = _inv3
         self._r_var = cfg.measurement_noise_std_m**2
         self._gate = cfg.gate_threshold  # computed once: chi2.ppf is slow for a 100 Hz loop
         self._max_prediction_us = round(cfg.max_prediction_s * _US_PER_S)
@@ -233,12 +265,16 @@ class VelocityEstimator:
         # describes: exact discretisation makes it the same as predicting later.
         kf.predict(F=f, Q=q)
         self._t_us = t
-        z = frame.position_m
-        y = z - kf.x[:3, 0]
-        s = kf.P[:3, :3] + kf.R
-        nis = float(y @ np.linalg.solve(s, y))
+        # The gate on the innovation of this prediction: filterpy's update computes it (y, and
+        # the inverse of S = H P H^T + R), so the update is made and undone if the frame fails
+        # the gate (filterpy assigns new x and P arrays: the prior ones are kept by reference).
+        x_prior, p_prior = kf.x, kf.P
+        kf.update(frame.position_m)
+        y = kf.y
+        nis = float((y.T @ kf.SI @ y)[0, 0])
         self.last_nis = nis
         if nis > self._gate:
+            kf.x, kf.P = x_prior, p_prior
             if t - self._last_accepted_us > self._max_prediction_us:
                 self._reinitialise(frame)
                 self._last_accepted_us = t
@@ -246,7 +282,6 @@ class VelocityEstimator:
                 return True
             self.rejected_outliers += 1
             return False
-        kf.update(z)
         self._last_accepted_us = t
         self.accepted += 1
         return True

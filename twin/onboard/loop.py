@@ -13,7 +13,7 @@ streamed every tick.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -56,6 +56,12 @@ class Onboard:
         self.zero_pose = np.zeros(len(JOINTS))
         self._targets = np.zeros(len(JOINTS))
         self._shadow_step = mujoco.mj_step
+        if self.shadow is not None:
+            # the shadow's joint angles as a view into its qpos (its joints are consecutive)
+            adr = self.shadow.idx.joint_qpos
+            if list(adr) != list(range(adr[0], adr[0] + len(adr))):
+                raise ValueError("the legs' model must list its four joints consecutively")
+            self._shadow_joints = self.shadow.data.qpos[adr[0] : adr[0] + len(adr)]
         self.reset()
 
     def reset(self) -> None:
@@ -68,13 +74,14 @@ class Onboard:
         self.v_forward_est = 0.0
         self.v_forward_std = float("inf")
 
-    def tick(self, time_us: int, frames: Iterable[MocapFrame], *, stand: bool) -> np.ndarray:
+    def tick(self, time_us: int, frames: Sequence[MocapFrame], *, stand: bool) -> np.ndarray:
         """One physics tick at ``time_us``: the frames that arrived, whether the legs should
         stand (hold the zero posture) or walk; returns the four servo targets (rad), a view
         valid until the next tick."""
         est = self.estimator
-        for frame in frames:
-            est.update(frame)
+        if frames:
+            for frame in frames:
+                est.update(frame)
         shadow = self.shadow
         if self.tick_count % self.policy_ticks == 0:
             e = est.estimate(time_us)
@@ -97,5 +104,5 @@ class Onboard:
         if shadow is not None and not stand:
             # the servos follow the shadow's joint angles, streamed every tick
             self._shadow_step(shadow.model, shadow.data)
-            return shadow.data.qpos[shadow.idx.joint_qpos]
+            return self._shadow_joints
         return self._targets
