@@ -44,6 +44,9 @@ _TURB_TYPE = {"none": 0, "milspec": 3, "tustin": 4}
 # JSBSim cosine-gust frames (FGWinds::eGustFrame): gfNone, gfBody, gfWind, gfLocal (= NED)
 _GUST_FRAME_NED = 3
 N_ROTORS = 4
+# With host propagation the height goes to JSBSim's atmosphere when it has moved this much: the
+# ISA density changes by 1e-6 over it (1.2e-4 per metre near sea level)
+_AGL_RESOLUTION_M = 0.01
 # With host propagation another engine integrates the rigid body (twin/cosim): JSBSim's
 # propagation, its ground contact (the host's floor carries the feet), the external load (the
 # legs are in the host's multibody), the gravity-adding accelerations and the I/O are off.
@@ -310,6 +313,7 @@ class Quadrotor:
         if not f.run_ic():
             raise RuntimeError("JSBSim initial conditions failed")
         self._set_wind()  # after run_ic, which clears the atmosphere's wind
+        self._agl_m = c.start.height_m
         for model in _HOST_OWNED_MODELS:
             # JSBSim 1.3's switches for hosts that own the propagation (FGFDMExec::Run skips a
             # disabled model): the host integrates the body, its ground and the legs' load
@@ -577,7 +581,10 @@ class Quadrotor:
         s_n(-u)
         s_e(-v)
         s_d(-w)
-        self._set_agl(height_agl_m / FT_M)
+        if abs(height_agl_m - self._agl_m) > _AGL_RESOLUTION_M:
+            # JSBSim's altitude setter recomputes its location (a sixth of a step's cost)
+            self._agl_m = height_agl_m
+            self._set_agl(height_agl_m / FT_M)
         self._run()
         if not self._still_air:
             tn, te, td = (g() for g in self._total_wind)

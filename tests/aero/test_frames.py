@@ -100,3 +100,40 @@ def test_body_z_and_roll(rpy: tuple[float, float, float]) -> None:
     q = F.euler_to_quat(*rpy)
     np.testing.assert_allclose(F.quat_body_z(q), F.quat_to_rotmat(q)[:, 2], atol=1e-12)
     assert F.quat_roll(q) == pytest.approx(F.quat_to_euler(q)[0], abs=1e-12)
+
+
+def test_the_plant_edge_helpers_agree_with_the_array_conversions() -> None:
+    """The float helpers the plant's loop uses give what the array functions give."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        v = rng.normal(size=3)
+        np.testing.assert_allclose(F.velocity_flu_to_frd(v), F.flu_to_frd(v), atol=0)
+        w = rng.normal(size=6)
+        got = F.wrench_frd_to_flu(w)
+        np.testing.assert_allclose(got[:3], F.frd_to_flu(w[:3]), atol=0)
+        np.testing.assert_allclose(got[3:], F.frd_to_flu(w[3:]), atol=0)
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        assert F.quat_yaw(*q) == pytest.approx(F.quat_to_euler(q)[2], abs=1e-12)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_readings_from_sensors_is_the_world_state_in_ned(compiled: bool) -> None:
+    """A flight controller's readings from a z-up world state: the same as converting each part
+    with the module's own functions (position and velocity world -> NED, attitude FLU->world ->
+    FRD->NED -> Euler, rates FLU -> FRD), compiled or not."""
+    fill = F.compiled_readings_from_sensors() if compiled else F.readings_from_sensors
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        pos, vel, rates = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        # laid out with a gap, as in MuJoCo's sensordata
+        s = np.concatenate([[9.0], pos, q, vel, [9.0, 9.0], rates])
+        out = np.full(14, np.nan)
+        fill(out, s, 1, 8, 4, 13)
+        np.testing.assert_allclose(out[0:3], F.world_to_ned(pos), atol=1e-15)
+        np.testing.assert_allclose(out[3:6], F.world_to_ned(vel), atol=1e-15)
+        np.testing.assert_allclose(out[6:9], F.quat_to_euler(F.quat_world_to_ned(q)), atol=1e-12)
+        np.testing.assert_allclose(out[9:12], F.flu_to_frd(rates), atol=1e-15)
+        assert np.isnan(out[12:]).all()  # the battery's slots are the caller's
