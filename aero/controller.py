@@ -24,6 +24,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from aero.config import ControllerConfig
+from aero.frames import euler_to_quat as _euler_to_quat
+from aero.frames import quat_body_z as _quat_body_z
+from aero.frames import quat_from_axes as _quat_from_axes
+from aero.frames import quat_mul as _quat_mul
 from aero.quadrotor import G0_MPS2, N_ROTORS, VehicleParams
 
 Vec3 = tuple[float, float, float]
@@ -166,63 +170,6 @@ def _clamp(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
 
-def _euler_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """As :func:`aero.frames.euler_to_quat`."""
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    return (
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    )
-
-
-def _quat_mul(
-    aw: float, ax: float, ay: float, az: float, bw: float, bx: float, by: float, bz: float
-) -> tuple[float, float, float, float]:
-    """Hamilton product a * b, as :func:`aero.frames.quat_mul`."""
-    return (
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    )
-
-
-def _quat_body_z(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
-    """The body z axis in the world frame, as :func:`aero.frames.quat_body_z`."""
-    return (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
-
-
-def _quat_from_axes(
-    m00: float,
-    m10: float,
-    m20: float,
-    m01: float,
-    m11: float,
-    m21: float,
-    m02: float,
-    m12: float,
-    m22: float,
-) -> tuple[float, float, float, float]:
-    """The quaternion of the rotation whose columns are the body axes x, y, z, by Shepperd's
-    method, as :func:`aero.frames.quat_from_axes`."""
-    tr = m00 + m11 + m22
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        return (0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s)
-    if m00 > m11 and m00 > m22:
-        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
-        return ((m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s)
-    if m11 > m22:
-        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
-        return ((m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s)
-    s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
-    return ((m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s)
-
-
 def _position(p: F64Array, r: F64Array, sp: F64Array) -> tuple[float, float, float]:
     """Position error to a velocity setpoint (NED), the feed-forward added, speed-limited."""
     vx = p[P_POS_P_XY] * (sp[SP_POS] - r[0]) + sp[SP_VEL]
@@ -299,7 +246,7 @@ def _thrust_attitude(
     ny = math.sqrt(yx * yx + yy * yy + yz * yz)
     yx, yy, yz = yx / ny, yy / ny, yz / ny
     xx, xy, xz = yy * zz - yz * zy, yz * zx - yx * zz, yx * zy - yy * zx
-    qw, qx, qy, qz = _quat_from_axes(xx, xy, xz, yx, yy, yz, zx, zy, zz)
+    qw, qx, qy, qz = _quat_from_axes((xx, xy, xz), (yx, yy, yz), (zx, zy, zz))
     return (qw, qx, qy, qz, thrust)
 
 
@@ -310,8 +257,8 @@ def _attitude(
     desired attitude (dw, dx, dy, dz) to a body-rate setpoint (FRD)."""
     qw, qx, qy, qz = _euler_to_quat(r[6], r[7], r[8])
     # body z axes (third column of R) of the current and the desired attitude
-    ex, ey, ez = _quat_body_z(qw, qx, qy, qz)
-    edx, edy, edz = _quat_body_z(dw, dx, dy, dz)
+    ex, ey, ez = _quat_body_z((qw, qx, qy, qz))
+    edx, edy, edz = _quat_body_z((dw, dx, dy, dz))
     # shortest rotation taking ez to ezd (in the world frame)
     cx = ey * edz - ez * edy
     cy = ez * edx - ex * edz
@@ -322,17 +269,17 @@ def _attitude(
         rw, rx, ry, rz = dw, dx, dy, dz
     else:
         nr = math.sqrt(w * w + cx * cx + cy * cy + cz * cz)
-        rw, rx, ry, rz = _quat_mul(w / nr, cx / nr, cy / nr, cz / nr, qw, qx, qy, qz)
-    mw, mx, my, mz = _quat_mul(rw, -rx, -ry, -rz, dw, dx, dy, dz)
+        rw, rx, ry, rz = _quat_mul((w / nr, cx / nr, cy / nr, cz / nr), (qw, qx, qy, qz))
+    mw, mx, my, mz = _quat_mul((rw, -rx, -ry, -rz), (dw, dx, dy, dz))
     if mw < 0.0:
         mw, mx, my, mz = -mw, -mx, -my, -mz
     w0 = _clamp(mw, -1.0, 1.0)
     w3 = _clamp(mz, -1.0, 1.0)
     yw = p[P_YAW_WEIGHT]
     fw, fx, fy, fz = _quat_mul(
-        rw, rx, ry, rz, math.cos(yw * math.acos(w0)), 0.0, 0.0, math.sin(yw * math.asin(w3))
+        (rw, rx, ry, rz), (math.cos(yw * math.acos(w0)), 0.0, 0.0, math.sin(yw * math.asin(w3)))
     )
-    ew, ex, ey, ez = _quat_mul(qw, -qx, -qy, -qz, fw, fx, fy, fz)
+    ew, ex, ey, ez = _quat_mul((qw, -qx, -qy, -qz), (fw, fx, fy, fz))
     sgn = 2.0 if ew >= 0.0 else -2.0
     rm0, rm1, rm2 = p[P_RATE_MAX], p[P_RATE_MAX + 1], p[P_RATE_MAX + 2]
     return (
@@ -508,7 +455,8 @@ def _update(s: F64Array, p: F64Array, r: F64Array, sp: F64Array, duties: F64Arra
     _mix(s, p, thrust, tx, ty, tz, r[12], r[13], duties)
 
 
-# what _compile swaps for numba dispatchers (tests swap them back for their .py_func)
+# what _compile swaps for numba dispatchers (tests swap them back for their .py_func); the
+# quaternion helpers are aero.frames' own, compiled here as the kernels call them
 _KERNELS = (
     "_clamp",
     "_euler_to_quat",
