@@ -106,6 +106,45 @@ def test_the_physics_record_matches_the_summary(flown) -> None:
         assert load.max() == pytest.approx(summary["peak_tether_load_n"])
 
 
+def test_the_run_folder_records_the_config_that_flew(flown) -> None:
+    """Issue 8: the quadrotor as the plant runs it (the legs in MuJoCo, not a point mass; a
+    standing start with the CG the lever above the hip at the ride height), not aero.yaml's."""
+    _, out = flown
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    assert cfg["aero"]["payload"]["point_mass"] is False
+    assert cfg["aero"]["start"]["spin_up_s"] == 0.0
+    ride = cfg["twin"]["coupling"]["ride_height_m"]
+    lever = cfg["aero"]["start"]["height_m"] - ride
+    assert 0.05 < lever < 0.2  # the airframe's CG above the legs' attachment point
+    assert cfg["aero"]["controller"]["position"]["p_z"] == 1.0  # twin.yaml's flight_controller
+
+
+def test_the_default_flight_ends_standing() -> None:
+    """Issue 8's bar on the default flight (seed 0): it completes and ends with both feet down
+    at least 95 % of its last second, the ground force steady (measured on seeds 0-3: 100 %,
+    1.5-1.7 N, std 0.003 N)."""
+    from twin.flights.fly import fly, summarise
+    from twin.settings import load_setup
+
+    setup = load_setup()
+    twin, rec = fly(setup, seed=0)
+    end = summarise(setup, twin, rec, seed=0, compare=False)["end"]
+    assert rec.lost is None
+    assert end["window_s"] == 1.0
+    assert end["both_feet_down_frac"] >= 0.95 and end["both_feet_down"] is True
+    assert end["ground_force_mean_n"] > 0 and end["ground_force_std_n"] < 0.2
+
+
+def test_a_record_is_one_instant(flown) -> None:
+    """Position and velocity in a row are of the same instant: MuJoCo moves the hip (the free
+    base's origin) by the velocity a step ends with, so the position's forward difference is
+    the next row's velocity, to rounding (a row mixing t with t + dt would be a step off)."""
+    _, out = flown
+    with np.load(out / "physics.npz") as z:
+        pos, vel, dt = z["hip_pos_m"], z["hip_vel_mps"], float(z["dt_s"])
+    np.testing.assert_allclose(np.diff(pos, axis=0) / dt, vel[1:], atol=1e-9)
+
+
 def test_bad_input_is_one_line_and_exit_2(tmp_path) -> None:
     bad = dict(SHORT, segments=[dict(SHORT["segments"][0], sped_mps=1.0)])
     scen = tmp_path / "bad.yaml"
