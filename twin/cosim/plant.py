@@ -5,12 +5,12 @@ MuJoCo integrates the whole multibody (airframe, connector, legs, contacts) impl
 is the airframe's force model (motors, rotors, battery, drag, wind) evaluated at MuJoCo's state
 every step (``Quadrotor(host_propagation=True)``).  One physics step at time t:
 
-1. MuJoCo's position and velocity stages at t (``mj_step1``: kinematics, contacts found, the
-   pose and velocity sensors); what an autopilot reads (:meth:`Plant.readings`) comes from here;
+1. the airframe's state at t from the free base's qpos and qvel (a compiled kernel); what an
+   autopilot reads (:meth:`Plant.readings`) comes from here;
 2. JSBSim's force models at that state with the motor commands: rotor speeds and the battery
    advance a step, the airframe's wrench comes out;
-3. the wrench and the servo targets go in, and MuJoCo's acceleration stage and integrator run
-   (``mj_step2``: contact forces, the IMU and the tether load at t, then t -> t + dt).
+3. the wrench and the servo targets go in and MuJoCo steps (``mj_step``: every sensor at t, the
+   pose, the IMU, contact forces and the tether load, then t -> t + dt).
 
 :meth:`Plant.step` returns the :class:`PlantState` of instant t, every field of the same
 instant.  Frames: the state is in MuJoCo's world (x forward at the start, y left, z up, ground
@@ -74,6 +74,51 @@ class _Index:
     touch: slice
     wrench: slice  # into ctrl
     servos: slice  # into ctrl
+
+
+def cg_kinematics(
+    qpos: np.ndarray, qvel: np.ndarray, bq: int, bv: int, c: np.ndarray, out: np.ndarray
+) -> None:
+    """The state of a point ``c`` (body FLU) of a free body from its joint's qpos (position,
+    quaternion body to world) and qvel (linear velocity of the body's origin, world; angular
+    velocity, body axes: MuJoCo's free joint) into ``out``: position (3), quaternion (4),
+    velocity (3, world), velocity (3, body), angular velocity (3, body)."""
+    px, py, pz = qpos[bq], qpos[bq + 1], qpos[bq + 2]
+    w, x, y, z = qpos[bq + 3], qpos[bq + 4], qpos[bq + 5], qpos[bq + 6]
+    vx, vy, vz = qvel[bv], qvel[bv + 1], qvel[bv + 2]
+    wx, wy, wz = qvel[bv + 3], qvel[bv + 4], qvel[bv + 5]
+    cx, cy, cz = c[0], c[1], c[2]
+    # R, body to world (aero.frames.quat_to_rotmat)
+    r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    r10, r11, r12 = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    r20, r21, r22 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+    out[0] = px + r00 * cx + r01 * cy + r02 * cz
+    out[1] = py + r10 * cx + r11 * cy + r12 * cz
+    out[2] = pz + r20 * cx + r21 * cy + r22 * cz
+    out[3], out[4], out[5], out[6] = w, x, y, z
+    # the origin's velocity in body axes, plus omega x c
+    bx = r00 * vx + r10 * vy + r20 * vz + wy * cz - wz * cy
+    by = r01 * vx + r11 * vy + r21 * vz + wz * cx - wx * cz
+    bz = r02 * vx + r12 * vy + r22 * vz + wx * cy - wy * cx
+    out[7] = r00 * bx + r01 * by + r02 * bz
+    out[8] = r10 * bx + r11 * by + r12 * bz
+    out[9] = r20 * bx + r21 * by + r22 * bz
+    out[10], out[11], out[12] = bx, by, bz
+    out[13], out[14], out[15] = wx, wy, wz
+
+
+_cg_kinematics_compiled = None
+
+
+def _compiled_cg_kinematics():
+    """:func:`cg_kinematics` compiled with numba (once per process, cached on disk): it runs
+    every physics step."""
+    global _cg_kinematics_compiled
+    if _cg_kinematics_compiled is None:
+        import numba
+
+        _cg_kinematics_compiled = numba.njit(cache=True)(cg_kinematics)
+    return _cg_kinematics_compiled
 
 
 class PlantState:
@@ -346,17 +391,11 @@ class Plant:
             np.array(m.opt.gravity),
         )
         self._fill_readings = compiled_readings_from_sensors()
-        i = self.idx
-        self._readings_at = (i.cg_pos.start, i.cg_vel.start, i.cg_quat.start, i.gyro.start)
-        self._pose_span = slice(i.cg_pos.start, i.cg_vel_body.stop)
-        if not (
-            i.cg_quat.start == i.cg_pos.stop
-            and i.cg_vel.start == i.cg_quat.stop
-            and i.cg_vel_body.start == i.cg_vel.stop
-        ):
-            raise ValueError("scene.py: the CG's sensors must come in the order pos, quat, vel")
-        self._step1 = mujoco.mj_step1
-        self._step2 = mujoco.mj_step2
+        # the CG now: position, quaternion, velocity (world), velocity and rates (body FLU)
+        self._cg_now = np.zeros(16)
+        self._cg_flu = np.asarray(cg_flu, dtype=float)
+        self._cg_kinematics = _compiled_cg_kinematics()
+        self._mj_step = mujoco.mj_step
         self.reset()
 
     # --- set-up ------------------------------------------------------------------------------
@@ -377,9 +416,12 @@ class Plant:
         self._jsb_next = self.quad.host_readings()
 
     # --- the loop ----------------------------------------------------------------------------
-    def _positions_and_velocities(self) -> None:
+    def _now(self) -> None:
+        """The CG's state now, from the free base's qpos and qvel (MuJoCo's sensors of this
+        instant are only computed by the step that starts from it), and JSBSim's readings."""
         if not self._fresh:
-            self._step1(self.model, self.data)
+            d = self.data
+            self._cg_kinematics(d.qpos, d.qvel, self._bq, self._bv, self._cg_flu, self._cg_now)
             self._jsb[:] = self._jsb_next
             self._fresh = True
 
@@ -388,12 +430,9 @@ class Plant:
         (NED position of the CG above the world origin on the ground, NED velocity, roll,
         pitch, yaw, FRD body rates, battery voltage and current).  A view: valid until the
         next step."""
-        if not self._fresh:
-            self._step1(self.model, self.data)
-            self._jsb[:] = self._jsb_next
-            self._fresh = True
+        self._now()
         r = self._readings
-        self._fill_readings(r, self.data.sensordata, *self._readings_at)
+        self._fill_readings(r, self._cg_now, 0, 7, 3, 13)
         jsb = self._jsb
         r[12], r[13] = jsb[4], jsb[5]
         return r
@@ -401,33 +440,29 @@ class Plant:
     def cg_pose_now(self) -> tuple[np.ndarray, float]:
         """The airframe CG's position (world, a view valid until the next step) and heading
         (counter-clockwise from x) now: what motion capture sees."""
-        self._positions_and_velocities()
-        s, i = self.data.sensordata, self.idx
-        w, x, y, z = s[i.cg_quat]
-        return s[i.cg_pos], quat_yaw(w, x, y, z)
+        self._now()
+        c = self._cg_now
+        return c[0:3], quat_yaw(c[3], c[4], c[5], c[6])
 
     def step(self, motors, servos) -> PlantState:
         """One physics step with four ESC duties in [0, 1] (rotors 0..3 as in
         ``aero.Quadrotor.set_esc``) and four servo targets (rad, ``legs.model.JOINTS``).
         Returns the state at the step's start."""
-        if not self._fresh:
-            self._step1(self.model, self.data)
-            self._jsb[:] = self._jsb_next
-            self._fresh = True
+        self._now()
         quad = self.quad
         quad.set_esc(motors)
-        # the CG's pose and velocities, contiguous in sensordata (scene.py's sensor order)
-        x, y, z, qw, qx, qy, qz, _, _, _, u, v, w = self.data.sensordata[self._pose_span].tolist()
+        _, _, z, qw, qx, qy, qz, _, _, _, u, v, w, _, _, _ = self._cg_now.tolist()
         quad.step_at(velocity_flu_to_frd((u, v, w)), quat_world_to_ned((qw, qx, qy, qz)), z)
         # the wrench goes straight into the motors' controls, where the state reads it
         self._ctrl_wrench[:] = wrench_frd_to_flu(quad.loads_frd())
         self._ctrl_servos[:] = servos
-        self._step2(self.model, self.data)
+        # one call: sensors of every stage at t (the state returned), then t -> t + dt
+        self._mj_step(self.model, self.data)
         self._fresh = False
-        state = self._state
         # JSBSim's readings for the next instant (its step has ended there); the state
         # returned keeps this instant's until the next step
         self._jsb_next = quad.host_readings()
+        state = self._state
         state.time_us = self.time_us
         self.time_us += self.dt_us
         return state
