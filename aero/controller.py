@@ -658,7 +658,9 @@ class FlightController:
             if new <= 0.0:
                 raise ValueError(f"inertia must be > 0, got {inertia_kgm2}")
             s[S_I_RATE + k] *= old / new
-            p[P_RATE_I_LIM + k] *= old / new
+            # from the configured limit, so that going back gives it to the bit
+            j0 = self.vehicle.inertia_kgm2[k]
+            p[P_RATE_I_LIM + k] = self.cfg.rate.i_limit_radps2[k] * (j0 / new)
             p[P_INERTIA + k] = new
 
     # -- state ------------------------------------------------------------------------------

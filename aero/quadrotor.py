@@ -278,7 +278,12 @@ class Quadrotor:
         f = self.fdm
         if self._started:
             # clears the FCS states (the battery's charge integrator) that run_ic keeps, and
-            # puts declared properties back to their file values: configure after it
+            # puts declared properties back to their file values: configure after it.  Twice:
+            # the first reset's own pass integrates one step of the last flight's current
+            # (the FCS runs before the rotors are reset); the second starts from rest, so a
+            # reset vehicle is the same, to the bit, as a new one
+            self.set_esc((0.0,) * N_ROTORS)
+            f.reset_to_initial_conditions(0)
             f.reset_to_initial_conditions(0)
         self._started = True
         f["simulation/randomseed"] = c.seed

@@ -24,3 +24,24 @@ def test_a_flight_is_deterministic_for_a_seed() -> None:
     assert np.array_equal(a.v_est_mps, b.v_est_mps)
     assert np.array_equal(a.contact, b.contact)
     assert not np.array_equal(a.v_est_mps, c.v_est_mps)
+
+
+def test_a_reset_twin_flies_as_a_new_one() -> None:
+    """``Twin.reset`` puts everything back, the mocap's noise stream included (the bench and
+    an env reuse one twin).  To rounding, not to the bit: JSBSim's reset leaves its drag
+    1e-21 N off a new vehicle's (measured: the hip paths 5e-15 m apart over 1.5 s)."""
+    from twin.flights.robot import Twin
+
+    s = load_setup()
+    segs = [
+        Segment(name="takeoff", duration_s=0.5, speed_mps=0.0, legs="stand"),
+        Segment(name="walk", duration_s=1.0, speed_mps=0.5),
+    ]
+    s = dataclasses.replace(s, scenario=s.scenario.model_copy(update={"segments": segs}))
+    twin = Twin(s, seed=5)
+    first = fly(s, seed=5, twin=twin)[1]
+    twin.reset()
+    again = fly(s, seed=5, twin=twin)[1]
+    np.testing.assert_allclose(first.hip_pos_m, again.hip_pos_m, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(first.v_est_mps, again.v_est_mps, rtol=0, atol=1e-12)
+    assert np.array_equal(first.contact, again.contact)

@@ -62,9 +62,9 @@ class Twin:
         # held from the start instead of learnt by the rate integrators over seconds
         mx, my, mz = plant.hanging_moment_frd_nm()
         self.fc.torque_feedforward_frd_nm = (-mx, -my, -mz)
-        rng = np.random.default_rng(seed)
+        self.seed = seed
         est_cfg = setup.estimation
-        self.mocap = MocapModel(est_cfg.mocap, rng)
+        self.mocap = MocapModel(est_cfg.mocap, np.random.default_rng(seed))
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
@@ -89,8 +89,8 @@ class Twin:
         self.fc.arm(self.plant.readings())
         self._standing: bool | None = None
         self.onboard.reset()
-        rng = self.mocap._rng
-        self.mocap = MocapModel(self.setup.estimation.mocap, rng)
+        # the mocap's noise from the seed again: a reset twin flies as a new one
+        self.mocap = MocapModel(self.setup.estimation.mocap, np.random.default_rng(self.seed))
         self.state: PlantState | None = None
 
     # --- what the pieces hold -----------------------------------------------------------------
@@ -159,11 +159,12 @@ class Twin:
         the ground and its rate loop takes the standing inertia.  ``servos``: targets that
         replace the onboard loop's (tests, hardware-in-the-loop), the mocap still running."""
         plant, t = self.plant, self.time_us
+        ground = stand and self._stand_ground_contact
+        sp.ground_contact = ground
         if stand is not self._standing:
             self._standing = stand
             self.fc.set_inertia(self._stand_inertia if stand else self._walk_inertia)
-            sp.ground_contact = stand and self._stand_ground_contact
-            if sp.ground_contact:
+            if ground:
                 self.fc.reset_ground_integrators()
         duties = self.fc.update(plant.readings(), sp)
         if self.tick % self.mocap_ticks == 0:
