@@ -32,9 +32,11 @@ flight_controller:
   velocity: {p_z: 4.0, i_z: 2.0}
   # PX4 MC_RR_INT_LIM / MC_PR_INT_LIM 0.30 of the normalised torque: with the rotors' roll and
   # pitch authority at hover collective, 1.9 N m (README, from the mixer's rotor limits), and
-  # the bolted parts' 0.0106 kg m^2, 0.3 * 1.9 / 0.0106 = 54 rad/s^2.  aero.yaml's 10 rad/s^2
-  # (0.1 N m here) cannot hold the legs' weight 6.5 cm behind the hip (a 0.26 N m nose-up trim
-  # in flight): the airframe drifts back and pitches.
+  # the bolted parts' 0.0106 kg m^2, 0.3 * 1.9 / 0.0106 = 54 rad/s^2.  aero.yaml's 10 rad/s^2 is
+  # 0.1 N m here, less than the legs' weight moment (0.26 N m, the legs 6.5 cm behind the hip):
+  # measured before the autopilot held that moment as a feed-forward (twin/flights/robot.py),
+  # the airframe drifted 11 cm back after take-off and pitched.  With the feed-forward the end
+  # of the default flight (seeds 0-3) and the standing test come out the same with either limit.
   rate: {i_limit_radps2: [54.0, 54.0, 8.0]}
 autopilot:
   # The inertia the rate loop's torques assume (its gains are angular accelerations).  Walking,
