@@ -42,7 +42,9 @@ autopilot:
   # The inertia the rate loop's torques assume (its gains are angular accelerations).  Walking,
   # the bolted parts' (airframe, connector, hip servos: 0.0110 / 0.0106 / 0.0155 kg m^2): the
   # legs hang on servos and at the attitude loop's upper frequencies the airframe turns without
-  # them (the whole robot's lost the walk of seed 1 at 24.7 s).  Standing, the whole robot's
+  # them (measured with the whole robot's, seeds 0-3: the hip's tracking error 0.07-0.19 m in the
+  # walking segments against 0.06-0.10 m, the estimator's RMSE 0.030-0.032 m/s against
+  # 0.025-0.031).  Standing, the whole robot's
   # (0.046 / 0.046 / 0.019 kg m^2, 4.2-4.4 times in roll and pitch): the feet are pinned by the
   # ground and the legs, held by servos stronger than the rotors' pitch authority, turn with the
   # body about the feet, so the bolted gains are 4 times too soft and the robot rocks off its
