@@ -86,13 +86,13 @@ def fly_cmd(
     from tqdm import tqdm
 
     from twin.flights import plots
-    from twin.flights.fly import LOG_COLUMNS, fly, resolved_config, summarise
+    from twin.flights.fly import LOG_COLUMNS, fly, summarise
     from twin.flights.robot import Twin
 
     setup = _setup(config, scenario)
     run = RunDir.create("fly", out)
     twin = Twin(setup, seed=seed)
-    run.write_config(resolved_config(setup, twin))
+    run.write_config(twin.resolved_config())
     total_s = setup.scenario.duration_s
     log(f"flying '{setup.scenario.name}' ({total_s:g} s) in {run.path} ...")
     bar = tqdm(total=round(total_s, 1), unit="sim s", leave=False, disable=None)
@@ -194,11 +194,12 @@ def bench_cmd(
     if seconds <= 0:
         raise InputError("--seconds: must be > 0")
     setup = _setup(config, None)
+    from twin.flights.robot import Twin
+
     run = RunDir.create("bench", out)
-    run.write_config(
-        {"twin": setup.twin.model_dump(), "aero": setup.aero.model_dump(), "seed": seed}
-    )
+    twin = Twin(setup, seed=seed)
+    run.write_config(twin.resolved_config())
     log(f"measuring, {seconds:g} s per figure ...")
-    summary = bench_twin(setup, seconds=seconds, seed=seed)
+    summary = bench_twin(twin, seconds=seconds)
     table = "\n".join(f"{k:>24}: {_fmt(v, 3)}" for k, v in summary.items())
     finish(run, summary, json_, table)

@@ -19,7 +19,6 @@ import numpy as np
 from aero.quadrotor import N_ROTORS, Quadrotor
 from twin.flights.robot import Twin
 from twin.flights.scenario import reference
-from twin.settings import Setup
 
 
 def _rate(fn, seconds: float, chunk: int) -> float:
@@ -34,8 +33,9 @@ def _rate(fn, seconds: float, chunk: int) -> float:
             return n / dt
 
 
-def bench_twin(setup: Setup, *, seconds: float, seed: int) -> dict[str, float]:
-    twin = Twin(setup, seed=seed)
+def bench_twin(twin: Twin, *, seconds: float) -> dict[str, float]:
+    """The figures of ``twin bench`` for a twin as built (it is reset and flown)."""
+    setup = twin.setup
     dt_s = twin.dt_s
 
     # raw JSBSim: the vehicle as the twin configures it, but JSBSim propagating it itself

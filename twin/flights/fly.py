@@ -71,20 +71,6 @@ class FlightRecord:
     fell_behind: int  # --realtime: checks (every 0.1 s) that found the loop behind the clock
 
 
-def resolved_config(setup: Setup, twin: Twin) -> dict[str, Any]:
-    """The configuration that flies, for the run folder: the twin's files as loaded, with the
-    quadrotor as the plant runs it (the legs' weight in MuJoCo, not a point mass; a standing
-    start, its CG the lever above the hip at the ride height; the seed)."""
-    return {
-        "twin": setup.twin.model_dump(),
-        "scenario": setup.scenario.model_dump(),
-        "aero": twin.plant.aero_config.model_dump(),
-        "legs": setup.legs.model_dump(),
-        "estimation": setup.estimation.model_dump(),
-        "policy_path": str(setup.policy_path),
-    }
-
-
 def fly(
     setup: Setup,
     *,

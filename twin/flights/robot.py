@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -92,6 +93,20 @@ class Twin:
         # the mocap's noise from the seed again: a reset twin flies as a new one
         self.mocap = MocapModel(self.setup.estimation.mocap, np.random.default_rng(self.seed))
         self.state: PlantState | None = None
+
+    def resolved_config(self) -> dict[str, Any]:
+        """The configuration that flies, for the run folder: the twin's files as loaded, with
+        the quadrotor as the plant runs it (the legs' weight in MuJoCo, not a point mass; a
+        standing start, its CG the lever above the hip at the ride height; the seed)."""
+        setup = self.setup
+        return {
+            "twin": setup.twin.model_dump(),
+            "scenario": setup.scenario.model_dump(),
+            "aero": self.plant.aero_config.model_dump(),
+            "legs": setup.legs.model_dump(),
+            "estimation": setup.estimation.model_dump(),
+            "policy_path": str(setup.policy_path),
+        }
 
     # --- what the pieces hold -----------------------------------------------------------------
     @property
