@@ -39,7 +39,6 @@ from legs.config import LegsConfig
 from legs.model import JOINTS, LegModel
 from twin.cosim.scene import CG_SITE, WRENCH, Airframe, CouplingConfig, scene_spec
 
-N_MOTORS = 4
 N_SERVOS = len(JOINTS)
 READINGS_LEN = 14  # the layout of aero.Quadrotor.fast_readings, what FlightController reads
 
@@ -182,6 +181,11 @@ class PlantState:
     def velocity_mps(self) -> np.ndarray:
         """The CG's velocity, world."""
         return self._s[self._i.cg_vel]
+
+    @property
+    def velocity_body_flu_mps(self) -> np.ndarray:
+        """The CG's velocity in body axes (FLU)."""
+        return self._s[self._i.cg_vel_body]
 
     @property
     def acceleration_mps2(self) -> np.ndarray:
@@ -378,9 +382,9 @@ class Plant:
         self.airframe_mass_kg = airframe.mass_kg
         self._readings = np.zeros(READINGS_LEN)
         self._jsb = np.zeros(7)
-        self._ctrl_wrench = self.data.ctrl[self.idx.wrench]  # views
-        self._ctrl_servos = self.data.ctrl[self.idx.servos]
-        self._wrench = self._ctrl_wrench
+        # views: JSBSim's wrench goes straight into the motors' controls, where the state reads it
+        self._wrench = self.data.ctrl[self.idx.wrench]
+        self._servos = self.data.ctrl[self.idx.servos]
         self._state = PlantState(
             0,
             self.data.sensordata,
@@ -453,9 +457,8 @@ class Plant:
         quad.set_esc(motors)
         _, _, z, qw, qx, qy, qz, _, _, _, u, v, w, _, _, _ = self._cg_now.tolist()
         quad.step_at(velocity_flu_to_frd((u, v, w)), quat_world_to_ned((qw, qx, qy, qz)), z)
-        # the wrench goes straight into the motors' controls, where the state reads it
-        self._ctrl_wrench[:] = wrench_frd_to_flu(quad.loads_frd())
-        self._ctrl_servos[:] = servos
+        self._wrench[:] = wrench_frd_to_flu(quad.loads_frd())
+        self._servos[:] = servos
         # one call: sensors of every stage at t (the state returned), then t -> t + dt
         self._mj_step(self.model, self.data)
         self._fresh = False
