@@ -119,7 +119,8 @@ class AeroConfig(_Strict):
 
     physics_rate_hz: Annotated[int, Field(ge=100, le=10000)]
     log_rate_hz: Annotated[int, Field(gt=0)]
-    seed: Annotated[int, Field(ge=0)]
+    # JSBSim's simulation/randomseed is a C int: a larger seed wraps silently
+    seed: Annotated[int, Field(ge=0, le=2**31 - 1)]
     payload: PayloadConfig
     battery: BatteryConfig
     wind: WindConfig
