@@ -1,4 +1,4 @@
-# Motion capture (twin/mocap.py) and the body-velocity estimator (twin/estimator.py).
+# Motion capture (twin/onboard/mocap.py) and the body-velocity estimator (twin/onboard/estimator.py).
 # paper.md III.B (Real World Environment): the real robot's body is tracked by OptiTrack Flex 3 cameras.
 mocap:
   rate_hz: 100                 # OptiTrack Flex 3 product page: 100 FPS (from memory, not checked here); DESIGN.md, Time: mocap 100 Hz

@@ -47,7 +47,7 @@ class RatesConfig(_Strict):
 
 
 class PolicyLoopConfig(_Strict):
-    """How the policy is closed around the legs (twin/sim.py, ``Twin``).
+    """How the policy is closed around the legs (twin/onboard/loop.py, ``Onboard``).
 
     ``measured``: the policy reads the twin's joint sensors and its targets drive the twin's
     servos.  ``shadow``: the paper's loop on hardware (III.B): the policy drives a copy of its

@@ -149,7 +149,7 @@ def _dress_scene(spec: mujoco.MjSpec) -> None:
     floor = spec.geom("floor")
     floor.material = "floor"
     floor.rgba = [1, 1, 1, 1]
-    # a sky for the video (twin/video.py follows the base with its own camera)
+    # a sky for the video (twin/flights/video.py follows the base with its own camera)
     spec.add_texture(
         name="sky",
         type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
