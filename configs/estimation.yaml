@@ -18,9 +18,11 @@ estimator:
   # twin's default flight (`twin fly`), whose airframe the walking legs shake by about 0.1 m/s at
   # 1.5-2 Hz and kick at every foot strike, replayed through this mocap model for seeds 0-2:
   # with R 0.5 mm, 0.044 at 0.01, 0.037 at 0.1, 0.034 at 0.2; with R 1 mm, 0.028 at 0.2;
-  # with R 2 mm, 0.028 at 0.2, 0.027 at 0.4.  Flown in the loop (seeds 0-3) R 2 mm / 0.4 gives
-  # 0.026-0.029 m/s, R 0.5 mm / 0.2 gave 0.031-0.035.
-  accel_noise_psd: 0.4
+  # with R 2 mm, 0.028 at 0.2, 0.027 at 0.4.  Flown in the loop (seeds 0-3) R 2 mm / 0.4 gave
+  # 0.026-0.029 m/s, R 0.5 mm / 0.2 gave 0.031-0.035.  On the plant (one integrator for the
+  # whole robot, issue 8), flown in the loop, seeds 0-3, R 2 mm: 0.025-0.031 at 0.4, 0.026-0.028
+  # at 0.6, 0.027-0.028 at 1.0.
+  accel_noise_psd: 0.6
   jerk_noise_psd: 1.0          # choice, m^2/s^5: the same sweep (0.5-100) for constant_acceleration: RMSE 0.011-0.012 m/s at 0.5-1, 0.018 at 5; 1 for the quicker response
   # The filter's R, 4x the mocap's 0.5 mm: it stands for what a constant-velocity model cannot
   # follow, the foot strikes' jolts.  With R at the true noise the NIS gate also threw out about
