@@ -28,8 +28,9 @@ def test_a_flight_is_deterministic_for_a_seed() -> None:
 
 def test_a_reset_twin_flies_as_a_new_one() -> None:
     """``Twin.reset`` puts everything back, the mocap's noise stream included (the bench and
-    an env reuse one twin).  To rounding, not to the bit: JSBSim's reset leaves its drag
-    1e-21 N off a new vehicle's (measured: the hip paths 5e-15 m apart over 1.5 s)."""
+    an env reuse one twin).  To rounding, not to the bit: the first steps after a reset differ
+    from a new twin's at 1e-25 (MuJoCo's and JSBSim's arithmetic), which the walking's contacts
+    grow to 5e-15..1.4e-12 m over 1.5 s; something a reset forgot would show in millimetres."""
     from twin.flights.robot import Twin
 
     s = load_setup()
@@ -42,6 +43,6 @@ def test_a_reset_twin_flies_as_a_new_one() -> None:
     first = fly(s, seed=5, twin=twin)[1]
     twin.reset()
     again = fly(s, seed=5, twin=twin)[1]
-    np.testing.assert_allclose(first.hip_pos_m, again.hip_pos_m, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(first.v_est_mps, again.v_est_mps, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(first.hip_pos_m, again.hip_pos_m, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(first.v_est_mps, again.v_est_mps, rtol=0, atol=1e-6)
     assert np.array_equal(first.contact, again.contact)
