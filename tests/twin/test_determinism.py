@@ -42,6 +42,14 @@ def test_a_reset_twin_flies_as_a_new_one() -> None:
     twin = Twin(s, seed=5)
     first = fly(s, seed=5, twin=twin)[1]
     twin.reset()
+    new = Twin(s, seed=5)
+    # the state right after the reset, exactly: JSBSim's (rotors, battery), MuJoCo's, the
+    # autopilot's readings and integrators
+    assert twin.plant.quad.host_readings() == new.plant.quad.host_readings()
+    np.testing.assert_array_equal(twin.plant.readings(), new.plant.readings())
+    for name in ("qpos", "qvel", "act", "ctrl"):
+        np.testing.assert_array_equal(getattr(twin.plant.data, name), getattr(new.plant.data, name))
+    assert twin.fc.integrators == new.fc.integrators
     again = fly(s, seed=5, twin=twin)[1]
     np.testing.assert_allclose(first.hip_pos_m, again.hip_pos_m, rtol=0, atol=1e-6)
     np.testing.assert_allclose(first.v_est_mps, again.v_est_mps, rtol=0, atol=1e-6)
