@@ -153,6 +153,26 @@ def quat_yaw(w: float, x: float, y: float, z: float) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+def rotate_many(quats: ArrayLike, vectors: ArrayLike) -> Vec:
+    """:func:`rotate` for n quaternions (n, 4) and n vectors (n, 3), vectorised (recorders)."""
+    w, x, y, z = np.asarray(quats, dtype=float).T
+    vx, vy, vz = np.asarray(vectors, dtype=float).T
+    return np.stack(
+        [
+            (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y - w * z) * vy + 2 * (x * z + w * y) * vz,
+            2 * (x * y + w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z - w * x) * vz,
+            2 * (x * z - w * y) * vx + 2 * (y * z + w * x) * vy + (1 - 2 * (x * x + y * y)) * vz,
+        ],
+        axis=1,
+    )
+
+
+def yaw_many(quats: ArrayLike) -> Vec:
+    """:func:`quat_yaw` for n quaternions (n, 4), vectorised."""
+    w, x, y, z = np.asarray(quats, dtype=float).T
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def rotate(q: Sequence[float], v: ArrayLike) -> Vec:
     """Rotate a body vector into the world frame of ``q``."""
     return quat_to_rotmat(q) @ np.asarray(v, dtype=float)

@@ -615,10 +615,6 @@ class Quadrotor:
         r0, r1, r2, r3, v, a, soc = self._host_getters
         return r0(), r1(), r2(), r3(), v(), a(), soc()
 
-    def battery_readings(self) -> tuple[float, float]:
-        """Battery voltage (V) and current (A), as a flight controller reads them."""
-        return self._getters[12](), self._getters[13]()
-
     def rotor_rpm(self) -> tuple[float, float, float, float]:
         g0, g1, g2, g3 = self._rpm_getters
         return g0(), g1(), g2(), g3()

@@ -137,3 +137,14 @@ def test_readings_from_sensors_is_the_world_state_in_ned(compiled: bool) -> None
         np.testing.assert_allclose(out[6:9], F.quat_to_euler(F.quat_world_to_ned(q)), atol=1e-12)
         np.testing.assert_allclose(out[9:12], F.flu_to_frd(rates), atol=1e-15)
         assert np.isnan(out[12:]).all()  # the battery's slots are the caller's
+
+
+def test_the_vectorised_rotation_and_yaw_are_the_scalar_ones() -> None:
+    rng = np.random.default_rng(5)
+    q = rng.normal(size=(30, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    v = rng.normal(size=(30, 3))
+    got = F.rotate_many(q, v)
+    for k in range(30):
+        np.testing.assert_allclose(got[k], F.rotate(q[k], v[k]), atol=1e-14)
+    np.testing.assert_allclose(F.yaw_many(q), [F.quat_yaw(*qk) for qk in q], atol=1e-14)

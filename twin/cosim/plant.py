@@ -31,8 +31,10 @@ from aero.frames import (
     frd_to_flu,
     quat_world_to_ned,
     quat_yaw,
+    rotate_many,
     velocity_flu_to_frd,
     wrench_frd_to_flu,
+    yaw_many,
 )
 from aero.quadrotor import G0_MPS2, Quadrotor
 from legs.config import LegsConfig
@@ -527,28 +529,17 @@ class Plant:
         i = self.idx
         n = len(sensors)
         quat = sensors[:, i.cg_quat]
-        w, x, y, z = quat.T
-        rot = np.empty((n, 3, 3))  # body FLU to world (aero.frames.quat_to_rotmat, vectorised)
-        rot[:, 0, 0] = 1 - 2 * (y * y + z * z)
-        rot[:, 0, 1] = 2 * (x * y - w * z)
-        rot[:, 0, 2] = 2 * (x * z + w * y)
-        rot[:, 1, 0] = 2 * (x * y + w * z)
-        rot[:, 1, 1] = 1 - 2 * (x * x + z * z)
-        rot[:, 1, 2] = 2 * (y * z - w * x)
-        rot[:, 2, 0] = 2 * (x * z - w * y)
-        rot[:, 2, 1] = 2 * (y * z + w * x)
-        rot[:, 2, 2] = 1 - 2 * (x * x + y * y)
         tether = sensors[:, i.tether_force] - wrench[:, :3]
         touch = sensors[:, i.touch]
         return {
             "position_m": sensors[:, i.cg_pos],
             "quat": quat,
             "velocity_mps": sensors[:, i.cg_vel],
-            "yaw_rad": np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)),
+            "yaw_rad": yaw_many(quat),
             "hip_position_m": sensors[:, i.hip_pos],
             "hip_velocity_mps": sensors[:, i.hip_vel],
             "tether_force_flu_n": tether,
-            "tether_force_world_n": np.einsum("nij,nj->ni", rot, tether),
+            "tether_force_world_n": rotate_many(quat, tether),
             "foot_positions_m": sensors[:, i.foot_pos].reshape(n, 2, 3),
             "foot_velocities_mps": sensors[:, i.foot_vel].reshape(n, 2, 3),
             "foot_forces_n": touch,

@@ -147,7 +147,7 @@ class Twin:
         start (valid until the next step)."""
         sp = self.sp
         sp.position_ned_m = self.setpoint_ned(hip_ref_m)
-        sp.velocity_ned_mps = tuple(float(v) for v in world_to_ned(vel_ref_mps))
+        sp.velocity_ned_mps = tuple(world_to_ned(vel_ref_mps).tolist())
         sp.yaw_rad = yaw_world_to_ned(yaw_ref_rad)
         return self.step_setpoint(sp, stand=stand)
 
@@ -156,7 +156,7 @@ class Twin:
         setpoints; the function it returns does physics step ``k`` of it."""
         sp = self.sp
         pos = [self.setpoint_ned(p) for p in ref.position_m]
-        vel = [(float(x), float(-y), float(-z)) for x, y, z in ref.velocity_mps]  # world -> NED
+        vel = [tuple(world_to_ned(v).tolist()) for v in ref.velocity_mps]
         yaw = [yaw_world_to_ned(float(y)) for y in ref.yaw_rad]
         stand = ref.stand.tolist()
         step = self.step_setpoint
