@@ -663,6 +663,21 @@ class FlightController:
             p[P_RATE_I_LIM + k] = self.cfg.rate.i_limit_radps2[k] * (j0 / new)
             p[P_INERTIA + k] = new
 
+    def retune(self, config: ControllerConfig) -> None:
+        """New gains and limits while flying (a ground station's PARAM_SET): the integrators,
+        filters and holds carry on; the mass, the scheduled inertia and the torque feed-forward
+        stay what they were."""
+        p = self._params
+        mass, inertia = float(p[P_MASS]), self.inertia
+        ff = self.torque_feedforward_frd_nm
+        p[:] = self._pack_params(config, self._vehicle, self._dt, mass)
+        self._cfg = config
+        p[P_TORQUE_FF : P_TORQUE_FF + 3] = ff
+        j0 = self._vehicle.inertia_kgm2
+        for k in range(3):
+            p[P_INERTIA + k] = inertia[k]
+            p[P_RATE_I_LIM + k] = config.rate.i_limit_radps2[k] * (j0[k] / inertia[k])
+
     # -- state ------------------------------------------------------------------------------
     def arm(self, readings: tuple[float, ...] | F64Array | None) -> None:
         """Reset integrators and filters (PX4 resets them on arming) and hold the current yaw

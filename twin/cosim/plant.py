@@ -39,7 +39,15 @@ from aero.frames import (
 from aero.quadrotor import G0_MPS2, Quadrotor
 from legs.config import LegsConfig
 from legs.model import JOINTS, LegModel
-from twin.cosim.scene import CG_SITE, WRENCH, Airframe, CouplingConfig, scene_spec
+from twin.cosim.scene import (
+    CG_SITE,
+    RIG_BODY,
+    RIG_WELD,
+    WRENCH,
+    Airframe,
+    CouplingConfig,
+    scene_spec,
+)
 
 N_SERVOS = len(JOINTS)
 READINGS_LEN = 14  # the layout of aero.Quadrotor.fast_readings, what FlightController reads
@@ -355,6 +363,10 @@ class Plant:
         j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "base_free")
         self._bq, self._bv = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
         self._airframe = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "airframe")
+        self._rig_mocap = int(
+            m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, RIG_BODY)]
+        )
+        self._rig_weld = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, RIG_WELD)
         w0 = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, WRENCH[0])
         s0 = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, JOINTS[0])
         leg_idx = self.legs.idx
@@ -416,10 +428,24 @@ class Plant:
         d.qpos[b : b + 3] = (0.0, 0.0, self.coupling.ride_height_m)
         d.qpos[b + 3 : b + 7] = (1.0, 0.0, 0.0, 0.0)
         d.ctrl[self.idx.wrench] = 0.0
+        d.eq_active[self._rig_weld] = 0
         mujoco.mj_forward(self.model, d)
         self.time_us = 0
         self._fresh = False
         self._jsb_next = self.quad.host_readings()
+
+    def hold(self, on: bool) -> None:
+        """The ground rig (``twin.cosim.scene``): ``on`` holds the airframe where it is now, as
+        a lab's stand holds a disarmed robot; off lets it go."""
+        d = self.data
+        if on and not d.eq_active[self._rig_weld]:
+            d.mocap_pos[self._rig_mocap] = d.xpos[self._airframe]
+            d.mocap_quat[self._rig_mocap] = d.xquat[self._airframe]
+        d.eq_active[self._rig_weld] = 1 if on else 0
+
+    @property
+    def held(self) -> bool:
+        return bool(self.data.eq_active[self._rig_weld])
 
     # --- the loop ----------------------------------------------------------------------------
     def _now(self) -> None:

@@ -52,6 +52,12 @@ class Airframe:
 WRENCH = ("airframe_fx", "airframe_fy", "airframe_fz", "airframe_mx", "airframe_my", "airframe_mz")
 CG_SITE = "airframe_cg"
 HIP_SITE = "hip"
+# The ground rig: a biped on two point feet cannot stand with its rotors off (the plant's robot,
+# disarmed, falls over in about a second), so a lab holds it on a stand or a safety line.  A
+# weld from the airframe to a mocap body, active while the vehicle is disarmed
+# (``Plant.hold``), holds the airframe where it is; armed, it lets go.
+RIG_BODY = "rig"
+RIG_WELD = "rig_weld"
 
 
 def scene_spec(cfg: LegsConfig, coupling: CouplingConfig, airframe: Airframe) -> mujoco.MjSpec:
@@ -97,6 +103,15 @@ def scene_spec(cfg: LegsConfig, coupling: CouplingConfig, airframe: Airframe) ->
     )
     for name, kind, site in sensors:
         spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+    rig = spec.worldbody.add_body(name=RIG_BODY, mocap=True)
+    weld = spec.add_equality(name=RIG_WELD, type=mujoco.mjtEq.mjEQ_WELD)
+    weld.objtype = mujoco.mjtObj.mjOBJ_BODY
+    weld.name1, weld.name2 = "airframe", rig.name
+    weld.active = False
+    # the airframe's frame on the rig's: anchor at the origin, relative pose the identity, the
+    # torque held as the force (MuJoCo's weld data: anchor 3, relpose 7, torquescale 1, and a
+    # spare)
+    weld.data = [0.0] * 3 + [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0] + [1.0, 0.0]
     _draw_airframe(airframe_body, airframe)
     _dress_scene(spec)
     return spec

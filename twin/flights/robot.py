@@ -30,6 +30,8 @@ from twin.onboard.loop import Onboard
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
 
+_MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
+
 
 class Twin:
     """The co-simulated robot with its autopilot and onboard loop.  Build it from a
@@ -86,9 +88,8 @@ class Twin:
         self.tick = 0
         self.time_us = 0
         self.plant.reset()
-        self.fc.set_inertia(self._walk_inertia)
-        self.fc.arm(self.plant.readings())
         self._standing: bool | None = None
+        self.arm()
         self.onboard.reset()
         # the mocap's noise from the seed again: a reset twin flies as a new one
         self.mocap = MocapModel(self.setup.estimation.mocap, np.random.default_rng(self.seed))
@@ -107,6 +108,21 @@ class Twin:
             "estimation": setup.estimation.model_dump(),
             "policy_path": str(setup.policy_path),
         }
+
+    def arm(self) -> None:
+        """The autopilot takes the robot where it stands (its integrators reset, the position
+        and heading held) and the ground rig lets go."""
+        self.armed = True
+        self.fc.set_inertia(self._walk_inertia)
+        self._standing = None
+        self.fc.arm(self.plant.readings())
+        self.plant.hold(False)
+
+    def disarm(self) -> None:
+        """Motors off; the ground rig holds the airframe where it is (a biped on two point
+        feet cannot stand unpowered: ``twin.cosim.scene``)."""
+        self.armed = False
+        self.plant.hold(True)
 
     # --- what the pieces hold -----------------------------------------------------------------
     @property
@@ -168,20 +184,28 @@ class Twin:
         return step_k
 
     def step_setpoint(
-        self, sp: Setpoint, *, stand: bool, servos: np.ndarray | None = None
+        self,
+        sp: Setpoint,
+        *,
+        stand: bool,
+        servos: np.ndarray | None = None,
+        ground: bool | None = None,
     ) -> PlantState:
         """:meth:`step` with the autopilot's setpoint (NED); standing, the autopilot is told of
         the ground and its rate loop takes the standing inertia.  ``servos``: targets that
-        replace the onboard loop's (tests, hardware-in-the-loop), the mocap still running."""
+        replace the onboard loop's (tests, hardware-in-the-loop), the mocap still running.
+        ``ground``: whether the feet are on the ground, when it is not ``stand`` (a vehicle
+        that holds the legs still in the air).  Disarmed, the motors are off."""
         plant, t = self.plant, self.time_us
-        ground = stand and self._stand_ground_contact
-        sp.ground_contact = ground
-        if stand is not self._standing:
-            self._standing = stand
-            self.fc.set_inertia(self._stand_inertia if stand else self._walk_inertia)
-            if ground:
+        pinned = stand if ground is None else ground  # the feet on the ground, the legs still
+        contact = pinned and self._stand_ground_contact
+        sp.ground_contact = contact
+        if pinned is not self._standing:
+            self._standing = pinned
+            self.fc.set_inertia(self._stand_inertia if pinned else self._walk_inertia)
+            if contact:
                 self.fc.reset_ground_integrators()
-        duties = self.fc.update(plant.readings(), sp)
+        duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
             self.mocap.capture(t, pos, yaw)
