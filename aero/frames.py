@@ -280,3 +280,43 @@ def compiled_readings_from_sensors():
 
         _compiled_readings = numba.njit(cache=True)(readings_from_sensors)
     return _compiled_readings
+
+
+# WGS 84 (NIMA TR8350.2): semi-major axis and flattening.  The local tangent plane about a
+# home point (the ground stations' and autopilots' small-area convention, as PX4's
+# map_projection): metres north and east from the meridian and prime-vertical radii of
+# curvature at the home latitude, good to millimetres over a flight's hundreds of metres.
+_WGS84_A_M = 6378137.0
+_WGS84_F = 1.0 / 298.257223563
+_WGS84_E2 = _WGS84_F * (2.0 - _WGS84_F)
+
+
+def _radii_m(lat_deg: float) -> tuple[float, float]:
+    s = math.sin(math.radians(lat_deg))
+    w = math.sqrt(1.0 - _WGS84_E2 * s * s)
+    meridian = _WGS84_A_M * (1.0 - _WGS84_E2) / w**3
+    prime_vertical = _WGS84_A_M / w
+    return meridian, prime_vertical
+
+
+def geodetic_to_ned(
+    lat_deg: float, lon_deg: float, alt_m: float, home: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """Latitude, longitude (degrees) and altitude (m) to NED metres about ``home``
+    (latitude, longitude, altitude of the NED origin)."""
+    lat0, lon0, alt0 = home
+    rm, rn = _radii_m(lat0)
+    n = math.radians(lat_deg - lat0) * rm
+    e = math.radians(lon_deg - lon0) * rn * math.cos(math.radians(lat0))
+    return n, e, alt0 - alt_m
+
+
+def ned_to_geodetic(
+    n: float, e: float, d: float, home: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """The inverse of :func:`geodetic_to_ned`."""
+    lat0, lon0, alt0 = home
+    rm, rn = _radii_m(lat0)
+    lat = lat0 + math.degrees(n / rm)
+    lon = lon0 + math.degrees(e / (rn * math.cos(math.radians(lat0))))
+    return lat, lon, alt0 - d

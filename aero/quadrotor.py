@@ -475,6 +475,10 @@ class Quadrotor:
         v0, v1 = f["quad/battery/v-empty-per-cell"], f["quad/battery/v-full-per-cell"]
         return f["quad/battery/capacity-ah"] * f["quad/battery/cells"] * 0.5 * (v0 + v1)
 
+    def battery_cells(self) -> int:
+        """Cells in series in the pack (Battery.xml)."""
+        return int(self.fdm["quad/battery/cells"])
+
     def battery_ocv_v(self) -> float:
         """Open-circuit voltage of the pack at its present state of charge (Battery.xml)."""
         f = self.fdm

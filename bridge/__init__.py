@@ -1,1 +1,2 @@
-"""Links to the outside world: MAVLink, motion-capture input, servo output (later work)."""
+"""Links to the outside world: the MAVLink vehicle (``bridge.mavlink``); motion-capture input and
+servo output later (issue 13)."""

@@ -80,6 +80,10 @@ class Twin:
             joint_sensors=plant.legs,
         )
         self.sp = Setpoint(mode=Mode.POSITION)
+        # False: the robot's computer gets no mocap frames (a lost link; ``twin sitl`` tests)
+        self.mocap_on = True
+        self.servos: np.ndarray = np.zeros(4)  # the last step's servo targets and ESC duties
+        self.duties = _MOTORS_OFF
         self.reset()
 
     def reset(self) -> None:
@@ -206,12 +210,14 @@ class Twin:
             if contact:
                 self.fc.reset_ground_integrators()
         duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
+        self.duties = duties
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
             self.mocap.capture(t, pos, yaw)
-        frames = self.mocap.poll(t)
+        frames = self.mocap.poll(t) if self.mocap_on else ()
         if servos is None:
             servos = self.onboard.tick(t, frames, stand=stand)
+        self.servos = servos
         state = plant.step(duties, servos)
         self.tick += 1
         self.time_us += self.dt_us

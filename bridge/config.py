@@ -1,0 +1,77 @@
+"""The typed model of the bridge's configuration (``configs/sitl.yaml``): the MAVLink vehicle's
+links, streams, guidance, failsafes, pre-arm checks and signing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+PosFloat = Annotated[float, Field(gt=0.0)]
+NonNegFloat = Annotated[float, Field(ge=0.0)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class LinksConfig(_Strict):
+    system_id: Annotated[int, Field(ge=1, le=255)]
+    component_id: Annotated[int, Field(ge=1, le=255)]
+    urls: Annotated[list[str], Field(min_length=1)]
+    poll_hz: PosFloat  # how often the links are read
+    heartbeat_hz: PosFloat
+    streams_hz: dict[str, NonNegFloat]  # message name -> rate (0: off until asked)
+
+
+class HomeConfig(_Strict):
+    latitude_deg: Annotated[float, Field(ge=-90.0, le=90.0)]
+    longitude_deg: Annotated[float, Field(ge=-180.0, le=180.0)]
+    altitude_amsl_m: Annotated[float, Field(ge=-500.0, le=9000.0)]
+
+
+class GuidanceConfig(_Strict):
+    speed_xy_mps: PosFloat  # towards a position target
+    max_speed_xy_mps: PosFloat  # any command
+    accel_xy_mps2: PosFloat
+    accel_z_mps2: PosFloat
+    climb_mps: PosFloat
+    descent_mps: PosFloat
+    land_mps: PosFloat
+    takeoff_alt_m: PosFloat
+    rtl_alt_m: NonNegFloat
+    acceptance_radius_m: PosFloat
+    arrived_speed_mps: PosFloat
+    walk_band_m: PosFloat  # the hip this close to the ride height: the feet are down
+    land_detect_s: NonNegFloat
+    disarm_after_land_s: NonNegFloat
+
+
+class FailsafeConfig(_Strict):
+    gcs_timeout_s: PosFloat  # no ground-station heartbeat: hold
+    gcs_land_after_s: NonNegFloat  # ... then land this much later
+    setpoint_timeout_s: PosFloat  # no offboard / guided setpoint while following them: hold
+    mocap_timeout_s: PosFloat  # the estimator stale this long: the legs stand, hold
+
+
+class PrearmConfig(_Strict):
+    min_battery_soc: Annotated[float, Field(ge=0.0, le=1.0)]
+    max_tilt_deg: PosFloat
+
+
+class SigningConfig(_Strict):
+    # a file with the passphrase (MAVProxy's `signing key PASSPHRASE`: the key is its SHA-256)
+    passphrase_file: Path | None = None
+
+
+class SitlConfig(_Strict):
+    personality: Literal["arducopter", "px4"]
+    links: LinksConfig
+    home: HomeConfig
+    guidance: GuidanceConfig
+    failsafe: FailsafeConfig
+    prearm: PrearmConfig
+    signing: SigningConfig
+    servo_pwm_range_us: tuple[int, int]  # the legs' servo targets as PWM (SERVO_OUTPUT_RAW)
+    servo_range_rad: PosFloat  # the angle at either end of that range

@@ -1,0 +1,86 @@
+"""MAVLink links (pymavlink connection strings), MAVLink 2 signing, and the telemetry log.
+
+The log is a ``.tlog`` as MAVProxy writes it: each message's bytes after an 8-byte big-endian
+timestamp in microseconds since the Unix epoch; ``mavutil.mavlink_connection(path)`` and
+MAVProxy's tools read it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import struct
+import time
+from pathlib import Path
+
+# MAVLink 2 (signing, extension fields): pymavlink picks its wire version when it is imported
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil  # noqa: E402
+
+_TLOG_STAMP = struct.Struct(">Q")
+
+
+def passphrase_key(passphrase: str) -> bytes:
+    """The 32-byte signing key of a passphrase, as MAVProxy's ``signing key`` makes it."""
+    return hashlib.sha256(passphrase.encode("ascii")).digest()
+
+
+class TLog:
+    """Every message both ways, stamped with the wall clock."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self._f = open(path, "wb")  # noqa: SIM115 (closed by close())
+        self.count = 0
+
+    def write(self, buf: bytes | bytearray) -> None:
+        self._f.write(_TLOG_STAMP.pack(int(time.time() * 1e6)))
+        self._f.write(buf)
+        self.count += 1
+
+    def flush(self) -> None:
+        self._f.flush()
+
+    def close(self) -> None:
+        self._f.close()
+
+
+class Link:
+    """One pymavlink connection.  ``key``: sign what goes out and accept only messages signed
+    with it (MAVLink 2 signing); the rejected are counted."""
+
+    def __init__(self, url: str, system_id: int, component_id: int, key: bytes | None):
+        self.url = url
+        try:
+            self.conn = mavutil.mavlink_connection(
+                url,
+                source_system=system_id,
+                source_component=component_id,
+                autoreconnect=True,
+                dialect="ardupilotmega",
+            )
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{url}: {exc}") from exc
+        self.mav = self.conn.mav
+        # the link's own checks on what comes in (bad CRC, bad signature) are ours to count
+        self.mav.robust_parsing = True
+        self.rejected_unsigned = 0
+        if key is not None:
+            self.conn.setup_signing(
+                key, sign_outgoing=True, allow_unsigned_callback=self._allow_unsigned
+            )
+
+    def _allow_unsigned(self, _mav, msg_id: int) -> bool:
+        # RADIO_STATUS may come unsigned from a radio (as ArduPilot allows); nothing else
+        if msg_id == mavutil.mavlink.MAVLINK_MSG_ID_RADIO_STATUS:
+            return True
+        self.rejected_unsigned += 1
+        return False
+
+    def recv(self):
+        """The next message, or None when nothing is waiting."""
+        return self.conn.recv_msg()
+
+    def close(self) -> None:
+        self.conn.close()
