@@ -19,6 +19,8 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 _TLOG_STAMP = struct.Struct(">Q")
+# what pymavlink's parser expects before it has read a header (its own initial value)
+_MIN_FRAME = mavutil.mavlink.HEADER_LEN_V1 + 2
 
 
 def passphrase_key(passphrase: str) -> bytes:
@@ -63,6 +65,7 @@ class Link:
         except (OSError, ValueError) as exc:
             raise ValueError(f"{url}: {exc}") from exc
         self.mav = self.conn.mav
+        self._datagrams = isinstance(self.conn, mavutil.mavudp)
         # the link's own checks on what comes in (bad CRC, bad signature) are ours to count
         self.mav.robust_parsing = True
         self.rejected_unsigned = 0
@@ -78,9 +81,28 @@ class Link:
         self.rejected_unsigned += 1
         return False
 
-    def recv(self):
-        """The next message, or None when nothing is waiting."""
-        return self.conn.recv_msg()
+    def recv(self) -> list:
+        """The messages waiting now (BAD_DATA for what did not parse)."""
+        if not self._datagrams:
+            out = []
+            while (m := self.conn.recv_msg()) is not None:
+                out.append(m)
+            return out
+        # UDP: a MAVLink frame never spans datagrams, so each is parsed alone; a truncated or
+        # lying length field cannot swallow the frames of the next one (as a stream parser's
+        # carried-over state would)
+        conn, mav = self.conn, self.mav
+        out = []
+        while data := conn.recv():
+            mav.buf, mav.buf_index = bytearray(), 0
+            mav.expected_length = _MIN_FRAME
+            for m in mav.parse_buffer(data) or ():
+                if m.get_type() != "BAD_DATA":
+                    conn.post_message(m)
+                out.append(m)
+        mav.buf, mav.buf_index = bytearray(), 0
+        mav.expected_length = _MIN_FRAME
+        return out
 
     def close(self) -> None:
         self.conn.close()

@@ -99,7 +99,8 @@ class Telemetry:
     joint_angles_rad: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
     v_forward_est_mps: float = 0.0
     v_forward_std_mps: float = 0.0
-    estimator_ok: bool = True
+    estimator_ok: bool = True  # initialised, and a frame accepted lately (not stale)
+    estimator_initialised: bool = True
 
 
 @dataclass
@@ -220,14 +221,12 @@ class Vehicle:
     # --- receiving ---------------------------------------------------------------------------
     def _poll(self) -> None:
         for link in self.links:
-            while True:
-                try:
-                    msg = link.recv()
-                except Exception:  # noqa: BLE001 - a malformed frame must never stop the vehicle
-                    self.counters.bad += 1
-                    continue
-                if msg is None:
-                    break
+            try:
+                msgs = link.recv()
+            except Exception:  # noqa: BLE001 - a malformed frame must never stop the vehicle
+                self.counters.bad += 1
+                continue
+            for msg in msgs:
                 self._handle(link, msg)
             self.counters.rejected_unsigned = sum(lk.rejected_unsigned for lk in self.links)
 
@@ -422,7 +421,7 @@ class Vehicle:
 
     def _prearm(self) -> str | None:
         tel, pre = self._tel, self.cfg.prearm
-        if not tel.estimator_ok:
+        if not tel.estimator_initialised or self._mocap_lost(tel.time_us):
             return "velocity estimator not healthy (mocap)"
         if tel.battery_soc < pre.min_battery_soc:
             return f"battery {tel.battery_soc:.0%} below {pre.min_battery_soc:.0%}"
@@ -686,31 +685,37 @@ class Vehicle:
     # --- failsafes ---------------------------------------------------------------------------
     def _failsafes(self, now_us: int) -> None:
         fs, g = self.cfg.failsafe, self.guidance
+        # the estimator's health, tracked armed or not (the pre-arm check reads it)
+        if self._tel.estimator_ok:
+            self._mocap_bad_us = None
+        elif self._mocap_bad_us is None:
+            self._mocap_bad_us = now_us
         if not self.armed:
+            self.failsafe = None
             return
+        mocap_lost = self._mocap_lost(now_us)
+        if self.failsafe == "mocap" and not mocap_lost:
+            self.failsafe = None  # back: the vehicle holds until commanded again
         if self._gcs_seen_us is not None:
             silent = (now_us - self._gcs_seen_us) / _US
-            if silent > fs.gcs_timeout_s + fs.gcs_land_after_s and self.failsafe != "gcs-land":
-                if g.behaviour is not Behaviour.LAND:
-                    self._enter_failsafe("gcs-land", "GCS lost: landing")
+            if silent <= fs.gcs_timeout_s:
+                if self.failsafe in ("gcs", "gcs-land"):
+                    self.failsafe = None  # heard again: it holds (or lands) until commanded
+            elif silent > fs.gcs_timeout_s + fs.gcs_land_after_s:
+                if self.failsafe != "gcs-land":
+                    self._enter_failsafe("GCS lost: landing")
                     g.land()
                     self._show(Behaviour.LAND)
                     self.failsafe = "gcs-land"
                 return
-            if silent > fs.gcs_timeout_s and self.failsafe is None:
-                self._enter_failsafe("gcs", "GCS heartbeat lost: holding")
+            elif self.failsafe is None:
+                self._enter_failsafe("GCS heartbeat lost: holding")
                 g.hold()
                 self._show(Behaviour.HOLD)
                 self.failsafe = "gcs"
                 return
-        if self._tel.estimator_ok:
-            self._mocap_bad_us = None
-            if self.failsafe == "mocap":
-                self.failsafe = None  # the vehicle holds until commanded again
-        elif self._mocap_bad_us is None:
-            self._mocap_bad_us = now_us
-        elif (now_us - self._mocap_bad_us) / _US > fs.mocap_timeout_s and self.failsafe is None:
-            self._enter_failsafe("mocap", "mocap lost: legs stand, holding")
+        if mocap_lost and self.failsafe is None:
+            self._enter_failsafe("mocap lost: legs stand, holding")
             g.hold()
             self._show(Behaviour.HOLD)
             self.failsafe = "mocap"
@@ -719,12 +724,17 @@ class Vehicle:
             if (now_us - self._setpoint_us) / _US > fs.setpoint_timeout_s and any(
                 abs(v) > 0 for v in g.target.velocity_ned_mps
             ):
-                self._enter_failsafe("setpoint", "setpoints lost: holding")
+                self._enter_failsafe("setpoints lost: holding")
                 g.hold()
                 g.behaviour = Behaviour.GUIDED  # still following: the next setpoint resumes
                 self._setpoint_us = None
 
-    def _enter_failsafe(self, kind: str, text: str) -> None:
+    def _mocap_lost(self, now_us: int) -> bool:
+        """The estimator stale for longer than an occlusion the filter rides out."""
+        bad = self._mocap_bad_us
+        return bad is not None and (now_us - bad) / _US > self.cfg.failsafe.mocap_timeout_s
+
+    def _enter_failsafe(self, text: str) -> None:
         self.log(f"failsafe: {text}")
         self._statustext(f"Failsafe: {text}", mavlink.MAV_SEVERITY_CRITICAL)
 

@@ -160,6 +160,7 @@ class Sitl:
         if self.steps % self._health_every == 0:
             est = twin.onboard.estimator.estimate(twin.time_us)
             self._estimator_ok = bool(est.initialised and not est.stale)
+            tel.estimator_initialised = bool(est.initialised)
             state = twin.state
             if state is not None:
                 tel.battery_soc = float(state.battery_soc)

@@ -1,0 +1,162 @@
+"""``twin sitl``: the twin as a MAVLink vehicle that ground stations and offboard APIs fly."""
+
+from __future__ import annotations
+
+import math
+import signal
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.errors import InputError
+from twin.runs import RunDir
+
+SITL_COLUMNS = [
+    "t_s", "armed", "mode", "landed_state", "stand", "ground",
+    "ref_n_m", "ref_e_m", "ref_d_m", "ref_vn_mps", "ref_ve_mps", "ref_vd_mps",
+    "n_m", "e_m", "d_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad", "pitch_rad", "yaw_rad",
+    "hip_z_m", "foot_L_contact", "foot_R_contact", "v_forward_est_mps", "battery_v",
+]  # fmt: skip
+
+
+def _table(s: dict[str, Any]) -> str:
+    lat = s["setpoint_latency_us"]
+    lines = [
+        f"sitl ({s['personality']}): {s['sim_s']:.1f} s flown in {s['wall_s']:.1f} s "
+        f"(real-time factor {s['realtime_factor']:.2f}, headroom {s['headroom']:.1f}x, "
+        f"fell behind {s['fell_behind']} times)",
+        f"messages: {sum(s['messages_sent'].values())} sent, {s['messages_received']} received, "
+        f"{s['bad_frames']} bad, {s['wrong_target']} for another system, "
+        f"{s['rejected_unsigned']} unsigned rejected",
+        f"setpoints: {lat['n']}, read-to-use latency p50 {lat['p50']:.0f} us, p95 "
+        f"{lat['p95']:.0f} us (links read every {lat['poll_period_us']:.0f} us)",
+        f"walking {s['walking_s']:.1f} s, in the air {s['airborne_s']:.1f} s; "
+        f"end: mode {s['mode']}, {'armed' if s['armed'] else 'disarmed'}",
+    ]
+    return "\n".join(lines)
+
+
+def sitl_cmd(
+    config: ConfigOpt = None,
+    twin_config: Annotated[
+        Path | None,
+        typer.Option("--twin-config", help="The twin's YAML (default: configs/twin.yaml)."),
+    ] = None,
+    mavlink: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--mavlink",
+            help="A pymavlink connection string (repeatable; default: the config's, "
+            "udpout:127.0.0.1:14550 and udpout:127.0.0.1:14540).",
+        ),
+    ] = None,
+    personality: Annotated[
+        str | None, typer.Option(help="arducopter or px4 (default: the config's).")
+    ] = None,
+    signing_key: Annotated[
+        Path | None,
+        typer.Option(help="A file with the MAVLink 2 signing passphrase (MAVProxy's key)."),
+    ] = None,
+    duration: Annotated[
+        float | None, typer.Option(help="Stop after this many simulated seconds (default: Ctrl-C).")
+    ] = None,
+    realtime: Annotated[
+        bool, typer.Option(help="Pace to the wall clock (off: as fast as it runs).")
+    ] = True,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+) -> None:
+    """Serve the twin as MAVLink vehicle sysid 1 (ArduCopter or PX4 personality), paced to the
+    wall clock, the legs walking whenever it moves at ride height; stop with Ctrl-C."""
+    from twin.flights.robot import Twin
+    from twin.flights.sitl import Sitl, load_sitl
+    from twin.flights.sitl import signing_key as load_key
+    from twin.settings import load_setup
+
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"--duration: {duration:g} s must be > 0")
+    cfg_path = config
+    cfg = load_sitl(cfg_path)
+    if personality is not None:
+        if personality not in ("arducopter", "px4"):
+            raise InputError(f"--personality: {personality!r} is not arducopter or px4")
+        cfg = cfg.model_copy(update={"personality": personality})
+    if mavlink:
+        cfg = cfg.model_copy(update={"links": cfg.links.model_copy(update={"urls": mavlink})})
+    from twin.config import default_config
+
+    key = load_key(cfg, Path(cfg_path) if cfg_path else default_config("sitl.yaml"), signing_key)
+    setup = load_setup(twin_config)
+    run = RunDir.create("sitl", out)
+    twin = Twin(setup, seed=seed)
+    try:
+        sitl = Sitl(twin, cfg, tlog=run.path / "flight.tlog", key=key, log=log)
+    except ValueError as exc:  # a connection string pymavlink cannot open
+        raise InputError(f"--mavlink: {exc}") from None
+    run.write_config({"twin": twin.resolved_config(), "sitl": cfg.model_dump(mode="json")})
+    log(
+        f"twin sitl: vehicle {cfg.links.system_id}/{cfg.links.component_id} ({cfg.personality}"
+        f"{', signed' if key else ''}) on {', '.join(cfg.links.urls)}; run folder {run.path}"
+    )
+    log_every = setup.ticks(setup.twin.rates.log_hz, "rates.log_hz")
+    status_every = setup.ticks(0.1, "status every 10 s")
+    counts = {"walking": 0, "airborne": 0}
+    stop = {"now": False}
+
+    def on_signal(_sig, _frame) -> None:
+        stop["now"] = True
+
+    old = signal.signal(signal.SIGINT, on_signal)
+    old_term = signal.signal(signal.SIGTERM, on_signal)
+    with run.series("sitl", SITL_COLUMNS) as series:
+
+        def on_step(s: Sitl, target) -> None:
+            tw, v = s.twin, s.vehicle
+            g = v.guidance
+            if not target.stand:
+                counts["walking"] += 1
+            elif not target.ground:
+                counts["airborne"] += 1
+            k = s.steps
+            if k % status_every == 0 and k:
+                st = tw.state
+                log(
+                    f"  t {tw.time_us / 1e6:7.1f} s  {v.mode:<12} "
+                    f"{'armed' if v.armed else 'disarmed':<8} hip {st.hip_position_m[2]:.3f} m"
+                )
+            if k % log_every:
+                return
+            st, tel = tw.state, s.tel
+            contacts = st.foot_contacts
+            series.write(
+                [tw.time_us * 1e-6, int(v.armed), v.mode, g.landed_state.name,
+                 int(target.stand), int(target.ground),
+                 *target.position_ned_m, *target.velocity_ned_mps,
+                 *tel.position_ned_m, *tel.velocity_ned_mps, *tel.euler_rad,
+                 float(st.hip_position_m[2]), int(contacts[0]), int(contacts[1]),
+                 tel.v_forward_est_mps, tel.battery_v]
+            )  # fmt: skip
+
+        try:
+            figures = sitl.run(
+                duration, realtime=realtime, should_stop=lambda: stop["now"], on_step=on_step
+            )
+        finally:
+            signal.signal(signal.SIGINT, old)
+            signal.signal(signal.SIGTERM, old_term)
+            sitl.close()
+    dt = twin.dt_s
+    summary = {
+        "personality": cfg.personality,
+        "links": cfg.links.urls,
+        "signed": key is not None,
+        "seed": seed,
+        **figures,
+        "walking_s": counts["walking"] * dt,
+        "airborne_s": counts["airborne"] * dt,
+        "tlog": str(run.path / "flight.tlog"),
+    }
+    finish(run, summary, json_, _table(summary))
