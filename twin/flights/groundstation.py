@@ -91,3 +91,33 @@ def acks(msgs, command: int) -> list[int]:
 
 def of(msgs, kind: str) -> list:
     return [m for m in msgs if m.get_type() == kind]
+
+
+class Served:
+    """``sitl`` flown paced to the wall clock in a thread, for a real peer (MAVProxy, MAVSDK)
+    to fly; use as a context manager, which stops it."""
+
+    def __init__(self, sitl):
+        import threading
+
+        self.sitl = sitl
+        self._stop = False
+        self.figures: dict | None = None
+        self.error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        try:
+            self.figures = self.sitl.run(None, realtime=True, should_stop=lambda: self._stop)
+        except BaseException as exc:  # noqa: BLE001 - reported to the test by __exit__
+            self.error = exc
+
+    def __enter__(self) -> Served:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop = True
+        self._thread.join()
+        if self.error is not None:
+            raise self.error
