@@ -119,7 +119,8 @@ class Counters:
     wrong_target: int = 0
     rejected_unsigned: int = 0
     commands: dict[str, int] = field(default_factory=dict)
-    setpoint_latency_us: list[int] = field(default_factory=list)
+    setpoint_latency_us: list[int] = field(default_factory=list)  # read to use
+    setpoint_used_wall_s: list[float] = field(default_factory=list)  # perf_counter at use
 
 
 class Vehicle:
@@ -189,8 +190,9 @@ class Vehicle:
         g = self.guidance
         target = g.update(tel.position_ned_m)
         if self._pending_setpoint_wall is not None:  # the first step that uses the setpoint
-            lat = (time.perf_counter() - self._pending_setpoint_wall) * _US
-            self.counters.setpoint_latency_us.append(int(lat))
+            now = time.perf_counter()
+            self.counters.setpoint_latency_us.append(int((now - self._pending_setpoint_wall) * _US))
+            self.counters.setpoint_used_wall_s.append(now)
             self._pending_setpoint_wall = None
         if self.armed and self.pers.modes[self.mode][1] is not g.behaviour:
             # the guidance moved on by itself (take-off done, RTL lands)

@@ -25,6 +25,7 @@ bench_app = typer.Typer(
 bench_app.callback()(fly.bench_cmd)
 bench_app.command("aero")(aero.bench_cmd)
 bench_app.command("legs")(legs.bench_cmd)
+bench_app.command("sitl")(sitl.bench_cmd)
 app.command("fly")(fly.fly_cmd)
 app.command("sitl")(sitl.sitl_cmd)
 app.add_typer(legs.app, name="legs")

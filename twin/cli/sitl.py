@@ -160,3 +160,33 @@ def sitl_cmd(
         "tlog": str(run.path / "flight.tlog"),
     }
     finish(run, summary, json_, _table(summary))
+
+
+def bench_cmd(
+    walk_s: Annotated[float, typer.Option("--walk-s", help="Seconds of walking measured.")] = 10.0,
+    garbage: Annotated[
+        int, typer.Option(help="Bad frames a second at the vehicle while it walks.")
+    ] = 0,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+) -> None:
+    """The MAVLink vehicle walking, flown by a ground station on loopback in real time: the
+    telemetry rates received, the setpoint-to-autopilot latency, the real-time headroom."""
+    from twin.flights.sitl_bench import bench_sitl
+
+    if not (math.isfinite(walk_s) and walk_s > 0):
+        raise InputError(f"--walk-s: {walk_s:g} must be > 0")
+    if garbage < 0:
+        raise InputError(f"--garbage: {garbage} must be >= 0")
+    s = bench_sitl(walk_s, garbage_per_s=garbage, seed=seed, log=log)
+    lat = s["setpoint_latency_us"]
+    table = "\n".join(
+        [f"walking {s['walk_s']:.1f} s (legs walking {s['walking_frac']:.0%} of it), "
+         f"{garbage} bad frames/s"]
+        + [f"  {k:<20} {hz:6.1f} Hz received (configured {s['configured_hz'][k]:g})"
+           for k, hz in s["received_hz"].items()]
+        + [f"setpoint send -> autopilot: p50 {lat['p50']:.0f} us, p95 {lat['p95']:.0f} us, "
+           f"max {lat['max']:.0f} us ({lat['used']} of {lat['sent']} used)",
+           f"real-time headroom {s['headroom']:.1f}x, fell behind {s['fell_behind']} times"]
+    )  # fmt: skip
+    finish(None, s, json_, table)
