@@ -406,9 +406,12 @@ class Quadrotor:
         diameter_in = float(prop.findtext("diameter", "nan"))
 
         def static_coeff(name: str) -> float:
+            # the row at J = 0 (the tables run on below it, into descent: aero/descent.py)
             for table in prop.iter("table"):
                 if table.get("name") == name:
-                    return float((table.findtext("tableData") or "").split()[1])
+                    rows = (table.findtext("tableData") or "").split()
+                    js, cs = [float(x) for x in rows[0::2]], [float(x) for x in rows[1::2]]
+                    return float(np.interp(0.0, js, cs))
             raise ValueError(f"DJI_9450.xml has no table {name}")
 
         return VehicleParams(

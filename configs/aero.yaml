@@ -42,8 +42,8 @@ vehicle:
       p: [10.0, 10.0, 2.8]     # PX4 MC_ROLL_P / MC_PITCH_P 6.5 raised for the 0.2 s rise bar, MC_YAW_P 2.8
       yaw_weight: 0.4          # PX4 MC_YAW_WEIGHT 0.4
     velocity:
-      p_xy: 2.5                # PX4 MPC_XY_VEL_P_ACC 1.8, raised for gust recovery
-      i_xy: 1.0                # PX4 MPC_XY_VEL_I_ACC 0.4, raised to hold against steady wind
+      p_xy: 3.0                # PX4 MPC_XY_VEL_P_ACC 1.8, raised for gust recovery (2.5 and i 1.0 before model 0.3.0 halved the drag: the velocity step overshot and settled in 3.6 s)
+      i_xy: 0.8                # PX4 MPC_XY_VEL_I_ACC 0.4, raised to hold against steady wind
       d_xy: 0.2                # PX4 MPC_XY_VEL_D_ACC 0.2
       p_z: 8.0                 # PX4 MPC_Z_VEL_P_ACC 4.0, raised for the 0.10 m load-step bar
       i_z: 8.0                 # PX4 MPC_Z_VEL_I_ACC 2.0, raised as above

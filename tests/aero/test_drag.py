@@ -24,9 +24,9 @@ def test_drag_follows_the_wind_and_grows_with_airspeed(vehicle) -> None:
 
 
 def test_rotor_drag_dominates_at_walking_speed(vehicle) -> None:
-    # Aero.xml: 1.23e-3 N/(m/s)/rps rotor drag, 0.026 m^2 body CdA; at 2 m/s the rotors at
-    # ~95 rps each give ~0.93 N and the body ~0.06 N
-    assert _drag_x(vehicle, 2.0) == pytest.approx(0.99, rel=0.1)
+    # Aero.xml: 6.13e-4 N/(m/s)/rps rotor drag (PX4's EKF2_MCOEF 0.15 1/s at 1.28 kg),
+    # 0.0286 m^2 body CdA; at 2 m/s the rotors at ~95 rps each give ~0.47 N, the body ~0.07 N
+    assert _drag_x(vehicle, 2.0) == pytest.approx(0.54, rel=0.1)
 
 
 def test_rotor_drag_acts_in_the_rotor_plane(vehicle) -> None:
@@ -39,7 +39,7 @@ def test_rotor_drag_acts_in_the_rotor_plane(vehicle) -> None:
     q.step()
     s0 = q.state
     drag = float(s0.specific_force_frd_mps2[0] * q.params.mass_kg)
-    body = 0.5 * 1.225 * 2.0**2 * 0.026  # Aero.xml: CdA 0.026 m^2 front, ISA sea level
+    body = 0.5 * 1.225 * 2.0**2 * 0.0286  # Aero.xml: CdA 0.0286 m^2 front, ISA sea level
     rotor = drag - body
     steps = 20
     for _ in range(steps):

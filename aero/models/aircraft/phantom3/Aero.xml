@@ -2,15 +2,23 @@
 <!--
   Drag of the airframe and of the rotors, in body axes, on the airspeed JSBSim computes with
   wind, gusts and turbulence (velocities/*-aero-fps).  Both grow with airspeed.
-  Body drag: F = -1/2 rho |V| v_axis CdA_axis, CdA = Cd * area with Cd = 1.0 for a bluff body
-  (Hoerner, Fluid-Dynamic Drag, 1965, ch. 3) and areas estimated from the Phantom 3's shell
-  (about 200 mm wide, 110 mm tall plus the gimbal: 0.026 m^2 seen from the front or side;
-  about 0.20 x 0.25 m seen from above: 0.05 m^2).
+  Body drag: F = -1/2 rho |V| v_axis CdA_axis, CdA = Cd * area, areas estimated from the
+  Phantom 3's shell (about 200 mm wide, 110 mm tall plus the gimbal: 0.026 m^2 seen from the
+  front or side; about 0.20 x 0.25 m seen from above: 0.05 m^2).  Cd = 1.1: calibrated so that
+  the vehicle flies the published 16 m/s at its 35 deg tilt limit (DJI Phantom 3 Advanced spec,
+  ATTI mode; `twin aero check`, top_speed), inside the 1.0-1.2 of bluff three-dimensional
+  bodies (Hoerner, Fluid-Dynamic Drag, 1965, ch. 3: cube 1.05, flat plate 1.17).
   Rotor drag (blade flapping and induced drag): F = -c * sum(n_i) * v_axis in the rotor plane,
   linear in airspeed and rotor speed, the model of Faessler, Franchi and Scaramuzza (IEEE RA-L
-  2018), whose identified mass-normalised coefficients for a ~1 kg quadrotor are 0.3 to 0.5 1/s
-  at hover.  With 0.3 1/s at 1.28 kg and 4 x 78 rps at hover:
-  c = 0.3 * 1.28 / 313 = 1.23e-3 N/(m/s)/rps = 8.41e-5 lbs/(ft/s)/rps.
+  2018).  Its size: PX4's default rotor momentum-drag coefficient, EKF2_MCOEF = 0.15 1/s (drag
+  acceleration per m/s of airspeed, "scales with speed not speed squared";
+  src/modules/ekf2/params_drag.yaml), at 1.28 kg and the 4 x 78.2 rps of hover:
+  c = 0.15 * 1.28 / 313 = 6.13e-4 N/(m/s)/rps = 4.20e-5 lbs/(ft/s)/rps.  Faessler et al.
+  identified 0.3-0.5 1/s on a smaller vehicle; with 0.3 here (model 0.2.0) the vehicle trimmed
+  at 12.7 m/s at the tilt limit even with no body drag at 17.5 m/s, so the rotor share is the
+  generic PX4 figure and the body's Cd takes the calibration.  The split that follows: rotor
+  drag is over 90 % of the drag at 1 m/s and about half of it at 16 m/s (the linear term dominates
+  at low speed and the quadratic one grows with speed, as Faessler et al. and PX4 model it).
   Units in JSBSim: rho slug/ft^3, speeds ft/s, areas ft^2 (1 m^2 = 10.7639 ft^2), forces lbs.
   Where the forces act: body drag at the aerodynamic reference point (Metrics.xml: the airframe
   CG); rotor drag in the rotor plane, h above it (the rotors' z in Propulsion.xml, the model's
@@ -24,9 +32,9 @@
   between hover and 2 m/s.
 -->
 <aerodynamics>
-  <property value="0.27986"> quad/aero/cda-side-ft2 </property>
-  <property value="0.53820"> quad/aero/cda-top-ft2 </property>
-  <property value="8.41e-5"> quad/aero/rotor-drag-lbs_per_fps_rps </property>
+  <property value="0.30785"> quad/aero/cda-side-ft2 </property>
+  <property value="0.59202"> quad/aero/cda-top-ft2 </property>
+  <property value="4.20e-5"> quad/aero/rotor-drag-lbs_per_fps_rps </property>
   <!-- written by the wrapper from Propulsion.xml (0.03 m = 0.0984 ft there) -->
   <property value="0.0"> quad/aero/rotor-plane-height-ft </property>
 
