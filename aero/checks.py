@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aero.config import AeroConfig, CheckConfig
+from aero.config import AeroConfig, CheckConfig, PublishedConfig
 from aero.controller import FlightController, Mode, Setpoint
 from aero.frames import quat_roll
-from aero.quadrotor import G0_MPS2, N_ROTORS, Quadrotor
+from aero.quadrotor import FT_M, G0_MPS2, LBF_N, N_ROTORS, Quadrotor
 
 # Pass bars, issue 3 ("With the default gains the checks must show ...").
 BAR_HOVER_THRUST_TOL = 0.05  # per-rotor thrust within 5% of weight / 4
@@ -28,6 +28,9 @@ BAR_VEL_SETTLE_S = 2.5  # settled within 5%
 BAR_LOAD_PEAK_M = 0.10
 BAR_LOAD_STEADY_M = 0.02
 SETTLE_BAND = 0.05  # issue 3: "settled within 5%"
+# Bars of issue 12 (against the published figures, configs/aero.yaml check.published)
+BAR_TOP_SPEED_TOL = 0.10  # top speed at the tilt limit within 10 % of the published one
+BAR_VERTICAL_SPEED_TOL = 0.05  # climb and descent held within 5 % of the published limits
 
 # Manoeuvre timings (choices: long enough for the slowest loop, position, to settle)
 LEAD_IN_S = 0.5  # steady hover before a step
@@ -39,6 +42,19 @@ LOAD_ON_AT_S, LOAD_ON_FOR_S, LOAD_S = 1.0, 4.0, 9.0
 STEADY_WINDOW_S = 0.5  # "steady" = mean over the last half second of a phase
 FORWARD_S, FORWARD_AVERAGE_S = 6.0, 2.0
 GUST_AFTER_S = 6.0  # flown after the gust has ended, for the recovery
+TOP_SPEED_S = 16.0  # from hover to steady top speed (the speed is steady to 0.01 m/s after ~12 s)
+TOP_SPEED_SETPOINT_MPS = (
+    30.0  # far beyond the top speed (LimitsConfig's ceiling), so the tilt limit binds
+)
+VERTICAL_S = 6.0  # climb or descent at the limit; the last 2 s are averaged
+VERTICAL_START_M = (
+    30.0  # start height for climb and descent: 18 m of descent stay clear of the ground
+)
+DESCENT_THRUST_S = (
+    1.5  # axial flow held on a thrust stand until the rotors settle (~20 time constants)
+)
+MOTOR_STEP = 0.05  # duty step for the motor time constant (as tests/aero/test_rotors.py)
+MOTOR_STEP_S = 1.5
 
 Series = dict[str, list[float]]
 
@@ -389,3 +405,177 @@ def gust(config: AeroConfig, check: CheckConfig) -> tuple[dict[str, Any], Series
         ),
         "gust_speed_mps": check.gust_speed_mps,
     }, fl.series
+
+
+# -- against the published figures (issue 12) ------------------------------------------------
+def _with_limits(config: AeroConfig, **limits: float) -> AeroConfig:
+    lim = config.controller.limits.model_copy(update=limits)
+    return config.model_copy(
+        update={"controller": config.controller.model_copy(update={"limits": lim})}
+    )
+
+
+def top_speed(config: AeroConfig, duration_s: float = TOP_SPEED_S) -> tuple[dict[str, Any], Series]:
+    """Full speed north at the tilt limit, the airframe alone (the published figure's vehicle):
+    velocity mode with a setpoint far beyond reach and the acceleration limit opened, so that the
+    configured tilt limit is what binds (the controller caps the horizontal acceleration at
+    tan(tilt limit) g), height held.  The speed is the mean of the last 2 s."""
+    cfg = _with_limits(_with_payload(config, 0.0), max_accel_xy_mps2=TOP_SPEED_SETPOINT_MPS)
+    fl = Flight.start(cfg)
+    q = fl.quad
+    fl.fly(duration_s, Setpoint(Mode.VELOCITY, velocity_ned_mps=(TOP_SPEED_SETPOINT_MPS, 0.0, 0.0)))
+    a = fl.arrays()
+    last = a["t"] >= a["t"][-1] - FORWARD_AVERAGE_S
+    f = q.fdm
+    rotor_n = -f["quad/aero/rotor-drag-x-lbs"] * LBF_N
+    body_x_n = -f["quad/aero/fx-body-lbs"] * LBF_N - rotor_n
+    duty = [f[f"fcs/esc-duty-norm[{i}]"] for i in range(N_ROTORS)]
+    t_last, v_last = a["t"][last], a["vn"][last]
+    return {
+        "top_speed_mps": float(np.mean(v_last)),
+        # still accelerating? the slope of the speed over the averaging window
+        "accel_at_end_mps2": float(np.polyfit(t_last, v_last, 1)[0]),
+        "tilt_deg": float(np.degrees(-np.mean(a["pitch"][last]))),
+        "tilt_limit_deg": config.controller.limits.max_tilt_deg,
+        "height_error_m": float(np.max(np.abs(a["down"][last] - a["down"][0]))),
+        "power_w": float(np.mean(a["power_w"][last])),
+        "max_duty": max(duty),
+        "advance_ratio": f["propulsion/engine[0]/advance-ratio"],
+        # body x: the drag along the body's x axis, rotors' and shell's (Aero.xml)
+        "rotor_drag_x_n": rotor_n,
+        "body_drag_x_n": body_x_n,
+        "rotor_drag_share": rotor_n / (rotor_n + body_x_n),
+        "mass_kg": q.params.mass_kg,
+    }, fl.series
+
+
+def vertical_speed(config: AeroConfig, climb_mps: float, descent_mps: float) -> dict[str, Any]:
+    """Climb, then (from a fresh hover) descent, at the given speeds in velocity mode, the
+    airframe alone, from VERTICAL_START_M up; the steady speed is the mean of the last 2 s."""
+    cfg = _with_payload(config, 0.0)
+    cfg = cfg.model_copy(
+        update={"start": cfg.start.model_copy(update={"height_m": VERTICAL_START_M})}
+    )
+    out: dict[str, Any] = {}
+    for name, vd in (("climb", -climb_mps), ("descent", descent_mps)):
+        fl = Flight.start(cfg)
+        fl.fly(VERTICAL_S, Setpoint(Mode.VELOCITY, velocity_ned_mps=(0.0, 0.0, vd)))
+        a = fl.arrays()
+        last = a["t"] >= a["t"][-1] - FORWARD_AVERAGE_S
+        f = fl.quad.fdm
+        out[name] = {
+            "setpoint_mps": abs(vd),
+            "speed_mps": float(abs(np.mean(a["vd"][last]))),
+            "thrust_per_rotor_n": float(np.mean(fl.quad.rotor_thrust_n())),
+            "weight_per_rotor_n": fl.quad.params.mass_kg * G0_MPS2 / N_ROTORS,
+            "max_duty": max(f[f"fcs/esc-duty-norm[{i}]"] for i in range(N_ROTORS)),
+            "advance_ratio": f["propulsion/engine[0]/advance-ratio"],
+            "power_w": float(np.mean(a["power_w"][last])),
+        }
+    return out
+
+
+def _stand_thrust_n(config: AeroConfig, v_down_mps: float, host: bool) -> tuple[float, float]:
+    """Total rotor thrust (N) and rotor 0's thrust coefficient at the airframe's hover duty
+    with a steady axial flow: the body moving down at ``v_down_mps`` (host propagation,
+    ``step_at``) or, in JSBSim's own propagation, held on a stand in air blowing up past it."""
+    q = Quadrotor(_with_payload(config, 0.0), host_propagation=host)
+    q.set_esc([q.hover_duty()] * N_ROTORS)
+    if not host:
+        q.hold_down(True)
+        q.fdm["atmosphere/wind-down-fps"] = -v_down_mps / FT_M
+    level = (1.0, 0.0, 0.0, 0.0)
+    for _ in range(round(DESCENT_THRUST_S / q.dt)):
+        if host:
+            q.step_at((0.0, 0.0, v_down_mps), level, config.start.height_m)
+        else:
+            q.step()
+    return float(np.sum(q.rotor_thrust_n())), q.fdm["propulsion/engine[0]/thrust-coefficient"]
+
+
+def descent_thrust(config: AeroConfig, descent_mps: float, climb_mps: float) -> dict[str, Any]:
+    """A descending rotor gains thrust: at the hover duty, the thrust in steady axial descent at
+    ``descent_mps`` and in climb at ``climb_mps``, over the hover thrust, in JSBSim's own
+    propagation and in the host's (the plant's), which must agree."""
+    out: dict[str, Any] = {"descent_mps": descent_mps, "climb_mps": climb_mps}
+    for mode, host in (("jsbsim", False), ("host", True)):
+        hover, ct_h = _stand_thrust_n(config, 0.0, host)
+        down, ct_d = _stand_thrust_n(config, descent_mps, host)
+        up, ct_u = _stand_thrust_n(config, -climb_mps, host)
+        out[mode] = {
+            "hover_thrust_n": hover,
+            "descent_thrust_ratio": down / hover,
+            "climb_thrust_ratio": up / hover,
+            "descent_ct_ratio": ct_d / ct_h,
+            "climb_ct_ratio": ct_u / ct_h,
+        }
+    return out
+
+
+def motor_time_constant(config: AeroConfig) -> dict[str, float]:
+    """63 % time of rotor 0's speed after a duty step of MOTOR_STEP from hover on a thrust stand,
+    airframe alone: differential (rotors 0, 1 up, 2, 3 down: the pack current holds) and
+    collective (all up: the shared pack sags too).  FGPropeller integrates the rotor speed with
+    the propeller's and bell's inertia against the motor's and the propeller's torques, so this
+    is the model's figure, not a parameter (aero/models/README.md, "Motor time constant")."""
+    out = {}
+    for name, pattern in (("differential_s", (1, 1, -1, -1)), ("collective_s", (1, 1, 1, 1))):
+        q = Quadrotor(_with_payload(config, 0.0))
+        q.hold_down(True)
+        d = q.hover_duty()
+        w0 = q.rotor_speed_rpm()[0]
+        q.set_esc([d + MOTOR_STEP * k for k in pattern])
+        speeds = []
+        for _ in range(round(MOTOR_STEP_S / q.dt)):
+            q.step()
+            speeds.append(q.rotor_speed_rpm()[0])
+        frac = (np.array(speeds) - w0) / (speeds[-1] - w0)
+        out[name] = float((np.argmax(frac >= 1.0 - math.exp(-1.0)) + 1) * q.dt)
+    return out
+
+
+def published_table(
+    pub: PublishedConfig,
+    airframe_mass_kg: float,
+    top: dict[str, Any],
+    vertical: dict[str, Any],
+    hover_airframe: dict[str, Any],
+    max_thrust_per_rotor_n: float,
+    motor: dict[str, float],
+) -> list[dict[str, Any]]:
+    """The model's figures next to the published ones (pure): one row each, with the ratio
+    model / published and what the model figure is (measured in flight, or calibrated in)."""
+    rows = [
+        ("mass_kg", pub.mass_kg, airframe_mass_kg, "model input (Mass.xml)"),
+        (
+            "top_speed_mps",
+            pub.top_speed_mps,
+            top["top_speed_mps"],
+            "flown; body Cd calibrated to it",
+        ),
+        ("tilt_at_top_speed_deg", pub.tilt_at_top_speed_deg, top["tilt_deg"], "flown"),
+        ("climb_mps", pub.climb_mps, vertical["climb"]["speed_mps"], "flown at the limit"),
+        ("descent_mps", pub.descent_mps, vertical["descent"]["speed_mps"], "flown at the limit"),
+        (
+            "hover_time_min",
+            pub.hover_time_min,
+            hover_airframe["flight_time_min"],
+            "hover power, full pack to empty; not tuned",
+        ),
+        (
+            "max_thrust_per_rotor_kg",
+            pub.max_thrust_per_rotor_kg,
+            max_thrust_per_rotor_n / G0_MPS2,
+            "thrust stand at SOC 0.5; calibrated in (pack resistance)",
+        ),
+        (
+            "motor_time_constant_s",
+            pub.motor_time_constant_s,
+            motor["differential_s"],
+            "thrust stand, differential step; emerges from inertia and resistance",
+        ),
+    ]
+    return [
+        {"figure": k, "published": p, "model": m, "ratio": m / p, "model_is": note}
+        for k, p, m, note in rows
+    ]

@@ -157,8 +157,23 @@ class AeroConfig(_Strict):
         return self.physics_rate_hz // self.log_rate_hz
 
 
+class PublishedConfig(_Strict):
+    """The vehicle's published figures that ``twin aero check`` sets the model against, each
+    with its source in ``configs/aero.yaml`` (issue 12)."""
+
+    mass_kg: Annotated[float, Field(gt=0.0, le=10.0)]
+    top_speed_mps: Annotated[float, Field(gt=0.0, le=40.0)]
+    tilt_at_top_speed_deg: Annotated[float, Field(gt=0.0, le=80.0)]
+    climb_mps: Annotated[float, Field(gt=0.0, le=10.0)]
+    descent_mps: Annotated[float, Field(gt=0.0, le=10.0)]
+    hover_time_min: Annotated[float, Field(gt=0.0, le=120.0)]
+    max_thrust_per_rotor_kg: Annotated[float, Field(gt=0.0, le=5.0)]
+    motor_time_constant_s: Annotated[float, Field(gt=0.0, le=1.0)]
+
+
 class CheckConfig(_Strict):
-    """The manoeuvres of ``twin aero check`` (issue 3 sets the sizes)."""
+    """The manoeuvres of ``twin aero check`` (issue 3 sets the sizes, issue 12 the published
+    figures)."""
 
     attitude_step_deg: Annotated[float, Field(gt=0.0, le=45.0)]
     velocity_step_mps: Annotated[float, Field(gt=0.0, le=10.0)]
@@ -170,6 +185,7 @@ class CheckConfig(_Strict):
     gust_rise_s: Annotated[float, Field(gt=0.0, le=5.0)]
     gust_hold_s: Annotated[float, Field(ge=0.0, le=10.0)]
     recovery_band_m: Annotated[float, Field(gt=0.0, le=1.0)]
+    published: PublishedConfig
 
 
 class AeroFile(_Strict):

@@ -69,3 +69,12 @@ check:
   gust_rise_s: 0.5             # choice: 1-cosine rise over 0.5 s
   gust_hold_s: 2.0             # choice: held 2 s
   recovery_band_m: 0.05        # choice: recovered once back within 5 cm of the hold point
+  published:                   # issue 12: the figures the model is set against (twin aero check, "published")
+    mass_kg: 1.28              # DJI Phantom 3 Advanced spec: weight (battery and propellers included) 1280 g
+    top_speed_mps: 16.0        # DJI Phantom 3 Advanced spec: max speed 16 m/s (ATTI mode, no wind)
+    tilt_at_top_speed_deg: 35.0   # DJI Phantom 3 Advanced spec: max tilt angle 35 deg (the top speed is flown at it)
+    climb_mps: 5.0             # DJI Phantom 3 Advanced spec: max ascent speed 5 m/s
+    descent_mps: 3.0           # DJI Phantom 3 Advanced spec: max descent speed 3 m/s
+    hover_time_min: 23.0       # DJI Phantom 3 Advanced spec: max flight time approx. 23 minutes
+    max_thrust_per_rotor_kg: 0.85   # DJI E305 spec: max thrust 850 g per rotor (the model's calibration target, aero/models/README.md)
+    motor_time_constant_s: 0.17    # best source found for the class: 2212 920 KV motor on a 9450 propeller, 30 A ESC, step 1200 -> 1400 us, tau63 + LS fit (github.com/CrissCCL/DIY_UAV_Motor_System_Identification, a bench measurement, acoustic rotor speed); the only measurement of this class found, none of the E305 is published

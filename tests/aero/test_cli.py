@@ -52,6 +52,19 @@ def test_aero_check_json(tmp_path: Path) -> None:
     assert tw["thrust_to_weight"] == s["thrust_to_weight"]  # the bar figure, at tw["soc"]
     assert tw["soc"] == 0.5 and tw["thrust_to_weight_full_soc"] > s["thrust_to_weight"]
     assert "consistency check" in tw["expected_source"]
+    # issue 12: the published figures, the top speed within 10 % of 16 m/s, descent thrust
+    assert abs(s["top_speed_mps"] / 16.0 - 1.0) <= 0.10
+    assert s["top_speed_mps"] == s["top_speed"]["top_speed_mps"]
+    for mode in ("jsbsim", "host"):
+        assert s["descent_thrust"][mode]["descent_thrust_ratio"] > 1.0
+    assert {"climb", "descent"} <= set(s["vertical_speed"])
+    rows = {r["figure"]: r for r in s["published"]}
+    assert {"mass_kg", "top_speed_mps", "climb_mps", "descent_mps", "hover_time_min"} <= set(rows)
+    for r in rows.values():
+        assert r["ratio"] == r["model"] / r["published"]
+    assert rows["hover_time_min"]["model"] == s["hover"][0]["flight_time_min"]
+    for bar in ("top_speed", "climb", "descent", "descent_thrust"):
+        assert s["pass"][bar] is True
     assert s["pass"]["all"] is True
     assert json.loads((out / "summary.json").read_text()) == s
     assert {
@@ -60,6 +73,7 @@ def test_aero_check_json(tmp_path: Path) -> None:
         "load_step.png",
         "forward_flight.png",
         "gust.png",
+        "top_speed.png",
     } <= {p.name for p in out.iterdir()}
 
 

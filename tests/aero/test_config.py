@@ -57,6 +57,11 @@ def test_shipped_config_loads() -> None:
         ),
         (lambda d: d["check"].pop("load_step_n"), "check.load_step_n", "required"),
         (
+            lambda d: d["check"]["published"].update(top_speed_mps=0.0),
+            "check.published.top_speed_mps",
+            "greater than 0",
+        ),
+        (
             lambda d: d["vehicle"].update(physics_rate_hz=333),
             "vehicle.physics_rate_hz",
             "not a whole number of microseconds",

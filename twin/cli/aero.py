@@ -41,13 +41,16 @@ def check_cmd(
     config: ConfigOpt = None, out: OutOpt = None, seed: SeedOpt = None, json_: JsonOpt = False
 ) -> None:
     """Hover, thrust-to-weight, attitude/velocity/load steps, forward flight and a side gust on
-    the JSBSim quadrotor with the default gains; exit code 1 if a pass bar of issue 3 fails."""
+    the JSBSim quadrotor with the default gains (issue 3); top speed at the tilt limit, climb
+    and descent at the published limits, thrust in descent, the motor time constant and a table
+    against the published figures (issue 12); exit code 1 if a pass bar fails."""
     from tqdm import tqdm
 
     from aero import checks as C
 
     cfg = _config(config, seed)
     v, ch = cfg.vehicle, cfg.check
+    pub = ch.published
     run = RunDir.create("aero-check", out)
     run.write_config(cfg.model_dump())
     steps = [
@@ -58,6 +61,10 @@ def check_cmd(
         "load_step",
         "forward_flight",
         "gust",
+        "top_speed",
+        "vertical_speed",
+        "descent_thrust",
+        "motor_time_constant",
     ]
     res: dict[str, Any] = {}
     series: dict[str, Any] = {}
@@ -80,6 +87,24 @@ def check_cmd(
             )
         elif name == "gust":
             res["gust"], series["gust"] = C.gust(v, ch)
+        elif name == "top_speed":
+            res["top_speed"], series["top_speed"] = C.top_speed(v)
+        elif name == "vertical_speed":
+            res["vertical_speed"] = C.vertical_speed(v, pub.climb_mps, pub.descent_mps)
+        elif name == "descent_thrust":
+            res["descent_thrust"] = C.descent_thrust(v, pub.descent_mps, pub.climb_mps)
+        elif name == "motor_time_constant":
+            res["motor_time_constant"] = C.motor_time_constant(v)
+    res["top_speed_mps"] = res["top_speed"]["top_speed_mps"]
+    res["published"] = C.published_table(
+        pub,
+        res["hover"][0]["mass_kg"],
+        res["top_speed"],
+        res["vertical_speed"],
+        res["hover"][0],
+        res["thrust_to_weight_detail"]["max_thrust_per_rotor_n"],
+        res["motor_time_constant"],
+    )
     res = jsonable(res)  # JSON has no infinity: a figure that never settled is null
     bars = {
         **{
@@ -95,6 +120,22 @@ def check_cmd(
         "velocity_settling": _le(res["velocity_step"]["settling_time_s"], C.BAR_VEL_SETTLE_S),
         "load_peak": _le(res["load_step"]["peak_height_error_m"], C.BAR_LOAD_PEAK_M),
         "load_steady": _le(res["load_step"]["steady_height_error_m"], C.BAR_LOAD_STEADY_M),
+        # issue 12: against the published figures
+        "top_speed": abs(res["top_speed_mps"] / pub.top_speed_mps - 1) <= C.BAR_TOP_SPEED_TOL,
+        **{
+            name: abs(res["vertical_speed"][name]["speed_mps"] / lim - 1)
+            <= C.BAR_VERTICAL_SPEED_TOL
+            for name, lim in (("climb", pub.climb_mps), ("descent", pub.descent_mps))
+        },
+        # a descending rotor gains thrust, with either propagation, and the two agree
+        "descent_thrust": all(
+            res["descent_thrust"][m]["descent_thrust_ratio"] > 1.0 for m in ("jsbsim", "host")
+        )
+        and math.isclose(
+            res["descent_thrust"]["jsbsim"]["descent_thrust_ratio"],
+            res["descent_thrust"]["host"]["descent_thrust_ratio"],
+            rel_tol=1e-3,
+        ),
     }
     bars["all"] = all(bars.values())
     summary = {
@@ -180,6 +221,14 @@ def _plots(folder: Path, series: dict[str, Any]) -> list[Path]:
         ax.set(xlabel="time (s)", ylabel="deviation (m)", title="side gust")
         ax.legend()
         save(fig, "gust")
+    if "top_speed" in series:
+        s = series["top_speed"]
+        fig, ax = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
+        ax[0].plot(s["t"], s["vn"])
+        ax[0].set(ylabel="north speed (m/s)", title="top speed at the tilt limit (airframe)")
+        ax[1].plot(s["t"], np.degrees(s["pitch"]))
+        ax[1].set(xlabel="time (s)", ylabel="pitch (deg)")
+        save(fig, "top_speed")
     return out
 
 
@@ -225,6 +274,35 @@ def _check_table(s: dict[str, Any]) -> str:
         f" recovery {f(g['recovery_time_s'], 2)} s from its start,"
         f" {f(g['recovery_after_gust_s'], 2)} s from its end"
     )
+    ts = s["top_speed"]
+    lines.append(
+        f"  top speed at the tilt limit: {f(ts['top_speed_mps'], 2)} m/s at"
+        f" {f(ts['tilt_deg'], 1)} deg (limit {ts['tilt_limit_deg']:g}), rotor drag"
+        f" {100 * ts['rotor_drag_share']:.0f} % of the x drag, max duty {f(ts['max_duty'])}"
+    )
+    vs = s["vertical_speed"]
+    lines.append(
+        f"  climb {f(vs['climb']['speed_mps'], 2)} m/s (set {vs['climb']['setpoint_mps']:g}),"
+        f" descent {f(vs['descent']['speed_mps'], 2)} m/s (set {vs['descent']['setpoint_mps']:g})"
+    )
+    dt = s["descent_thrust"]
+    lines.append(
+        f"  thrust at hover duty: descending {dt['descent_mps']:g} m/s x"
+        f"{f(dt['jsbsim']['descent_thrust_ratio'], 4)} (host x"
+        f"{f(dt['host']['descent_thrust_ratio'], 4)}), climbing {dt['climb_mps']:g} m/s x"
+        f"{f(dt['jsbsim']['climb_thrust_ratio'], 4)}"
+    )
+    mt = s["motor_time_constant"]
+    lines.append(
+        f"  motor time constant (63 %): {f(mt['differential_s'])} s differential,"
+        f" {f(mt['collective_s'])} s collective"
+    )
+    lines.append("  against the published figures (model / published):")
+    for row in s["published"]:
+        lines.append(
+            f"    {row['figure']:<24} {row['published']:>8.3f} {row['model']:>8.3f}"
+            f"  x{row['ratio']:.3f}  ({row['model_is']})"
+        )
     lines.append("  pass: " + ", ".join(f"{k} {'ok' if v else 'FAIL'}" for k, v in ok.items()))
     return "\n".join(lines)
 
