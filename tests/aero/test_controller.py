@@ -109,3 +109,41 @@ def test_position_hold_is_steady(vehicle) -> None:
     hold = Setpoint(Mode.POSITION, position_ned_m=fl.fc.position_hold)
     fl.fly(2.0, hold)
     np.testing.assert_allclose(fl.quad.state.position_ned_m, hold.position_ned_m, atol=1e-3)
+
+
+def test_retune_in_flight_changes_the_gains_and_keeps_the_state(vehicle) -> None:
+    """A ground station's PARAM_SET (twin sitl) retunes the flying controller: the integrators,
+    the scheduled inertia and the feed-forward carry on; tuned back, it flies as one never
+    retuned, to the bit."""
+    from aero.controller import FlightController
+    from aero.quadrotor import Quadrotor
+
+    quad = Quadrotor(vehicle)
+    fcs = [FlightController(vehicle.controller, quad.params, quad.dt) for _ in range(2)]
+    sp = Setpoint(mode=Mode.VELOCITY, velocity_ned_mps=(1.0, 0.0, 0.0))
+    r = quad.fast_readings()
+    for fc in fcs:
+        fc.arm(r)
+        fc.set_inertia(tuple(2 * j for j in quad.params.inertia_kgm2))
+        fc.torque_feedforward_frd_nm = (0.0, 0.1, 0.0)
+    for _ in range(500):
+        duties = [fc.update(r, sp) for fc in fcs]
+        quad.set_esc(duties[0])
+        quad.step()
+        r = quad.fast_readings()
+    fc = fcs[0]
+    before = (fc.integrators, fc.inertia, fc.torque_feedforward_frd_nm)
+    data = vehicle.controller.model_dump()
+    data["velocity"]["p_xy"] = 1.5
+    fc.retune(type(vehicle.controller).model_validate(data))
+    assert fc.cfg.velocity.p_xy == 1.5
+    assert (fc.integrators, fc.inertia, fc.torque_feedforward_frd_nm) == before
+    fc.retune(vehicle.controller)
+    for _ in range(200):
+        duties = [c.update(r, sp) for c in fcs]
+        assert duties[0] == duties[1]
+        quad.set_esc(duties[0])
+        quad.step()
+        r = quad.fast_readings()
+    fc.retune(type(vehicle.controller).model_validate(data))
+    assert fc.update(r, sp) != fcs[1].update(r, sp)  # the new gain acts

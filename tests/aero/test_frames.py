@@ -148,3 +148,19 @@ def test_the_vectorised_rotation_and_yaw_are_the_scalar_ones() -> None:
     for k in range(30):
         np.testing.assert_allclose(got[k], F.rotate(q[k], v[k]), atol=1e-14)
     np.testing.assert_allclose(F.yaw_many(q), [F.quat_yaw(*qk) for qk in q], atol=1e-14)
+
+
+@pytest.mark.parametrize("ned", [(0.0, 0.0, 0.0), (12.5, -3.25, -1.5), (-250.0, 400.0, 20.0)])
+def test_geodetic_round_trip_about_home(ned) -> None:
+    home = (47.0, 8.0, 430.0)
+    lat, lon, alt = F.ned_to_geodetic(*ned, home)
+    assert F.geodetic_to_ned(lat, lon, alt, home) == pytest.approx(ned, abs=1e-9)
+
+
+def test_geodetic_metres_per_degree() -> None:
+    # WGS 84 at 47 deg N: 111.18 km per degree of latitude, 76.07 km per degree of longitude
+    # (the meridian and prime-vertical radii of curvature)
+    n, e, d = F.geodetic_to_ned(48.0, 9.0, 0.0, (47.0, 8.0, 10.0))
+    assert n == pytest.approx(111_180, rel=1e-3) and d == 10.0
+    n, e, _ = F.geodetic_to_ned(47.0, 8.001, 0.0, (47.0, 8.0, 0.0))
+    assert e == pytest.approx(76.07, rel=1e-3)

@@ -21,6 +21,8 @@ SEEDED = [
     ["bench"],
     ["bench", "legs"],
     ["bench", "aero"],
+    ["bench", "sitl"],
+    ["sitl"],
 ]
 
 

@@ -319,3 +319,29 @@ def test_halving_the_step_changes_the_trajectory_little(setup) -> None:
     assert p1[-1, 2] > ride + 0.15  # it climbed
     assert p1[-1, 0] > 0.8  # and flew on: 2 s at 0.5 m/s after a 1 s ramp
     assert np.linalg.norm(p1 - p2, axis=1).max() < 0.002
+
+
+def test_the_ground_rig_holds_the_disarmed_robot_where_it_stands(setup) -> None:
+    """A biped on two point feet falls over with its rotors off; the rig (a lab's stand) holds
+    the airframe until it is let go."""
+    off, zero = np.zeros(4), np.zeros(4)
+    plant = Plant(setup.aero, setup.legs, setup.twin.coupling)
+    for _ in range(1000):
+        state = plant.step(off, zero)
+    fallen = abs(quat_to_euler(state.quat)[1])
+    plant.reset()
+    plant.hold(True)
+    start = state_hip = None
+    for _ in range(3000):
+        state = plant.step(off, zero)
+        if start is None:
+            start = state.hip_position_m.copy()
+        state_hip = state.hip_position_m
+    assert fallen > math.radians(20)  # it falls unheld
+    assert plant.held and np.all(state.foot_contacts)
+    assert np.abs(state_hip - start).max() < 1e-3
+    assert abs(quat_to_euler(state.quat)[1]) < math.radians(0.1)
+    plant.hold(False)
+    for _ in range(1000):
+        state = plant.step(off, zero)
+    assert not plant.held and abs(quat_to_euler(state.quat)[1]) > math.radians(20)

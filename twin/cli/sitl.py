@@ -167,6 +167,7 @@ def bench_cmd(
     garbage: Annotated[
         int, typer.Option(help="Bad frames a second at the vehicle while it walks.")
     ] = 0,
+    out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
 ) -> None:
@@ -178,6 +179,7 @@ def bench_cmd(
         raise InputError(f"--walk-s: {walk_s:g} must be > 0")
     if garbage < 0:
         raise InputError(f"--garbage: {garbage} must be >= 0")
+    run = RunDir.create("bench-sitl", out)
     s = bench_sitl(walk_s, garbage_per_s=garbage, seed=seed, log=log)
     lat = s["setpoint_latency_us"]
     table = "\n".join(
@@ -189,4 +191,4 @@ def bench_cmd(
            f"max {lat['max']:.0f} us ({lat['used']} of {lat['sent']} used)",
            f"real-time headroom {s['headroom']:.1f}x, fell behind {s['fell_behind']} times"]
     )  # fmt: skip
-    finish(None, s, json_, table)
+    finish(run, s, json_, table)

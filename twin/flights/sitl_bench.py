@@ -65,11 +65,11 @@ def bench_sitl(
                     )  # fmt: skip
                     if ticks % _SETPOINT_HZ == 0:
                         rig.heartbeat()
-                    ticks += 1
                     if walk_start is None and not v.guidance.target.stand:
                         walk_start, ticks, walking = now, 0, 0
                         counts.clear()
                     walking += not v.guidance.target.stand
+                    ticks += 1
                 if walk_start is not None:
                     for _ in range(garbage_per_s // 1000):  # about garbage_per_s a second
                         gcs.port.sendto(rng.choice(bad), addr)
