@@ -168,6 +168,11 @@ class Guidance:
             self.target.yaw_rad = yaw_rad
         self._leave_ground()
 
+    @property
+    def following_velocity(self) -> bool:
+        """Flying a velocity command (which a lost link must not leave running)."""
+        return self._vel_cmd is not None and any(v != 0.0 for v in self._vel_cmd)
+
     def _leave_ground(self) -> None:
         self._landing = False
 
@@ -256,9 +261,12 @@ class Guidance:
         dist = math.hypot(dn, de)
         v_xy = min(self._speed_xy, math.sqrt(2.0 * cfg.accel_xy_mps2 * dist), _APPROACH_GAIN * dist)
         vz_max = cfg.descent_mps if dd > 0 else cfg.climb_mps
-        if self.behaviour is Behaviour.LAND:
-            vz_max = cfg.land_mps
-        v_z = min(vz_max, math.sqrt(2.0 * cfg.accel_z_mps2 * abs(dd)), _APPROACH_GAIN * abs(dd))
+        if self._landing and dd > 0:
+            # down at the landing speed until the floor stops it, as ArduCopter's LAND_SPEED
+            # until touch-down: the legs take the last of it
+            v_z = cfg.land_mps
+        else:
+            v_z = min(vz_max, math.sqrt(2.0 * cfg.accel_z_mps2 * abs(dd)), _APPROACH_GAIN * abs(dd))
         return (
             v_xy * dn / dist if dist > 0 else 0.0,
             v_xy * de / dist if dist > 0 else 0.0,

@@ -722,10 +722,8 @@ class Vehicle:
             self._show(Behaviour.HOLD)
             self.failsafe = "mocap"
             return
-        if self._following() and self._setpoint_us is not None:
-            if (now_us - self._setpoint_us) / _US > fs.setpoint_timeout_s and any(
-                abs(v) > 0 for v in g.target.velocity_ned_mps
-            ):
+        if self._following() and g.following_velocity and self._setpoint_us is not None:
+            if (now_us - self._setpoint_us) / _US > fs.setpoint_timeout_s:
                 self._enter_failsafe("setpoints lost: holding")
                 g.hold()
                 g.behaviour = Behaviour.GUIDED  # still following: the next setpoint resumes

@@ -326,3 +326,39 @@ def test_tlog_has_both_directions(tmp_path):
         kinds.append((m.get_type(), m.get_srcSystem()))
     assert ("COMMAND_LONG", 255) in kinds and ("COMMAND_ACK", 1) in kinds
     assert ("ATTITUDE", 1) in kinds
+
+
+def test_reposition_then_return_to_launch_lands_at_home(rig):
+    take_off(rig, 1.0)
+    # DO_REPOSITION (COMMAND_INT, relative altitude): 2 m north at 1 m, at 0.5 m/s
+    dlat = 2.0 / 111194.9
+    rig.gcs.mav.command_int_send(
+        1, 1, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_CMD_DO_REPOSITION, 0, 0,
+        0.5, 0, 0, math.nan, int((47.0 + dlat) * 1e7), int(8.0e7), 1.0,
+    )  # fmt: skip
+    msgs = rig.run(7.0)
+    assert acks(msgs, mav.MAV_CMD_DO_REPOSITION) == [ACCEPTED]
+    assert rig.twin.state.hip_position_m[0] == pytest.approx(2.0, abs=0.1)
+    rig.command(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+    rig.run(15.0)
+    assert not rig.vehicle.armed
+    hip = rig.twin.state.hip_position_m
+    assert abs(hip[0]) < 0.15 and rig.twin.state.foot_contacts.all()
+
+
+def test_guided_mission_item_and_data_streams_as_mavproxy_sends_them(rig):
+    take_off(rig, 1.0)
+    # MAVProxy's `guided LAT LON ALT`: a MISSION_ITEM_INT with current 2 (ArduPilot's way)
+    dlat = 1.0 / 111194.9
+    rig.gcs.mav.mission_item_int_send(
+        1, 1, 0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mav.MAV_CMD_NAV_WAYPOINT, 2, 0,
+        0, 0, 0, 0, int((47.0 + dlat) * 1e7), int(8.0e7), 1.0, mav.MAV_MISSION_TYPE_MISSION,
+    )  # fmt: skip
+    msgs = rig.run(5.0)
+    assert of(msgs, "MISSION_ACK")[0].type == mav.MAV_MISSION_ACCEPTED
+    assert rig.twin.state.hip_position_m[0] == pytest.approx(1.0, abs=0.1)
+    # REQUEST_DATA_STREAM (MAVProxy's --streamrate): the position group at 4 Hz
+    rig.gcs.mav.request_data_stream_send(1, 1, mav.MAV_DATA_STREAM_POSITION, 4, 1)
+    msgs = rig.run(1.0)
+    assert len(of(msgs, "GLOBAL_POSITION_INT")) == 4
+    assert len(of(msgs, "ATTITUDE")) == 50  # another group, untouched
