@@ -77,6 +77,11 @@ _CAPABILITIES = (
     | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
 )
 _LEG_NAMES = ("hip_L", "knee_L", "hip_R", "knee_R")
+_COMMAND_BEHAVIOURS = {
+    mavlink.MAV_CMD_NAV_LAND: Behaviour.LAND,
+    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: Behaviour.RTL,
+    mavlink.MAV_CMD_NAV_LOITER_UNLIM: Behaviour.HOLD,
+}
 
 
 @dataclass
@@ -311,17 +316,9 @@ class Vehicle:
             g.takeoff(alt, then_guided=self.pers.modes[self.mode][1] is Behaviour.GUIDED)
             self._show(Behaviour.TAKEOFF)
             return ok
-        if cmd == mavlink.MAV_CMD_NAV_LAND:
-            g.land()
-            self._show(Behaviour.LAND)
-            return ok
-        if cmd == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            g.rtl()
-            self._show(Behaviour.RTL)
-            return ok
-        if cmd == mavlink.MAV_CMD_NAV_LOITER_UNLIM:
-            g.hold()
-            self._show(Behaviour.HOLD)
+        behaviour = _COMMAND_BEHAVIOURS.get(cmd)
+        if behaviour is not None:  # land, return, hold
+            self._behave(behaviour)
             return ok
         if cmd == mavlink.MAV_CMD_DO_SET_MODE:
             if self.pers.name == "px4":
@@ -705,26 +702,17 @@ class Vehicle:
                     self.failsafe = None  # heard again: it holds (or lands) until commanded
             elif silent > fs.gcs_timeout_s + fs.gcs_land_after_s:
                 if self.failsafe != "gcs-land":
-                    self._enter_failsafe("GCS lost: landing")
-                    g.land()
-                    self._show(Behaviour.LAND)
-                    self.failsafe = "gcs-land"
+                    self._enter_failsafe("gcs-land", "GCS lost: landing", Behaviour.LAND)
                 return
             elif self.failsafe is None:
-                self._enter_failsafe("GCS heartbeat lost: holding")
-                g.hold()
-                self._show(Behaviour.HOLD)
-                self.failsafe = "gcs"
+                self._enter_failsafe("gcs", "GCS heartbeat lost: holding", Behaviour.HOLD)
                 return
         if mocap_lost and self.failsafe is None:
-            self._enter_failsafe("mocap lost: legs stand, holding")
-            g.hold()
-            self._show(Behaviour.HOLD)
-            self.failsafe = "mocap"
+            self._enter_failsafe("mocap", "mocap lost: legs stand, holding", Behaviour.HOLD)
             return
         if self._following() and g.following_velocity and self._setpoint_us is not None:
             if (now_us - self._setpoint_us) / _US > fs.setpoint_timeout_s:
-                self._enter_failsafe("setpoints lost: holding")
+                self._enter_failsafe(None, "setpoints lost: holding", None)
                 g.hold()
                 g.behaviour = Behaviour.GUIDED  # still following: the next setpoint resumes
                 self._setpoint_us = None
@@ -734,9 +722,20 @@ class Vehicle:
         bad = self._mocap_bad_us
         return bad is not None and (now_us - bad) / _US > self.cfg.failsafe.mocap_timeout_s
 
-    def _enter_failsafe(self, text: str) -> None:
+    def _enter_failsafe(self, kind: str | None, text: str, behaviour: Behaviour | None) -> None:
+        """Say so, and do what the failsafe does (``behaviour``; ``kind`` the state it leaves
+        until it clears)."""
         self.log(f"failsafe: {text}")
         self._statustext(f"Failsafe: {text}", mavlink.MAV_SEVERITY_CRITICAL)
+        if behaviour is not None:
+            self._behave(behaviour)
+            self.failsafe = kind
+
+    def _behave(self, behaviour: Behaviour) -> None:
+        """Land, return or hold, and show the mode that does it."""
+        g = self.guidance
+        {Behaviour.LAND: g.land, Behaviour.RTL: g.rtl, Behaviour.HOLD: g.hold}[behaviour]()
+        self._show(behaviour)
 
     # --- sending -----------------------------------------------------------------------------
     def _mav(self):

@@ -187,14 +187,18 @@ def _plots(folder: Path, series: dict[str, Any]) -> list[Path]:
         ax.set(xlabel="time (s)", ylabel="roll (deg)", title="attitude step")
         ax.legend()
         save(fig, "attitude_step")
-    if "velocity_step" in series:
-        s = series["velocity_step"]
+
+    def speed_and_pitch(name: str, title: str) -> None:
+        s = series[name]
         fig, ax = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
         ax[0].plot(s["t"], s["vn"])
-        ax[0].set(ylabel="north speed (m/s)", title="velocity step 0 -> 1 -> 0 m/s")
+        ax[0].set(ylabel="north speed (m/s)", title=title)
         ax[1].plot(s["t"], np.degrees(s["pitch"]))
         ax[1].set(xlabel="time (s)", ylabel="pitch (deg)")
-        save(fig, "velocity_step")
+        save(fig, name)
+
+    if "velocity_step" in series:
+        speed_and_pitch("velocity_step", "velocity step 0 -> 1 -> 0 m/s")
     if "load_step" in series:
         s = series["load_step"]
         fig, ax = plt.subplots(figsize=(6, 3.5))
@@ -222,13 +226,7 @@ def _plots(folder: Path, series: dict[str, Any]) -> list[Path]:
         ax.legend()
         save(fig, "gust")
     if "top_speed" in series:
-        s = series["top_speed"]
-        fig, ax = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
-        ax[0].plot(s["t"], s["vn"])
-        ax[0].set(ylabel="north speed (m/s)", title="top speed at the tilt limit (airframe)")
-        ax[1].plot(s["t"], np.degrees(s["pitch"]))
-        ax[1].set(xlabel="time (s)", ylabel="pitch (deg)")
-        save(fig, "top_speed")
+        speed_and_pitch("top_speed", "top speed at the tilt limit (airframe)")
     return out
 
 
