@@ -33,6 +33,14 @@ class Personality:
     initial_mode: str
     # the mode each behaviour shows when the vehicle enters it by itself (take-off, failsafe)
     shown: dict[Behaviour, str]
+    # the firmware whose answers it follows, as AUTOPILOT_VERSION's flight_sw_version reports
+    # it (major, minor, patch): ground stations pick features by it
+    version: tuple[int, int, int]
+
+    def flight_sw_version(self) -> int:
+        """MAVLink's encoding: major, minor, patch, then the release type (255: official)."""
+        major, minor, patch = self.version
+        return (major << 24) | (minor << 16) | (patch << 8) | 255
 
     def mode_name(self, custom_mode: int) -> str | None:
         for name, (code, _) in self.modes.items():
@@ -61,6 +69,7 @@ ARDUCOPTER = Personality(
         "BRAKE": (17, Behaviour.HOLD),
     },
     initial_mode="STABILIZE",
+    version=(4, 5, 7),  # ArduCopter 4.5.7, the stable release its mode numbers are taken from
     shown={
         Behaviour.HOLD: "LOITER",
         Behaviour.GUIDED: "GUIDED",
@@ -88,6 +97,7 @@ PX4 = Personality(
         "STABILIZED": (_px4(7), Behaviour.HOLD),
     },
     initial_mode="AUTO_LOITER",
+    version=(1, 15, 4),  # PX4 v1.15.4, the stable release its mode encoding is taken from
     shown={
         Behaviour.HOLD: "AUTO_LOITER",
         Behaviour.GUIDED: "OFFBOARD",

@@ -786,7 +786,18 @@ class Vehicle:
 
     def _autopilot_version(self, link: Link):
         return link.mav.autopilot_version_encode(
-            _CAPABILITIES, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0, [0] * 18
+            _CAPABILITIES,
+            self.pers.flight_sw_version(),
+            0,
+            0,
+            0,
+            [0] * 8,
+            [0] * 8,
+            [0] * 8,
+            0,
+            0,
+            0,
+            [0] * 18,
         )
 
     def _stream(self, name: str) -> None:

@@ -80,6 +80,17 @@ def test_arm_acknowledged_to_the_sender_and_refused_without_mocap(rig):
     assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED and rig.twin.armed
 
 
+def test_autopilot_version_says_which_firmware_it_answers_as(rig):
+    rig.run(0.3)
+    rig.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    msgs = rig.run(0.05)
+    assert acks(msgs, mav.MAV_CMD_REQUEST_MESSAGE) == [ACCEPTED]
+    ver = of(msgs, "AUTOPILOT_VERSION")[0]
+    assert ver.flight_sw_version >> 24 == 4  # ArduCopter 4.x
+    assert ver.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    assert ver.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+
+
 def test_unknown_command_unsupported(rig):
     rig.run(0.3)
     rig.command(mav.MAV_CMD_DO_DIGICAM_CONTROL)
