@@ -25,6 +25,7 @@ def _twin(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         (["--mavlink", "udpout:nohost"], "--mavlink"),
         (["--signing-key", "missing.key"], "--signing-key"),
         (["--duration", "-1"], "--duration"),
+        (["--speedup", "0"], "--speedup"),
     ],
 )
 def test_bad_input_is_one_line_exit_2(args, names, tmp_path):
@@ -32,6 +33,17 @@ def test_bad_input_is_one_line_exit_2(args, names, tmp_path):
     assert r.returncode == 2, r.stderr
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("error: ") and names in lines[0], r.stderr
+
+
+def test_speedup_paces_faster_than_the_wall_clock(tmp_path):
+    r = _twin(
+        "sitl", "--duration", "2", "--speedup", "2", "--mavlink", "udpout:127.0.0.1:9",
+        "--out", str(tmp_path / "run"), "--json", cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    # paced: the wall time is the simulated time over the speed-up, never less
+    assert s["sim_s"] == pytest.approx(2.0) and s["wall_s"] >= 1.0
 
 
 def test_a_short_run_leaves_its_run_folder(tmp_path):

@@ -65,6 +65,9 @@ def sitl_cmd(
     realtime: Annotated[
         bool, typer.Option(help="Pace to the wall clock (off: as fast as it runs).")
     ] = True,
+    speedup: Annotated[
+        float, typer.Option(help="Paced this many times faster than the wall clock.")
+    ] = 1.0,
     out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
@@ -78,6 +81,8 @@ def sitl_cmd(
 
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration: {duration:g} s must be > 0")
+    if not (math.isfinite(speedup) and speedup > 0):
+        raise InputError(f"--speedup: {speedup:g} must be > 0")
     cfg_path = config
     cfg = load_sitl(cfg_path)
     if personality is not None:
@@ -142,7 +147,11 @@ def sitl_cmd(
 
         try:
             figures = sitl.run(
-                duration, realtime=realtime, should_stop=lambda: stop["now"], on_step=on_step
+                duration,
+                realtime=realtime,
+                speedup=speedup,
+                should_stop=lambda: stop["now"],
+                on_step=on_step,
             )
         finally:
             signal.signal(signal.SIGINT, old)

@@ -194,11 +194,13 @@ class Sitl:
         duration_s: float | None,
         *,
         realtime: bool = True,
+        speedup: float = 1.0,
         should_stop: Callable[[], bool] = lambda: False,
         on_step: Callable[[Sitl, Target], None] | None = None,
     ) -> dict[str, Any]:
         """Fly until ``duration_s`` of simulated time (None: until ``should_stop``), paced to
-        the wall clock when ``realtime``; returns the run's figures."""
+        the wall clock when ``realtime``, ``speedup`` times faster than it (ArduPilot's
+        ``--speedup``, PX4's ``PX4_SIM_SPEED_FACTOR``); returns the run's figures."""
         twin = self.twin
         pacer = Pacer(realtime=realtime, check_every_s=0.05)
         pacer.restart()
@@ -213,7 +215,7 @@ class Sitl:
             if on_step is not None:
                 on_step(self, target)
             busy += perf() - start
-            pacer.tick((twin.time_us - t0) * 1e-6)
+            pacer.tick((twin.time_us - t0) * 1e-6 / speedup)
         wall = pacer.elapsed_s()
         sim = (twin.time_us - t0) * 1e-6
         self.busy_s += busy
