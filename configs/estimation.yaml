@@ -10,8 +10,16 @@ mocap:
   burst_frames: [5, 30]        # estimate: bursts of 50-300 ms, a leg or the body hiding markers for part of a stride
   outlier_prob: 0.001          # estimate: about one marker swap or ghost marker every 10 s
   outlier_magnitude_m: 0.10    # estimate: a swap jumps by about a marker spacing (5-20 cm on a Phantom-sized rigid body)
+# The flight controller's accelerometer as the onboard computer reads it (twin/onboard/imu.py), for
+# the IMU-aided estimator.  The Phantom 3's IMU part is not public; these are InvenSense MPU-6000
+# figures (PX4/ArduPilot boards' common part; datasheet PS-MPU-6000A-00, from memory, not checked here).
+imu:
+  accel_noise_density_mps2_rthz: 0.0039  # MPU-6000 datasheet: 400 ug/sqrt(Hz) = 400e-6 * 9.80665
+  accel_bias_std_mps2: 0.05              # estimate: what the autopilot's accelerometer calibration leaves; the MPU-6000's uncalibrated zero-g tolerance is +-50 mg (0.49 m/s^2), datasheet
+  accel_bias_walk_mps2_rts: 0.0005       # estimate: a consumer MEMS accelerometer's in-run bias drift, of the order of 0.05 mg per sqrt(s)
 estimator:
-  model: constant_velocity     # choice: the policy needs velocity only; constant_acceleration is there for tuning
+  aiding: none                 # none: mocap only (the paper's robot had no IMU link); imu: the accelerometer (imu: above, or HIGHRES_IMU + ATTITUDE over MAVLink) as the filter's input
+  model: constant_velocity     # choice: the policy needs velocity only; constant_acceleration and singer are there for tuning (twin estimator tune)
   # choice, m^2/s^3, tuned twice, with measurement_noise_std_m below.  On a smooth 0-0.5-0.75-
   # 1.0 m/s flight with 0.5 m/s^2 ramps (the ramp test in tests/twin/test_estimator.py) and R at
   # the true 0.5 mm: RMSE 0.0144-0.0159 m/s over 0.005-0.02, 0.019 at 0.05, 0.046 at 1.  On the
@@ -30,7 +38,13 @@ estimator:
   # out 7 (the model's 0.1 % outliers, 10 cm jumps, still score 70 times the gate).  The price:
   # the reported covariance is conservative (mean NIS 0.3 against 3 for a consistent filter).
   measurement_noise_std_m: 0.002
+  singer_tau_s: 0.1            # choice (singer only): a manoeuvre time constant of the order of a foot strike's jolt
+  singer_accel_std_mps2: 1.0   # choice (singer only): twice the controller's ~0.5 m/s^2
   gate_probability: 0.999      # choice: one good frame in 1000 wrongly rejected (chi-square, 3 dof: NIS gate 16.3)
   max_prediction_s: 0.1        # choice: two policy periods (20 Hz); at the controller's ~0.5 m/s^2 an open-loop prediction may be off by 0.05 m/s by then
   initial_velocity_std_mps: 1.0     # choice: the paper's walking speeds reach 1.0 m/s (paper.md, Fig. 5)
   initial_acceleration_std_mps2: 1.0  # choice: twice the controller's ~0.5 m/s^2 (constant_acceleration only)
+  imu:                         # what the IMU-aided filter assumes of the accelerometer: the imu: figures above
+    accel_noise_density_mps2_rthz: 0.0039
+    accel_bias_std_mps2: 0.05
+    accel_bias_walk_mps2_rts: 0.0005

@@ -26,9 +26,13 @@ from aero.frames import ned_to_world, world_to_ned, yaw_world_to_ned
 from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
 from twin.flights.scenario import Reference
+from twin.onboard.imu import ImuModel
 from twin.onboard.loop import Onboard
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
+
+
+_IMU_STREAM = 1  # the IMU's noise: its own random stream of the seed, the mocap's unchanged
 
 
 class Twin:
@@ -65,7 +69,9 @@ class Twin:
         self.fc.torque_feedforward_frd_nm = (-mx, -my, -mz)
         self.seed = seed
         est_cfg = setup.estimation
+        self._imu_aided = est_cfg.estimator.aiding == "imu"
         self.mocap = MocapModel(est_cfg.mocap, np.random.default_rng(seed))
+        self.imu = ImuModel(est_cfg.imu, np.random.default_rng((seed, _IMU_STREAM)))
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
@@ -92,6 +98,9 @@ class Twin:
         self.onboard.reset()
         # the mocap's noise from the seed again: a reset twin flies as a new one
         self.mocap = MocapModel(self.setup.estimation.mocap, np.random.default_rng(self.seed))
+        self.imu = ImuModel(
+            self.setup.estimation.imu, np.random.default_rng((self.seed, _IMU_STREAM))
+        )
         self.state: PlantState | None = None
 
     def resolved_config(self) -> dict[str, Any]:
@@ -181,13 +190,17 @@ class Twin:
             self.fc.set_inertia(self._stand_inertia if stand else self._walk_inertia)
             if ground:
                 self.fc.reset_ground_integrators()
+        prev = self.state  # the last step's accelerometer: it held from then to now
+        imu = None
+        if prev is not None and self._imu_aided:
+            imu = self.imu.read(prev.time_us, prev.specific_force_flu_mps2, prev.quat)
         duties = self.fc.update(plant.readings(), sp)
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
             self.mocap.capture(t, pos, yaw)
         frames = self.mocap.poll(t)
         if servos is None:
-            servos = self.onboard.tick(t, frames, stand=stand)
+            servos = self.onboard.tick(t, frames, stand=stand, imu=imu)
         state = plant.step(duties, servos)
         self.tick += 1
         self.time_us += self.dt_us

@@ -1,31 +1,48 @@
-"""The body-velocity estimator: a Kalman filter (filterpy) on motion-capture positions.
+"""The body-velocity estimator: a Kalman filter (filterpy) on motion-capture positions, alone
+or aided by the flight controller's accelerometer.
 
 It gives the policy the body's forward velocity now, from mocap frames that describe the body
 one latency ago, and gates out marker swaps. ``VelocityEstimator`` runs in the twin's loop;
-``estimate_series`` runs the same filter over a recorded mocap log, to tune it offline.
+``estimate_series`` runs the same filter over a recorded mocap log (and IMU log), to tune it
+offline (``twin estimator tune``, ``twin.onboard.tuning``).
 
-Motion model (Bar-Shalom, Li, Kirubarajan, "Estimation with Applications to Tracking and
-Navigation", Wiley 2001, ch. 6; section numbers from memory, not checked here). The state is
-in the world frame (x forward, y left, z up), the three axes independent and stacked by
-derivative: ``[p_x, p_y, p_z, v_x, v_y, v_z]`` (``constant_velocity``) or with
-``[a_x, a_y, a_z]`` appended (``constant_acceleration``). Per axis, over a step ``dt``:
+Motion models (Bar-Shalom, Li, Kirubarajan, "Estimation with Applications to Tracking and
+Navigation", Wiley 2001, ch. 6 and 8.2; section numbers from memory, not checked here). The
+state is in the world frame (x forward, y left, z up), the three axes independent and stacked
+by derivative: ``[p_x, p_y, p_z, v_x, v_y, v_z]`` (``constant_velocity``) or with
+``[a_x, a_y, a_z]`` appended (``constant_acceleration``, ``singer``). Per axis, over ``dt``:
 
 - ``constant_velocity``: continuous white-noise acceleration of power spectral density ``q``
-  (m^2/s^3, sec. 6.2.2), discretised exactly:
-  ``F = [[1, dt], [0, 1]]``, ``Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]]``.
-- ``constant_acceleration``: continuous white-noise jerk (Wiener-process acceleration) of
-  spectral density ``q_j`` (m^2/s^5, sec. 6.2.3):
-  ``F = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]]``,
+  (m^2/s^3), discretised exactly: ``F = [[1, dt], [0, 1]]``,
+  ``Q = q [[dt^3/3, dt^2/2], [dt^2/2, dt]]``.
+- ``constant_acceleration``: continuous white-noise jerk of spectral density ``q_j``
+  (m^2/s^5): ``F = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]]``,
   ``Q = q_j [[dt^5/20, dt^4/8, dt^3/6], [dt^4/8, dt^3/3, dt^2/2], [dt^3/6, dt^2/2, dt]]``.
+- ``singer`` (R. A. Singer, IEEE Trans. AES-6(4), 1970): the acceleration a first-order
+  Gauss-Markov process, ``da/dt = -a / tau + w``, of standard deviation ``sigma_m``
+  (``w``'s spectral density ``2 sigma_m^2 / tau``); F and Q by Van Loan's method (IEEE Trans.
+  AC-23(3), 1978: the matrix exponential of ``[[-A, G q G^T], [0, A^T]] dt``), exact.
 
-The 3-axis matrices are ``kron(F_axis, I3)`` and ``kron(Q_axis, I3)``. The measurement is the
-position, ``H = [I3 0]``, ``R = sigma^2 I3``. Because the discretisation is exact, predicting
-over ``a`` then ``b`` equals predicting over ``a + b``: a dropped or rejected frame costs
-nothing but the information it would have brought.
+The 3-axis matrices are ``kron(F_axis, I3)`` and ``kron(Q_axis, I3)``. Because the
+discretisation is exact, predicting over ``a`` then ``b`` equals predicting over ``a + b``: a
+dropped or rejected frame costs nothing but the information it would have brought.
 
-Latency: a frame describes the body at its capture time. The filter is kept at the capture
-time of the latest processed frame and predicted forward to the present only in ``estimate``,
-on copies, which is where the mocap latency is compensated.
+IMU-aided (``aiding: imu``): the state is ``[p (3), v (3), b (3)]``, ``b`` the accelerometer's
+bias in body axes, and the accelerometer is the filter's control input (a strapdown
+prediction, as in Groves, "Principles of GNSS, Inertial, and Multisensor Integrated
+Navigation Systems", 2nd ed., Artech House 2013, ch. 14, loosely coupled; from memory, not
+checked here): each reading ``f`` with its attitude ``R`` (body to world) is held until the
+next, ``a = R (f - b) + g``, and over a hold of ``h``: ``v += a h``, ``p += v h`` with the new
+``v`` (the plant's semi-implicit integrator steps the same way). The accelerometer's white noise
+(density ``n``) makes the velocity a random walk (``Q`` of the constant-velocity model with
+``q = n^2``), the bias walks (``Q_b = w^2 h``). The prediction between frames is the product
+of those holds, handed to filterpy's ``predict`` as ``F``, ``B u`` and ``Q``.
+
+Latency: a frame describes the body at its capture time. The filter is kept at the capture time
+of the latest processed frame and predicted forward to the present only in ``estimate``, on
+copies. The prediction carries the whole state: the position, and the velocity through the
+acceleration the model has (``constant_acceleration``, ``singer``) or the IMU has measured
+since the capture (``aiding: imu``); ``constant_velocity`` can carry only the position.
 
 Gating: the normalised innovation squared ``NIS = y^T S^-1 y`` (``y = z - H x``,
 ``S = H P H^T + R``, from the predicted state) is compared with the chi-square quantile of
@@ -33,7 +50,8 @@ Gating: the normalised innovation squared ``NIS = y^T S^-1 y`` (``y = z - H x``,
 been accepted for ``max_prediction_s`` and the gate still rejects, the filter is re-initialised
 on that frame (position from the measurement, velocity and acceleration kept from the
 prediction with their variance inflated), so that a real jump of the body, or a rigid body
-redefined in Motive, cannot lock the filter out for good.
+redefined in Motive, cannot lock the filter out for good. Every estimate whose newest accepted
+frame is older than ``max_prediction_s`` (the dropout length) is flagged ``stale``.
 """
 
 from __future__ import annotations
@@ -47,14 +65,22 @@ from typing import Annotated, Literal
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from pydantic import BaseModel, ConfigDict, Field
+from scipy.linalg import expm
 from scipy.stats import chi2
 
+from aero.frames import quat_to_rotmat
+from aero.quadrotor import G0_MPS2
 from twin.config import default_config, read_yaml, validate
+from twin.onboard.imu import ImuConfig, ImuSample
 from twin.onboard.mocap import MocapConfig, MocapFrame
 
 _US_PER_S = 1_000_000
 _EYE3 = np.eye(3)
 _FQ_CACHE_SIZE = 256  # distinct step lengths kept; the loop only ever uses a handful
+# IMU readings kept between the filter's time and now: 4 s at the twin's 1 kHz; a longer
+# dropout folds the oldest into the filter as a prediction (exact: nothing is lost)
+_IMU_BUFFER = 4096
+_GRAVITY_WORLD = np.array([0.0, 0.0, -G0_MPS2])  # z up; standard gravity, as the plant's
 
 
 def _inv3_py(s: np.ndarray) -> np.ndarray:
@@ -86,35 +112,65 @@ def _inv3(s: np.ndarray) -> np.ndarray:
 _inv3_compiled = None
 
 
+class ImuAidingConfig(BaseModel):
+    """What the IMU-aided filter assumes of the accelerometer (``estimator.imu``): set it to
+    the part's datasheet figures, as ``imu:`` sets the simulated part's."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    accel_noise_density_mps2_rthz: Annotated[float, Field(gt=0.0, le=1.0)]
+    accel_bias_std_mps2: Annotated[float, Field(gt=0.0, le=5.0)]  # the prior on the bias
+    accel_bias_walk_mps2_rts: Annotated[float, Field(ge=0.0, le=1.0)]
+
+
 class EstimatorConfig(BaseModel):
     """The velocity estimator's model and tuning (``estimator:``)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    model: Literal["constant_velocity", "constant_acceleration"]
+    # none: mocap only (the paper's robot had no IMU link); imu: the accelerometer as input
+    aiding: Literal["none", "imu"] = "none"
+    # the mocap-only motion model (aiding: none)
+    model: Literal["constant_velocity", "constant_acceleration", "singer"]
     # q of the constant-velocity model, m^2/s^3
     accel_noise_psd: Annotated[float, Field(gt=0.0, le=1e4)]
     # q_j of the constant-acceleration model, m^2/s^5
     jerk_noise_psd: Annotated[float, Field(gt=0.0, le=1e6)]
-    # the filter's assumed R (per axis), not the mocap's true noise
+    # the Singer model's manoeuvre time constant (s) and acceleration std (m/s^2)
+    singer_tau_s: Annotated[float, Field(gt=0.0, le=100.0)] = 0.1
+    singer_accel_std_mps2: Annotated[float, Field(gt=0.0, le=100.0)] = 1.0
+    # the filter's assumed R (per axis)
     measurement_noise_std_m: Annotated[float, Field(gt=0.0, le=0.1)]
     gate_probability: Annotated[float, Field(gt=0.0, lt=1.0)]
+    # the dropout length: past it every estimate is stale and the gate may re-initialise
     max_prediction_s: Annotated[float, Field(gt=0.0, le=10.0)]
     initial_velocity_std_mps: Annotated[float, Field(gt=0.0, le=100.0)]
     initial_acceleration_std_mps2: Annotated[float, Field(gt=0.0, le=100.0)]
+    imu: ImuAidingConfig | None = None
+
+    def model_post_init(self, _context) -> None:
+        if self.aiding == "imu" and self.imu is None:
+            raise ValueError("aiding: imu needs the estimator.imu section")
 
     @property
     def gate_threshold(self) -> float:
         """The NIS gate: the chi-square quantile of ``gate_probability`` with 3 dof."""
         return float(chi2.ppf(self.gate_probability, df=3))
 
+    @property
+    def dim_x(self) -> int:
+        """The state's size: 6 (constant velocity), 9 (acceleration states or IMU bias)."""
+        return 6 if self.aiding == "none" and self.model == "constant_velocity" else 9
+
 
 class EstimationFile(BaseModel):
-    """The whole of ``configs/estimation.yaml``: the mocap model and the estimator."""
+    """The whole of ``configs/estimation.yaml``: the mocap model, the IMU model, the
+    estimator."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     mocap: MocapConfig
+    imu: ImuConfig
     estimator: EstimatorConfig
 
 
@@ -124,13 +180,14 @@ def load_estimation(path: Path | None = None) -> EstimationFile:
     return validate(read_yaml(path), EstimationFile, str(path))
 
 
-def transition(model: str, dt_s: float, psd: float) -> tuple[np.ndarray, np.ndarray]:
-    """``F`` and ``Q`` of the 3-axis model over ``dt_s``, in closed form (module docstring)."""
+def transition(model: str, dt_s: float, psd: float, tau_s: float = 1.0):
+    """``F`` and ``Q`` of the 3-axis model over ``dt_s`` (module docstring). ``psd`` is ``q``,
+    ``q_j`` or, for ``singer``, ``sigma_m^2`` (``tau_s`` its time constant)."""
     t = dt_s
     if model == "constant_velocity":
         f = np.array([[1.0, t], [0.0, 1.0]])
         q = psd * np.array([[t**3 / 3.0, t**2 / 2.0], [t**2 / 2.0, t]])
-    else:
+    elif model == "constant_acceleration":
         f = np.array([[1.0, t, t * t / 2.0], [0.0, 1.0, t], [0.0, 0.0, 1.0]])
         q = psd * np.array(
             [
@@ -139,17 +196,90 @@ def transition(model: str, dt_s: float, psd: float) -> tuple[np.ndarray, np.ndar
                 [t**3 / 6.0, t**2 / 2.0, t],
             ]
         )
+    elif model == "singer":
+        a = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0 / tau_s]])
+        gqg = np.zeros((3, 3))
+        gqg[2, 2] = 2.0 * psd / tau_s
+        m = np.zeros((6, 6))
+        m[:3, :3], m[:3, 3:], m[3:, 3:] = -a, gqg, a.T
+        e = expm(m * t)
+        f = e[3:, 3:].T
+        q = f @ e[:3, 3:]
+        q = 0.5 * (q + q.T)
+    else:
+        raise ValueError(f"unknown motion model {model!r}")
     return np.kron(f, _EYE3), np.kron(q, _EYE3)
+
+
+def _imu_prediction_py(times, rot, accw, n, t0, t1, q_acc, q_bias, f_out, u_out, q_out):
+    """The IMU-aided prediction from ``t0`` to ``t1`` (us) over the readings ``[0, n)``:
+    ``x(t1) = F x(t0) + u``, ``P(t1) = F P F^T + Q``, into ``f_out``, ``u_out``, ``q_out``.
+
+    Reading ``i`` (world acceleration ``accw[i] = R f + g``, attitude ``rot[i]``) holds from
+    ``times[i]`` to ``times[i + 1]``; the first also back to ``t0``, the last on to ``t1``."""
+    f_out[:, :] = 0.0
+    for k in range(9):
+        f_out[k, k] = 1.0
+    u_out[:] = 0.0
+    q_out[:, :] = 0.0
+    fk = np.zeros((9, 9))
+    qk = np.zeros((9, 9))
+    dk = np.zeros(9)
+    for i in range(n):
+        s = times[i] if i > 0 else min(times[i], t0)
+        e = times[i + 1] if i + 1 < n else max(t1, times[i])
+        a_us = max(s, t0)
+        b_us = min(e, t1)
+        if b_us <= a_us:
+            continue
+        h = (b_us - a_us) * 1e-6
+        fk[:, :] = 0.0
+        for k in range(9):
+            fk[k, k] = 1.0
+        for r in range(3):
+            fk[r, 3 + r] = h
+            for c in range(3):
+                fk[r, 6 + c] = -h * h * rot[i, r, c]
+                fk[3 + r, 6 + c] = -h * rot[i, r, c]
+            dk[r] = h * h * accw[i, r]
+            dk[3 + r] = h * accw[i, r]
+            dk[6 + r] = 0.0
+        qk[:, :] = 0.0
+        for r in range(3):
+            qk[r, r] = q_acc * h**3 / 3.0
+            qk[r, 3 + r] = qk[3 + r, r] = q_acc * h**2 / 2.0
+            qk[3 + r, 3 + r] = q_acc * h
+            qk[6 + r, 6 + r] = q_bias * h
+        f_new = fk @ f_out
+        f_out[:, :] = f_new
+        u_new = fk @ u_out + dk
+        u_out[:] = u_new
+        q_new = fk @ q_out @ fk.T + qk
+        q_out[:, :] = q_new
+
+
+def _imu_prediction(*args) -> None:
+    """:func:`_imu_prediction_py`, compiled with numba on first use."""
+    global _imu_prediction_compiled
+    if _imu_prediction_compiled is None:
+        import numba
+
+        _imu_prediction_compiled = numba.njit(cache=True)(_imu_prediction_py)
+    _imu_prediction_compiled(*args)
+
+
+_imu_prediction_compiled = None
 
 
 @dataclass(frozen=True)
 class Estimate:
     """The body's estimated state at ``time_us`` (the present, latency compensated).
 
-    ``cov`` is the full state covariance (6x6, or 9x9 with acceleration), ordered as the state.
-    ``stale``: no frame accepted for longer than ``max_prediction_s`` (the age counts from the
-    capture, so the latency is included), or not initialised. Before the first valid frame the
-    state is zero, the position variance infinite and the velocity variance the prior's.
+    ``cov`` is the full state covariance (6x6, or 9x9 with acceleration or IMU bias), ordered
+    as the state. ``stale``: no frame accepted for longer than ``max_prediction_s`` (the age
+    counts from the capture, so the latency is included), or not initialised. Before the first
+    valid frame the state is zero, the position variance infinite and the velocity variance the
+    prior's.
     """
 
     time_us: int
@@ -174,20 +304,31 @@ class Estimate:
 
 
 class VelocityEstimator:
-    """One filterpy ``KalmanFilter`` on mocap positions, with latency compensation and a gate.
+    """One filterpy ``KalmanFilter`` on mocap positions, with latency compensation and a gate,
+    aided by the accelerometer when ``cfg.aiding`` is ``imu`` (feed it with ``add_imu``).
 
     Feed it every frame as it arrives (``update``) and ask for the state now (``estimate``).
     Counters: ``accepted``, ``rejected_outliers``, ``dropped`` (invalid frames),
-    ``out_of_order`` (frames not newer than the last one seen), ``reinitialised``, and
-    ``last_nis`` (of the latest valid frame). ``yaw_rad`` is the last valid measured yaw.
+    ``out_of_order`` (frames not newer than the last one seen, or older than the filter's
+    time), ``reinitialised``, and ``last_nis`` (of the latest valid frame). ``yaw_rad`` is the
+    last valid measured yaw. ``nis_log`` holds ``(capture time us, NIS, accepted)`` of every
+    valid frame after the first, for consistency checks (16 bytes a frame: 6 MB an hour at
+    100 Hz); ``log_likelihood`` sums filterpy's log-likelihood of the accepted ones.
     """
 
     def __init__(self, cfg: EstimatorConfig) -> None:
         self.cfg = cfg
-        self._n = 2 if cfg.model == "constant_velocity" else 3  # derivatives per axis
-        self._psd = cfg.accel_noise_psd if self._n == 2 else cfg.jerk_noise_psd
-        self.kf = KalmanFilter(dim_x=3 * self._n, dim_z=3)
-        self.kf.H = np.hstack([_EYE3, np.zeros((3, 3 * self._n - 3))])
+        self._imu_aided = cfg.aiding == "imu"
+        dim = cfg.dim_x
+        self._dim = dim
+        if cfg.model == "constant_velocity":
+            self._psd = cfg.accel_noise_psd
+        elif cfg.model == "constant_acceleration":
+            self._psd = cfg.jerk_noise_psd
+        else:
+            self._psd = cfg.singer_accel_std_mps2**2
+        self.kf = KalmanFilter(dim_x=dim, dim_z=3)
+        self.kf.H = np.hstack([_EYE3, np.zeros((3, dim - 3))])
         self.kf.R = cfg.measurement_noise_std_m**2 * _EYE3
         # filterpy's documented hook for the inverse of S (3 x 3 here): numpy's general inverse
         # costs a third of an update in Python overhead alone
@@ -196,6 +337,18 @@ class VelocityEstimator:
         self._gate = cfg.gate_threshold  # computed once: chi2.ppf is slow for a 100 Hz loop
         self._max_prediction_us = round(cfg.max_prediction_s * _US_PER_S)
         self._fq: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        if self._imu_aided:
+            assert cfg.imu is not None
+            self._q_acc = cfg.imu.accel_noise_density_mps2_rthz**2
+            self._q_bias = cfg.imu.accel_bias_walk_mps2_rts**2
+            self._imu_t = np.zeros(_IMU_BUFFER, dtype=np.int64)
+            self._imu_rot = np.zeros((_IMU_BUFFER, 3, 3))
+            self._imu_acc = np.zeros((_IMU_BUFFER, 3))
+            self._imu_f = np.eye(9)
+            self._imu_u = np.zeros(9)
+            self._imu_q = np.zeros((9, 9))
+            self._b_eye = np.eye(9)
+        self._imu_n = 0
         self.initialised = False
         self._t_us = 0  # the filter's time: capture time of the latest processed valid frame
         self._last_accepted_us = 0
@@ -207,21 +360,103 @@ class VelocityEstimator:
         self.out_of_order = 0
         self.reinitialised = 0
         self.last_nis = float("nan")
+        self.log_likelihood = 0.0
+        self.nis_log: list[tuple[int, float, bool]] = []
 
+    # --- the models ---------------------------------------------------------------------------
     def _transition(self, dt_us: int) -> tuple[np.ndarray, np.ndarray]:
         fq = self._fq.get(dt_us)
         if fq is None:
             if len(self._fq) >= _FQ_CACHE_SIZE:
                 self._fq.clear()
-            fq = self._fq[dt_us] = transition(self.cfg.model, dt_us / _US_PER_S, self._psd)
+            fq = self._fq[dt_us] = transition(
+                self.cfg.model, dt_us / _US_PER_S, self._psd, self.cfg.singer_tau_s
+            )
         return fq
 
+    def add_imu(self, sample: ImuSample) -> None:
+        """One accelerometer reading (``aiding: imu``; ignored otherwise). Readings must come in
+        time order, as they are taken, before the frames captured after them."""
+        if not self._imu_aided:
+            return
+        n = self._imu_n
+        if n and sample.time_us <= self._imu_t[n - 1]:
+            return
+        if n == _IMU_BUFFER:
+            self._fold_imu()
+            n = self._imu_n
+        rot = quat_to_rotmat(sample.quat)
+        self._imu_t[n] = sample.time_us
+        self._imu_rot[n] = rot
+        self._imu_acc[n] = rot @ sample.specific_force_flu_mps2 + _GRAVITY_WORLD
+        self._imu_n = n + 1
+
+    def _fold_imu(self) -> None:
+        # a long dropout: predict the filter through the older half of the readings
+        half = _IMU_BUFFER // 2
+        t_new = int(self._imu_t[half])
+        if self.initialised and t_new > self._t_us:
+            self._predict_to(t_new)
+        self._drop_imu_before(t_new)
+
+    def _drop_imu_before(self, t_us: int) -> None:
+        """Forget the readings that end before ``t_us`` (keep the one that holds at it)."""
+        n = self._imu_n
+        j = int(np.searchsorted(self._imu_t[:n], t_us, side="right")) - 1
+        if j > 0:
+            m = n - j
+            self._imu_t[:m] = self._imu_t[j:n]
+            self._imu_rot[:m] = self._imu_rot[j:n]
+            self._imu_acc[:m] = self._imu_acc[j:n]
+            self._imu_n = m
+
+    def _prediction(self, t0_us: int, t1_us: int):
+        """(F, B u, Q) of the prediction from ``t0_us`` to ``t1_us``; ``u`` is None without
+        IMU aiding."""
+        if not self._imu_aided:
+            f, q = self._transition(t1_us - t0_us)
+            return f, None, q
+        if self._imu_n == 0:
+            # no reading yet: hold the velocity, with the noise the part would have added
+            f, q = transition("constant_velocity", (t1_us - t0_us) / _US_PER_S, self._q_acc)
+            fx = np.eye(9)
+            qx = np.zeros((9, 9))
+            fx[:6, :6], qx[:6, :6] = f, q
+            qx[6:, 6:] = self._q_bias * (t1_us - t0_us) / _US_PER_S * _EYE3
+            return fx, np.zeros(9), qx
+        _imu_prediction(
+            self._imu_t,
+            self._imu_rot,
+            self._imu_acc,
+            self._imu_n,
+            t0_us,
+            t1_us,
+            self._q_acc,
+            self._q_bias,
+            self._imu_f,
+            self._imu_u,
+            self._imu_q,
+        )
+        return self._imu_f.copy(), self._imu_u.copy(), self._imu_q.copy()
+
+    def _predict_to(self, t_us: int) -> None:
+        f, u, q = self._prediction(self._t_us, t_us)
+        if u is None:
+            self.kf.predict(F=f, Q=q)
+        else:
+            self.kf.predict(u=u, B=self._b_eye, F=f, Q=q)
+        self._t_us = t_us
+
+    # --- frames -------------------------------------------------------------------------------
     def _initialise(self, frame: MocapFrame) -> None:
-        dim = 3 * self._n
+        dim = self._dim
         x = np.zeros((dim, 1))
         x[:3, 0] = frame.position_m
         variances = [self._r_var] * 3 + [self.cfg.initial_velocity_std_mps**2] * 3
-        if self._n == 3:
+        if self._imu_aided:
+            assert self.cfg.imu is not None
+            variances += [self.cfg.imu.accel_bias_std_mps2**2] * 3
+        elif dim == 9:
             variances += [self.cfg.initial_acceleration_std_mps2**2] * 3
         self.kf.x = x
         self.kf.P = np.diag(variances)
@@ -236,7 +471,7 @@ class VelocityEstimator:
         p[:, :3] = 0.0
         p[:3, :3] = self._r_var * _EYE3
         p[3:6, 3:6] += self.cfg.initial_velocity_std_mps**2 * _EYE3
-        if self._n == 3:
+        if self._dim == 9 and not self._imu_aided:
             p[6:9, 6:9] += self.cfg.initial_acceleration_std_mps2**2 * _EYE3
         self.kf.P = p
         self.reinitialised += 1
@@ -252,19 +487,25 @@ class VelocityEstimator:
             # Tracking lost: nothing to learn; estimate() keeps predicting from the last frame.
             self.dropped += 1
             return False
+        if self.initialised and t < self._t_us:
+            # older than the filter's time (a dropout longer than the IMU buffer moved it on)
+            self.out_of_order += 1
+            return False
         self.yaw_rad = frame.yaw_rad
         if not self.initialised:
             self._initialise(frame)
             self._t_us = self._last_accepted_us = t
+            if self._imu_aided:
+                self._drop_imu_before(t)
             self.accepted += 1
             self.last_nis = 0.0
             return True
         kf = self.kf
-        f, q = self._transition(t - self._t_us)
         # Predicting to the capture time changes no information, only the time the state
         # describes: exact discretisation makes it the same as predicting later.
-        kf.predict(F=f, Q=q)
-        self._t_us = t
+        self._predict_to(t)
+        if self._imu_aided:
+            self._drop_imu_before(t)
         # The gate on the innovation of this prediction: filterpy's update computes it (y, and
         # the inverse of S = H P H^T + R), so the update is made and undone if the frame fails
         # the gate (filterpy assigns new x and P arrays: the prior ones are kept by reference).
@@ -275,6 +516,7 @@ class VelocityEstimator:
         self.last_nis = nis
         if nis > self._gate:
             kf.x, kf.P = x_prior, p_prior
+            self.nis_log.append((t, nis, False))
             if t - self._last_accepted_us > self._max_prediction_us:
                 self._reinitialise(frame)
                 self._last_accepted_us = t
@@ -282,13 +524,17 @@ class VelocityEstimator:
                 return True
             self.rejected_outliers += 1
             return False
+        self.nis_log.append((t, nis, True))
+        # filterpy's log-likelihood of this innovation, from its own y and S (its
+        # log_likelihood property recomputes S's log-determinant: written out it is the same)
+        self.log_likelihood += -0.5 * (nis + math.log(np.linalg.det(kf.S)) + 3 * _LOG_2PI)
         self._last_accepted_us = t
         self.accepted += 1
         return True
 
     def estimate(self, time_us: int) -> Estimate:
         """The state predicted to ``time_us`` (the present), leaving the filter unchanged."""
-        dim = 3 * self._n
+        dim = self._dim
         if not self.initialised:
             v_std = self.cfg.initial_velocity_std_mps
             cov = np.diag([math.inf] * 3 + [v_std**2] * (dim - 3))
@@ -298,8 +544,10 @@ class VelocityEstimator:
             )
         dt_us = time_us - self._t_us
         if dt_us > 0:
-            f, q = self._transition(dt_us)
+            f, u, q = self._prediction(self._t_us, time_us)
             x = f @ self.kf.x[:, 0]
+            if u is not None:
+                x = x + u
             p = f @ self.kf.P @ f.T + q
         else:
             # Asked for the past of the latest frame (it arrived with no latency): the filter's
@@ -318,19 +566,36 @@ class VelocityEstimator:
         )
 
 
+_LOG_2PI = math.log(2.0 * math.pi)
+
+
 def estimate_series(
     frames: Iterable[MocapFrame],
     query_times_us: Sequence[int] | np.ndarray,
     cfg: EstimatorConfig,
+    imu: Iterable[ImuSample] = (),
 ) -> list[Estimate]:
-    """Run the estimator over a recorded mocap log and estimate at each query time.
+    """Run the estimator over a recorded mocap log (and, for ``aiding: imu``, the IMU log) and
+    estimate at each query time.
 
     Before each query, every frame that has arrived by then (``arrival_time_us <= t``) is fed
-    in arrival order, as the live loop would. Query times must not decrease.
+    in arrival order, as the live loop would, each after the IMU readings taken before it
+    arrived. Query times must not decrease.
     """
     est = VelocityEstimator(cfg)
+    return run_series(est, frames, query_times_us, imu)
+
+
+def run_series(
+    est: VelocityEstimator,
+    frames: Iterable[MocapFrame],
+    query_times_us: Sequence[int] | np.ndarray,
+    imu: Iterable[ImuSample] = (),
+) -> list[Estimate]:
+    """:func:`estimate_series` with a given (fresh) estimator, to read its counters after."""
     pending = sorted(frames, key=lambda f: f.arrival_time_us)  # stable: keeps capture order
-    i = 0
+    readings = sorted(imu, key=lambda s: s.time_us)
+    i = j = 0
     out = []
     last = None
     for t in query_times_us:
@@ -339,7 +604,14 @@ def estimate_series(
             raise ValueError(f"query times must not decrease ({t} after {last})")
         last = t
         while i < len(pending) and pending[i].arrival_time_us <= t:
+            arrival = pending[i].arrival_time_us
+            while j < len(readings) and readings[j].time_us < arrival:
+                est.add_imu(readings[j])
+                j += 1
             est.update(pending[i])
             i += 1
+        while j < len(readings) and readings[j].time_us < t:
+            est.add_imu(readings[j])
+            j += 1
         out.append(est.estimate(t))
     return out

@@ -1,7 +1,7 @@
 """The onboard loop: what runs on the robot's computer, unchanged on hardware.  Mocap frames in,
 servo targets out, behind one :meth:`Onboard.tick` per physics step:
 
-mocap frames -> velocity estimator (as frames arrive) -> policy (at its rate, NumPy weights, no
+mocap frames (and, IMU-aided, the accelerometer) -> velocity estimator (as they arrive) -> policy (at its rate, NumPy weights, no
 PyTorch) -> servo targets (streamed every tick).
 
 Two ways to close the policy around the legs (``configs/twin.yaml``, ``policy.joint_angles``):
@@ -23,6 +23,7 @@ from legs.env import Observation
 from legs.export import NumpyPolicy
 from legs.model import JOINTS, LegModel
 from twin.onboard.estimator import EstimatorConfig, VelocityEstimator
+from twin.onboard.imu import ImuSample
 from twin.onboard.mocap import MocapFrame
 
 
@@ -73,12 +74,23 @@ class Onboard:
         self._targets[:] = self.zero_pose
         self.v_forward_est = 0.0
         self.v_forward_std = float("inf")
+        self.v_forward_stale = True
 
-    def tick(self, time_us: int, frames: Sequence[MocapFrame], *, stand: bool) -> np.ndarray:
+    def tick(
+        self,
+        time_us: int,
+        frames: Sequence[MocapFrame],
+        *,
+        stand: bool,
+        imu: ImuSample | None = None,
+    ) -> np.ndarray:
         """One physics tick at ``time_us``: the frames that arrived, whether the legs should
-        stand (hold the zero posture) or walk; returns the four servo targets (rad), a view
-        valid until the next tick."""
+        stand (hold the zero posture) or walk, and the latest accelerometer reading (for the
+        IMU-aided estimator; taken before the frames); returns the four servo targets (rad), a
+        view valid until the next tick."""
         est = self.estimator
+        if imu is not None:
+            est.add_imu(imu)
         if frames:
             for frame in frames:
                 est.update(frame)
@@ -87,6 +99,7 @@ class Onboard:
             e = est.estimate(time_us)
             self.v_forward_est = e.forward_velocity(est.yaw_rad) if e.initialised else 0.0
             self.v_forward_std = e.forward_velocity_std(est.yaw_rad) if e.initialised else 0.0
+            self.v_forward_stale = e.stale
             if stand:
                 self._targets[:] = self.zero_pose
                 self.prev_action = self.obs.targets_to_action(self.zero_pose)

@@ -1,0 +1,75 @@
+"""A model of the flight controller's accelerometer as the onboard computer reads it, for the
+IMU-aided velocity estimator.
+
+The plant's accelerometer (MuJoCo's, at the airframe's CG) is exact; a real MEMS part adds white
+noise and a turn-on bias that wanders slowly.  ``ImuModel.read`` turns one exact reading into
+what the estimator gets: specific force (body FLU, m/s^2) with that noise and bias, and the
+attitude (body FLU to world) the autopilot reports with it (MAVLink ATTITUDE on hardware; here
+the plant's, taken as exact: an attitude error of e rad tilts gravity into e * 9.8 m/s^2 of
+horizontal acceleration, which the filter sees as bias).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+_US_PER_S = 1_000_000
+
+
+class ImuConfig(BaseModel):
+    """The accelerometer's noise and bias (``imu:`` of ``configs/estimation.yaml``)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    # white noise, m/s^2 per sqrt(Hz); per sample its std is this times sqrt(sample rate)
+    accel_noise_density_mps2_rthz: Annotated[float, Field(ge=0.0, le=1.0)]
+    # turn-on bias, std per axis, m/s^2 (drawn once per flight from the seed)
+    accel_bias_std_mps2: Annotated[float, Field(ge=0.0, le=5.0)]
+    # bias random walk, m/s^2 per sqrt(s)
+    accel_bias_walk_mps2_rts: Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+@dataclass(frozen=True)
+class ImuSample:
+    """One accelerometer reading: ``specific_force_flu_mps2`` (body FLU; +g up at rest) held
+    from ``time_us`` until the next sample, with the attitude ``quat`` (w, x, y, z; body FLU to
+    world) of the same instant."""
+
+    time_us: int
+    specific_force_flu_mps2: np.ndarray
+    quat: np.ndarray
+
+
+class ImuModel:
+    """Noise and bias on exact readings.  One bias per model (a flight), then a random walk;
+    three normal draws per reading for the noise and three for the walk, so a seed gives the
+    same stream whatever the figures."""
+
+    def __init__(self, cfg: ImuConfig, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self._rng = rng
+        self.bias_mps2 = cfg.accel_bias_std_mps2 * rng.standard_normal(3)
+        self._last_us: int | None = None
+
+    def read(self, time_us: int, specific_force_flu_mps2: np.ndarray, quat) -> ImuSample:
+        """The reading of the exact specific force at ``time_us`` (samples must be newer than
+        the last; the noise's std follows from the interval since it)."""
+        cfg = self.cfg
+        dt_s = (time_us - self._last_us) / _US_PER_S if self._last_us is not None else 0.0
+        self._last_us = time_us
+        draws = self._rng.standard_normal(6)
+        if dt_s > 0.0:
+            self.bias_mps2 = (
+                self.bias_mps2 + cfg.accel_bias_walk_mps2_rts * math.sqrt(dt_s) * (draws[3:])
+            )
+            noise_std = cfg.accel_noise_density_mps2_rthz / math.sqrt(dt_s)
+        else:
+            noise_std = 0.0
+        f = np.asarray(specific_force_flu_mps2, dtype=float) + self.bias_mps2
+        f = f + noise_std * draws[:3]
+        return ImuSample(int(time_us), f, np.array(quat, dtype=float))
