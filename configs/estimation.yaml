@@ -18,7 +18,7 @@ imu:
   accel_bias_std_mps2: 0.05              # estimate: what the autopilot's accelerometer calibration leaves; the MPU-6000's uncalibrated zero-g tolerance is +-50 mg (0.49 m/s^2), datasheet
   accel_bias_walk_mps2_rts: 0.0005       # estimate: a consumer MEMS accelerometer's in-run bias drift, of the order of 0.05 mg per sqrt(s)
 estimator:
-  aiding: none                 # none: mocap only (the paper's robot had no IMU link); imu: the accelerometer (imu: above, or HIGHRES_IMU + ATTITUDE over MAVLink) as the filter's input
+  aiding: imu                  # none: mocap only (the paper's robot had no IMU link); imu: the accelerometer (imu: above, or HIGHRES_IMU + ATTITUDE over MAVLink) as the filter's input
   model: constant_velocity     # choice: the policy needs velocity only; constant_acceleration and singer are there for tuning (twin estimator tune)
   # choice, m^2/s^3, tuned twice, with measurement_noise_std_m below.  On a smooth 0-0.5-0.75-
   # 1.0 m/s flight with 0.5 m/s^2 ramps (the ramp test in tests/twin/test_estimator.py) and R at
@@ -29,22 +29,29 @@ estimator:
   # with R 2 mm, 0.028 at 0.2, 0.027 at 0.4.  Flown in the loop (seeds 0-3) R 2 mm / 0.4 gave
   # 0.026-0.029 m/s, R 0.5 mm / 0.2 gave 0.031-0.035.  On the plant (one integrator for the
   # whole robot, issue 8), flown in the loop, seeds 0-3, R 2 mm: 0.025-0.031 at 0.4, 0.026-0.028
-  # at 0.6, 0.027-0.028 at 1.0.
-  accel_noise_psd: 0.6
+  # at 0.6, 0.027-0.028 at 1.0.  Issue 11: R at the true 0.5 mm, so 0.2, the best of those sweeps
+  # at that R (what `aiding: none` flies; `twin estimator tune` searches it on data).
+  accel_noise_psd: 0.2
   jerk_noise_psd: 1.0          # choice, m^2/s^5: the same sweep (0.5-100) for constant_acceleration: RMSE 0.011-0.012 m/s at 0.5-1, 0.018 at 5; 1 for the quicker response
-  # The filter's R, 4x the mocap's 0.5 mm: it stands for what a constant-velocity model cannot
-  # follow, the foot strikes' jolts.  With R at the true noise the NIS gate also threw out about
-  # 60 good frames a flight, those just after strikes, and the estimate lagged; at 2 mm it throws
-  # out 7 (the model's 0.1 % outliers, 10 cm jumps, still score 70 times the gate).  The price:
-  # the reported covariance is conservative (mean NIS 0.3 against 3 for a consistent filter).
-  measurement_noise_std_m: 0.002
+  # The filter's R: the mocap's true noise (mocap.position_noise_std_m).  It was 2 mm, 4x, to stand
+  # for the foot strikes' jolts a mocap-only constant-velocity model cannot follow (with R at the
+  # true noise its NIS gate threw out ~60 good frames a flight); the IMU-aided filter measures
+  # those jolts, and the price of the inflated R (a covariance 4-300x the real error, mean NIS 0.3
+  # against 3) is gone.  Mocap only, on the default flight, seed 0, `twin fly`: RMSE 0.0257 m/s,
+  # lag 29.6 ms, mean NEES 0.04 and NIS 0.27 at R 2 mm (issue 11's "before").
+  measurement_noise_std_m: 0.0005
   singer_tau_s: 0.1            # choice (singer only): a manoeuvre time constant of the order of a foot strike's jolt
   singer_accel_std_mps2: 1.0   # choice (singer only): twice the controller's ~0.5 m/s^2
   gate_probability: 0.999      # choice: one good frame in 1000 wrongly rejected (chi-square, 3 dof: NIS gate 16.3)
   max_prediction_s: 0.1        # choice: two policy periods (20 Hz); at the controller's ~0.5 m/s^2 an open-loop prediction may be off by 0.05 m/s by then
   initial_velocity_std_mps: 1.0     # choice: the paper's walking speeds reach 1.0 m/s (paper.md, Fig. 5)
   initial_acceleration_std_mps2: 1.0  # choice: twice the controller's ~0.5 m/s^2 (constant_acceleration only)
-  imu:                         # what the IMU-aided filter assumes of the accelerometer: the imu: figures above
-    accel_noise_density_mps2_rthz: 0.0039
+  imu:                         # what the IMU-aided filter assumes of the accelerometer
+    # tuned, 2.6x the part's 0.0039: it also stands for what the accelerometer misses of the
+    # plant's motion (MuJoCo's implicit integrator moves the velocity by other than the
+    # acceleration it reports, 0.7 mm/s in x over 10 ms walking, 3.5 mm/s in z, against the
+    # noise's 0.4).  Default flight, seed 0, in the loop: at 0.0039 RMSE 0.0035 m/s, mean NEES 4.3
+    # (interval 0.89-1.12), NIS 3.23 (2.91-3.09); at 0.01 0.0031, 0.82, 2.99; at 0.02 0.0045, 0.54, 2.87
+    accel_noise_density_mps2_rthz: 0.01
     accel_bias_std_mps2: 0.05
     accel_bias_walk_mps2_rts: 0.0005

@@ -32,7 +32,8 @@ def files() -> EstimationFile:
 
 @pytest.fixture(scope="module")
 def cfg(files) -> EstimatorConfig:
-    return files.estimator
+    """The mocap-only filter (``aiding: none``), as configured otherwise."""
+    return files.estimator.model_copy(update={"aiding": "none"})
 
 
 def _clean_mocap(files, **update) -> MocapConfig:

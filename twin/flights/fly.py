@@ -24,6 +24,7 @@ from twin.clock import Pacer
 from twin.cosim.plant import PlantState
 from twin.flights.robot import Twin
 from twin.flights.scenario import Reference, reference
+from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
 from twin.settings import Setup
 
 # a hard landing of the airframe on its legs peaks at tens of times the weight; a hundred is a
@@ -66,6 +67,9 @@ class FlightRecord:
     policy_tick: np.ndarray  # physics-step index of each policy step
     v_est_mps: np.ndarray  # forward velocity the policy read
     v_true_mps: np.ndarray  # true forward velocity at the same instant
+    v_std_mps: np.ndarray  # the estimator's standard deviation of the forward velocity read
+    v_true_step_mps: np.ndarray  # (n,) true forward velocity of the CG, every physics step
+    nis: np.ndarray  # (m, 2) capture time (s) and NIS of every mocap frame the filter accepted
     wall_s: float
     lost: tuple[float, str] | None  # when and why the flight ended early
     fell_behind: int  # --realtime: checks (every 0.1 s) that found the loop behind the clock
@@ -98,7 +102,7 @@ def fly(
     wrench = np.zeros((n, 6))
     jsb = np.zeros((n, probe[2].size))
     log_every = setup.ticks(setup.twin.rates.log_hz, "rates.log_hz")
-    pol_ticks, v_est, v_true = [], [], []
+    pol_ticks, v_est, v_true, v_std = [], [], [], []
     progress_every = max(1, round(0.1 / dt_s))
     pacer = Pacer(realtime=realtime, check_every_s=progress_every * dt_s)
     lost: tuple[float, str] | None = None
@@ -111,6 +115,7 @@ def fly(
         if k % twin.policy_ticks == 0:
             pol_ticks.append(k)
             v_est.append(twin.v_forward_est)
+            v_std.append(twin.v_forward_std)
             v_true.append(forward_speed(state.velocity_mps, state.yaw_rad))
         if k % log_every == 0:
             why = lost_reason(twin, state)
@@ -133,7 +138,10 @@ def fly(
         sens, wrench, jsb = sens[:n], wrench[:n], jsb[:n]
         cut = [i for i, t in enumerate(pol_ticks) if t < n]
         pol_ticks, v_est, v_true = pol_ticks[: len(cut)], v_est[: len(cut)], v_true[: len(cut)]
+        v_std = v_std[: len(cut)]
     states = plant.states_from(sens, wrench, jsb)
+    vel, yaw = states["velocity_mps"], states["yaw_rad"]
+    nis = [(t_us * 1e-6, v) for t_us, v, ok in twin.estimator.nis_log if ok]
     record = FlightRecord(
         ref=ref,
         dt_s=dt_s,
@@ -150,6 +158,9 @@ def fly(
         policy_tick=np.array(pol_ticks, dtype=int),
         v_est_mps=np.array(v_est),
         v_true_mps=np.array(v_true),
+        v_std_mps=np.array(v_std),
+        v_true_step_mps=vel[:, 0] * np.cos(yaw) + vel[:, 1] * np.sin(yaw),
+        nis=np.array(nis, dtype=float).reshape(-1, 2),
         wall_s=wall_s,
         lost=lost,
         fell_behind=pacer.fell_behind,
@@ -217,6 +228,29 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else float("nan")
 
 
+def _consistency(rec: FlightRecord, mask: np.ndarray, pmask: np.ndarray) -> dict[str, Any]:
+    """The estimator's lag against the truth and its consistency over ``mask``: the mean NEES
+    of the forward velocity the policy read (1 dof) and the mean NIS of the mocap frames
+    captured in it (3 dof, accepted frames), each with its chi-square 95 % interval
+    (``twin.onboard.consistency``)."""
+    steps = np.flatnonzero(mask)
+    t_pol = rec.policy_tick[pmask] * rec.dt_s
+    lag = lag_s(t_pol, rec.v_est_mps[pmask], steps * rec.dt_s, rec.v_true_step_mps[steps])
+    err = rec.v_est_mps[pmask] - rec.v_true_mps[pmask]
+    var = rec.v_std_mps[pmask] ** 2
+    ok = np.isfinite(var) & (var > 0.0)
+    e = nees(err[ok], var[ok])
+    k = np.clip(np.round(rec.nis[:, 0] / rec.dt_s).astype(int), 0, len(mask) - 1)
+    s = rec.nis[mask[k], 1] if len(rec.nis) else np.zeros(0)
+    return {
+        "velocity_lag_ms": lag * 1e3 if np.isfinite(lag) else float("nan"),
+        "nees_mean": float(e.mean()) if len(e) else float("nan"),
+        "nees_interval_95": list(chi2_mean_interval(1, len(e))),
+        "nis_mean": float(s.mean()) if len(s) else float("nan"),
+        "nis_interval_95": list(chi2_mean_interval(3, len(s))),
+    }
+
+
 def _figures(rec: FlightRecord, mask: np.ndarray, trim_s: float) -> dict[str, Any]:
     """Gait, estimator, tracking and load figures over the physics steps in ``mask``."""
     out: dict[str, Any] = gait_metrics(
@@ -231,6 +265,7 @@ def _figures(rec: FlightRecord, mask: np.ndarray, trim_s: float) -> dict[str, An
     out["velocity_rmse_mps"] = _rms(err)
     out["velocity_bias_mps"] = float(err.mean()) if len(err) else float("nan")
     out["velocity_max_error_mps"] = float(np.abs(err).max()) if len(err) else float("nan")
+    out |= _consistency(rec, mask, pmask)
     track = np.linalg.norm(rec.hip_pos_m[mask] - rec.ref.position_m[mask], axis=1)
     out["tracking_error_m"] = _rms(track)
     out["tracking_error_max_m"] = float(track.max()) if len(track) else float("nan")

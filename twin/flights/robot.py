@@ -31,7 +31,6 @@ from twin.onboard.loop import Onboard
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
 
-
 _IMU_STREAM = 1  # the IMU's noise: its own random stream of the seed, the mocap's unchanged
 
 

@@ -444,7 +444,8 @@ class VelocityEstimator:
         if u is None:
             self.kf.predict(F=f, Q=q)
         else:
-            self.kf.predict(u=u, B=self._b_eye, F=f, Q=q)
+            # a column, as filterpy's x is: a flat u would broadcast B u + F x to 9 x 9
+            self.kf.predict(u=u[:, None], B=self._b_eye, F=f, Q=q)
         self._t_us = t_us
 
     # --- frames -------------------------------------------------------------------------------

@@ -1,8 +1,8 @@
 """The onboard loop: what runs on the robot's computer, unchanged on hardware.  Mocap frames in,
 servo targets out, behind one :meth:`Onboard.tick` per physics step:
 
-mocap frames (and, IMU-aided, the accelerometer) -> velocity estimator (as they arrive) -> policy (at its rate, NumPy weights, no
-PyTorch) -> servo targets (streamed every tick).
+mocap frames (and, IMU-aided, the accelerometer) -> velocity estimator (as they arrive) ->
+policy (at its rate, NumPy weights, no PyTorch) -> servo targets (streamed every tick).
 
 Two ways to close the policy around the legs (``configs/twin.yaml``, ``policy.joint_angles``):
 ``measured`` reads the robot's joint sensors and sends the policy's targets; ``shadow`` is the

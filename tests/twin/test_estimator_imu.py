@@ -1,0 +1,229 @@
+"""The IMU-aided estimator, the Singer model and the consistency figures: exact on exact data,
+consistent (NEES inside its chi-square interval) on noisy data of its own model, foot strikes
+accepted, latency compensated in velocity, every prediction past the dropout length stale."""
+
+import math
+
+import numpy as np
+import pytest
+
+from twin.config import validate
+from twin.errors import InputError
+from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
+from twin.onboard.estimator import (
+    EstimationFile,
+    VelocityEstimator,
+    load_estimation,
+    run_series,
+    transition,
+)
+from twin.onboard.imu import ImuModel, ImuSample
+from twin.onboard.mocap import MocapFrame, simulate
+
+DT_US = 1000  # the twin's 1 kHz physics and IMU
+G = 9.80665
+
+
+@pytest.fixture(scope="module")
+def files() -> EstimationFile:
+    return load_estimation()
+
+
+def _imu_cfg(files, density=None):
+    est = files.estimator.model_copy(update={"aiding": "imu"})
+    if density is not None:  # the filter assumes exactly the simulated part's noise
+        imu = est.imu.model_copy(update={"accel_noise_density_mps2_rthz": density})
+        est = est.model_copy(update={"imu": imu})
+    return est
+
+
+def _jolty_flight(seconds=5.0, seed=0):
+    """A body at 0.5 m/s forward with a 1.5 Hz sway and a half-sine jolt of 20 m/s^2 (20 ms)
+    every 0.3 s, as foot strikes give, integrated as the plant does (semi-implicit Euler at
+    1 kHz, each acceleration held over its step), yawing slowly."""
+    rng = np.random.default_rng(seed)
+    n = round(seconds * 1e6 / DT_US)
+    h = DT_US / 1e6
+    t = np.arange(n) * h
+    acc = np.zeros((n, 3))
+    acc[:, 0] = 0.3 * np.cos(2 * np.pi * 1.5 * t)
+    acc[:, 2] = 0.2 * np.sin(2 * np.pi * 1.5 * t)
+    phase = np.mod(t, 0.3)
+    jolt = (phase < 0.02) * np.sin(np.pi * phase / 0.02)
+    acc += 20.0 * jolt[:, None] * rng.normal([0.3, 0.1, 1.0], 0.1, size=3)
+    pos, vel = np.zeros((n, 3)), np.zeros((n, 3))
+    vel[0] = (0.5, 0.0, 0.0)
+    pos[0] = (0.0, 0.0, 1.0)
+    for k in range(n - 1):
+        vel[k + 1] = vel[k] + h * acc[k]
+        pos[k + 1] = pos[k] + h * vel[k + 1]
+    yaw = 0.2 * t
+    quat = np.stack([np.cos(yaw / 2), 0 * t, 0 * t, np.sin(yaw / 2)], axis=1)  # about z
+    c, s = np.cos(yaw), np.sin(yaw)
+    a_rel = acc - np.array([0.0, 0.0, -G])  # specific force, world
+    f_body = np.stack([c * a_rel[:, 0] + s * a_rel[:, 1], -s * a_rel[:, 0] + c * a_rel[:, 1],
+                       a_rel[:, 2]], axis=1)  # fmt: skip
+    times = np.arange(n) * DT_US
+    return times, pos, vel, yaw, quat, f_body
+
+
+def _exact_imu(times, quat, f_body):
+    return [ImuSample(int(times[k]), f_body[k], quat[k]) for k in range(len(times))]
+
+
+def test_imu_aided_is_exact_on_exact_data_and_compensates_latency_in_velocity(files):
+    times, pos, vel, yaw, quat, f = _jolty_flight()
+    mocap = files.mocap.model_copy(
+        update={"position_noise_std_m": 0.0, "dropout_prob": 0.0, "burst_prob": 0.0,
+                "outlier_prob": 0.0, "yaw_noise_std_rad": 0.0}
+    )  # fmt: skip
+    frames = simulate(times, pos, yaw, mocap, np.random.default_rng(0))
+    est = VelocityEstimator(_imu_cfg(files))
+    queries = times[(times % 10_000 == 3000) & (times > 1_000_000)]  # between frames
+    out = run_series(est, frames, queries, _exact_imu(times, quat, f))
+    v = np.array([e.velocity_mps for e in out])
+    # the velocity now, not one latency (10 ms) ago: jolts change it by up to 0.25 m/s in 20 ms
+    err_now = np.abs(v - vel[queries // DT_US]).max()
+    err_capture = np.abs(v - vel[(queries - mocap.latency_us) // DT_US]).max()
+    assert err_now < 1e-3 < 0.05 < err_capture
+    assert est.rejected_outliers == 0 and est.reinitialised == 0
+
+
+def test_imu_aided_is_consistent_and_accepts_foot_strikes(files):
+    """Noise and bias from the IMU model, the filter told the same figures: NEES of position
+    and velocity inside the chi-square 95 % interval over runs, NIS too, no frame rejected."""
+    cfg = _imu_cfg(files, density=files.imu.accel_noise_density_mps2_rthz)
+    mocap = files.mocap.model_copy(update={"dropout_prob": 0.0, "burst_prob": 0.0,
+                                           "outlier_prob": 0.0})  # fmt: skip
+    values, nis, rmse = [], [], []
+    rejected = frames_seen = 0
+    for seed in range(12):
+        times, pos, vel, yaw, quat, f = _jolty_flight(seconds=4.0, seed=seed)
+        rng = np.random.default_rng(100 + seed)
+        frames = simulate(times, pos, yaw, mocap, rng)
+        imu_model = ImuModel(files.imu, rng)
+        imu = [imu_model.read(int(times[k]), f[k], quat[k]) for k in range(len(times))]
+        est = VelocityEstimator(cfg)
+        queries = times[(times % 400_000 == 0) & (times >= 1_200_000)]  # 0.4 s apart
+        out = run_series(est, frames, queries, imu)
+        k = queries // DT_US
+        err = np.hstack(
+            [[e.position_m for e in out] - pos[k], [e.velocity_mps for e in out] - vel[k]]
+        )
+        values += list(nees(err, np.array([e.cov[:6, :6] for e in out])))
+        nis += [v for t, v, ok in est.nis_log if t >= 1_000_000]
+        rmse.append(math.sqrt(np.mean(err[:, 3] ** 2)))
+        rejected += est.rejected_outliers
+        frames_seen += est.accepted + est.rejected_outliers
+    lo, hi = chi2_mean_interval(6, len(values))
+    assert lo <= np.mean(values) <= hi
+    lo, hi = chi2_mean_interval(3, len(nis))
+    # the NIS of consecutive frames are all but independent: the interval holds as it is
+    assert lo <= np.mean(nis) <= hi
+    assert max(rmse) < 0.005  # m/s, against 0.25 m/s jolts
+    # the 0.999 gate: about 0.1 % of good frames rejected; the jolts are measured, not outliers
+    assert rejected <= 0.003 * frames_seen
+
+
+def test_imu_aided_goes_stale_past_the_dropout_length_and_still_rejects_outliers(files):
+    cfg = _imu_cfg(files)
+    times, pos, vel, yaw, quat, f = _jolty_flight(seconds=3.0)
+    imu = _exact_imu(times, quat, f)
+    est = VelocityEstimator(cfg)
+    frame_idx = range(0, len(times), 10)
+    burst = set(range(150, 180))  # frames 150-179 lost: 0.3 s
+    j = 0
+    stale = []
+    for i in frame_idx:
+        while j <= i:
+            est.add_imu(imu[j])
+            j += 1
+        fi = i // 10
+        p = pos[i] + (np.array([0.0, 0.1, 0.0]) if fi == 220 else 0.0)  # a 10 cm marker swap
+        accepted = est.update(
+            MocapFrame(int(times[i]), int(times[i]), p, yaw[i], fi not in burst, False)
+        )
+        if fi == 220:
+            assert not accepted
+        e = est.estimate(int(times[i]))
+        if fi in burst:
+            stale.append(e.stale)
+            # open loop, the IMU still carries the velocity
+            assert np.abs(e.velocity_mps - vel[i]).max() < 0.01
+    last_ok = 149 * 10_000
+    assert stale == [
+        (10_000 * fi - last_ok) / 1e6 > cfg.max_prediction_s + 1e-9 for fi in sorted(burst)
+    ]
+    assert est.rejected_outliers == 1 and est.dropped == 30
+
+
+def test_singer_is_exact_composes_and_tends_to_its_limits():
+    fa, qa = transition("singer", 0.01, 2.0, tau_s=0.5)
+    fb, qb = transition("singer", 0.03, 2.0, tau_s=0.5)
+    fab, qab = transition("singer", 0.04, 2.0, tau_s=0.5)
+    np.testing.assert_allclose(fb @ fa, fab, rtol=1e-12)
+    np.testing.assert_allclose(fb @ qa @ fb.T + qb, qab, rtol=1e-9, atol=1e-18)
+    # a long time constant: the constant-acceleration model with q_j = 2 sigma^2 / tau
+    tau = 1e4
+    f, q = transition("singer", 0.02, 1.0, tau_s=tau)
+    f_ca, q_ca = transition("constant_acceleration", 0.02, 2.0 / tau)
+    np.testing.assert_allclose(f, f_ca, atol=1e-5)
+    np.testing.assert_allclose(q, q_ca, rtol=1e-3, atol=1e-20)
+    # the acceleration's variance tends to sigma^2 (stationary Gauss-Markov)
+    _, q_long = transition("singer", 5.0, 1.5**2, tau_s=0.25)
+    assert q_long[6, 6] == pytest.approx(1.5**2, rel=1e-6)
+
+
+def test_singer_tracks_a_velocity_ramp_and_carries_it_to_the_present(files):
+    cfg = files.estimator.model_copy(
+        update={"aiding": "none", "model": "singer", "singer_tau_s": 1.0}
+    )
+    est = VelocityEstimator(cfg)
+    a = 0.5
+    for k in range(400):
+        t = k * 0.01
+        est.update(MocapFrame(k * 10_000, k * 10_000 + 10_000, np.array([a * t * t / 2, 0, 0]),
+                              0.0, True, False))  # fmt: skip
+    e = est.estimate(399 * 10_000 + 10_000)  # one latency after the last capture
+    # the velocity carried by the estimated acceleration: within 2 mm/s of now's, 5 of then's
+    assert abs(e.velocity_mps[0] - a * 4.0) < 2e-3
+    assert abs(e.velocity_mps[0] - a * 3.99) > 3e-3
+
+
+def test_log_likelihood_is_filterpys(files):
+    cfg = files.estimator.model_copy(update={"aiding": "none"})
+    est = VelocityEstimator(cfg)
+    rng = np.random.default_rng(0)
+    total = 0.0
+    for k in range(50):
+        z = np.array([0.3 * k * 0.01, 0.0, 1.0]) + 5e-4 * rng.standard_normal(3)
+        assert est.update(MocapFrame(k * 10_000, k * 10_000, z, 0.0, True, False))
+        if k:  # the first frame initialises: no innovation
+            total += est.kf.log_likelihood  # filterpy's, of the update just made
+    assert est.log_likelihood == pytest.approx(total, rel=1e-9)
+
+
+def test_consistency_figures():
+    assert chi2_mean_interval(3, 1) == pytest.approx((0.2158, 9.3484), abs=1e-3)
+    lo, hi = chi2_mean_interval(1, 1000)
+    assert lo < 1.0 < hi and hi - lo < 0.2
+    assert all(math.isnan(v) for v in chi2_mean_interval(3, 0))
+    np.testing.assert_allclose(nees(np.array([[1.0, 2.0]]), np.array([np.diag([1.0, 4.0])])), [2.0])
+    t = np.arange(0, 5, 0.001)
+    v = np.sin(2 * np.pi * 1.3 * t) + 0.3 * np.sin(2 * np.pi * 3.1 * t)
+    t_est = t[::50]
+    v_est = np.interp(t_est - 0.0234, t, v)  # 23.4 ms late
+    assert lag_s(t_est, v_est, t, v) == pytest.approx(0.0234, abs=2e-4)
+    assert math.isnan(lag_s(t_est, np.zeros_like(t_est), t, np.zeros_like(t)))
+
+
+def test_imu_aiding_needs_its_section(files):
+    data = files.model_dump(mode="json")
+    data["estimator"]["aiding"] = "imu"
+    data["estimator"]["imu"] = None
+    with pytest.raises(InputError, match=r"estimation.yaml: estimator.*imu"):
+        validate(data, EstimationFile, "estimation.yaml")
+    data["estimator"]["aiding"] = "gps"
+    data["estimator"]["imu"] = files.estimator.imu.model_dump()
+    with pytest.raises(InputError, match="estimator.aiding"):
+        validate(data, EstimationFile, "estimation.yaml")

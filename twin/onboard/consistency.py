@@ -1,0 +1,75 @@
+"""Is an estimator right about itself, and how late is it: NEES, NIS and their chi-square
+intervals, and the lag of an estimate against the truth.  Pure functions on arrays, for the
+flight's summary (``twin fly``) and the tuning tool (``twin estimator tune``).
+
+Bar-Shalom, Li, Kirubarajan (2001), sec. 5.4: for a consistent filter the normalised estimation
+error squared ``NEES = e^T P^-1 e`` (against the truth) and the normalised innovation squared
+``NIS = y^T S^-1 y`` are chi-square distributed with the state's and the measurement's
+dimension as degrees of freedom; the mean of ``n`` independent ones, times ``n``, is chi-square
+with ``n`` times those.  Samples of one run are correlated in time: the interval for ``n``
+samples is then narrower than it should be, a strict test.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.stats import chi2
+
+
+def chi2_mean_interval(dof: int, n: int, probability: float = 0.95) -> tuple[float, float]:
+    """The two-sided ``probability`` interval of the mean of ``n`` chi-square(``dof``)
+    values (NaN for ``n`` = 0)."""
+    if n <= 0:
+        return (math.nan, math.nan)
+    tail = 0.5 * (1.0 - probability)
+    return (
+        float(chi2.ppf(tail, dof * n) / n),
+        float(chi2.ppf(1.0 - tail, dof * n) / n),
+    )
+
+
+def nees(errors: np.ndarray, covs: np.ndarray) -> np.ndarray:
+    """``e^T P^-1 e`` per sample: errors (n, d) with covariances (n, d, d), or (n,) with
+    variances (n,)."""
+    errors = np.asarray(errors, dtype=float)
+    covs = np.asarray(covs, dtype=float)
+    if errors.ndim == 1:
+        return errors**2 / covs
+    sol = np.linalg.solve(covs, errors[..., None])[..., 0]
+    return np.einsum("nd,nd->n", errors, sol)
+
+
+def lag_s(
+    t_est_s: np.ndarray,
+    v_est: np.ndarray,
+    t_true_s: np.ndarray,
+    v_true: np.ndarray,
+    max_lag_s: float = 0.2,
+    step_s: float = 0.001,
+) -> float:
+    """How late the estimate ``v_est`` (at ``t_est_s``) follows the truth ``v_true`` (at the
+    finer ``t_true_s``): the shift ``tau`` that minimises the mean square of
+    ``v_est(t) - v_true(t - tau)``, on a grid of ``step_s`` refined by a parabola through the
+    best three.  Positive: the estimate is late.  NaN with fewer than three estimates, a
+    truth that does not vary, or a best shift at the edge of +-``max_lag_s`` (no lag found)."""
+    t_est_s, v_est = np.asarray(t_est_s, float), np.asarray(v_est, float)
+    t_true_s, v_true = np.asarray(t_true_s, float), np.asarray(v_true, float)
+    if len(t_est_s) < 3 or len(t_true_s) < 2 or np.ptp(v_true) == 0.0:
+        return math.nan
+    taus = np.arange(-max_lag_s, max_lag_s + 0.5 * step_s, step_s)
+    lo, hi = t_true_s[0], t_true_s[-1]
+    # only the estimates whose shifted truth is inside the record for every shift
+    keep = (t_est_s - max_lag_s >= lo) & (t_est_s + max_lag_s <= hi)
+    if keep.sum() < 3:
+        return math.nan
+    te, ve = t_est_s[keep], v_est[keep]
+    mse = np.array([np.mean((ve - np.interp(te - tau, t_true_s, v_true)) ** 2) for tau in taus])
+    k = int(np.argmin(mse))
+    if 0 < k < len(taus) - 1:
+        a, b, c = mse[k - 1], mse[k], mse[k + 1]
+        den = a - 2.0 * b + c
+        if den > 0.0:
+            return float(taus[k] + 0.5 * step_s * (a - c) / den)
+    return math.nan
