@@ -9,7 +9,7 @@ import typer
 # Each command module defines its commands and imports nothing from here; this module only
 # composes them. They import their heavy modules (mujoco, JSBSim, SB3) inside the command
 # functions, so that `twin --help` stays fast and `main` can prepare GL before mujoco loads.
-from twin.cli import aero, fly, legs
+from twin.cli import aero, estimator, fly, legs
 from twin.errors import EXIT_BAD_INPUT, InputError
 
 app = typer.Typer(
@@ -29,6 +29,7 @@ app.command("fly")(fly.fly_cmd)
 app.add_typer(legs.app, name="legs")
 app.add_typer(aero.app, name="aero")
 app.add_typer(bench_app, name="bench")
+app.add_typer(estimator.app, name="estimator")
 
 
 def main() -> None:

@@ -151,6 +151,11 @@ def fly_cmd(
         thrust_n=rec.thrust_n,
         ref_position_m=rec.ref.position_m,
         segment=rec.ref.segment,
+        # the truth and the exact accelerometer, for `twin estimator tune RUN`
+        cg_pos_m=rec.cg_pos_m,
+        cg_vel_mps=rec.cg_vel_mps,
+        cg_quat=rec.cg_quat,
+        accel_flu_mps2=rec.accel_flu_mps2,
     )
     if realtime and rec.fell_behind:
         log(f"fell behind the wall clock {rec.fell_behind} times (checked every 0.1 s)")

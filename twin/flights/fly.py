@@ -70,6 +70,10 @@ class FlightRecord:
     v_std_mps: np.ndarray  # the estimator's standard deviation of the forward velocity read
     v_true_step_mps: np.ndarray  # (n,) true forward velocity of the CG, every physics step
     nis: np.ndarray  # (m, 2) capture time (s) and NIS of every mocap frame the filter accepted
+    cg_pos_m: np.ndarray  # (n, 3) what the mocap tracks, world: the truth for tuning the estimator
+    cg_vel_mps: np.ndarray  # (n, 3)
+    cg_quat: np.ndarray  # (n, 4) body FLU to world
+    accel_flu_mps2: np.ndarray  # (n, 3) the plant's exact accelerometer (specific force)
     wall_s: float
     lost: tuple[float, str] | None  # when and why the flight ended early
     fell_behind: int  # --realtime: checks (every 0.1 s) that found the loop behind the clock
@@ -161,6 +165,10 @@ def fly(
         v_std_mps=np.array(v_std),
         v_true_step_mps=vel[:, 0] * np.cos(yaw) + vel[:, 1] * np.sin(yaw),
         nis=np.array(nis, dtype=float).reshape(-1, 2),
+        cg_pos_m=states["position_m"],
+        cg_vel_mps=vel,
+        cg_quat=states["quat"],
+        accel_flu_mps2=sens[:, plant.idx.accelerometer],
         wall_s=wall_s,
         lost=lost,
         fell_behind=pacer.fell_behind,

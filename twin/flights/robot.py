@@ -26,12 +26,10 @@ from aero.frames import ned_to_world, world_to_ned, yaw_world_to_ned
 from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
 from twin.flights.scenario import Reference
-from twin.onboard.imu import ImuModel
+from twin.onboard.imu import IMU_STREAM, ImuModel
 from twin.onboard.loop import Onboard
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
-
-_IMU_STREAM = 1  # the IMU's noise: its own random stream of the seed, the mocap's unchanged
 
 
 class Twin:
@@ -70,7 +68,7 @@ class Twin:
         est_cfg = setup.estimation
         self._imu_aided = est_cfg.estimator.aiding == "imu"
         self.mocap = MocapModel(est_cfg.mocap, np.random.default_rng(seed))
-        self.imu = ImuModel(est_cfg.imu, np.random.default_rng((seed, _IMU_STREAM)))
+        self.imu = ImuModel(est_cfg.imu, np.random.default_rng((seed, IMU_STREAM)))
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
@@ -98,7 +96,7 @@ class Twin:
         # the mocap's noise from the seed again: a reset twin flies as a new one
         self.mocap = MocapModel(self.setup.estimation.mocap, np.random.default_rng(self.seed))
         self.imu = ImuModel(
-            self.setup.estimation.imu, np.random.default_rng((self.seed, _IMU_STREAM))
+            self.setup.estimation.imu, np.random.default_rng((self.seed, IMU_STREAM))
         )
         self.state: PlantState | None = None
 

@@ -362,6 +362,8 @@ class VelocityEstimator:
         self.last_nis = float("nan")
         self.log_likelihood = 0.0
         self.nis_log: list[tuple[int, float, bool]] = []
+        # set to a list to keep each innovation, normalised per axis (whiteness checks)
+        self.innovations: list[np.ndarray] | None = None
 
     # --- the models ---------------------------------------------------------------------------
     def _transition(self, dt_us: int) -> tuple[np.ndarray, np.ndarray]:
@@ -515,6 +517,8 @@ class VelocityEstimator:
         y = kf.y
         nis = float((y.T @ kf.SI @ y)[0, 0])
         self.last_nis = nis
+        if self.innovations is not None:
+            self.innovations.append(y[:, 0] / np.sqrt(np.diag(kf.S)))
         if nis > self._gate:
             kf.x, kf.P = x_prior, p_prior
             self.nis_log.append((t, nis, False))

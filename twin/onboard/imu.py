@@ -19,6 +19,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 _US_PER_S = 1_000_000
+# the twin's IMU noise: its own random stream of the flight's seed, default_rng((seed,
+# IMU_STREAM)), so that the mocap's stream (default_rng(seed)) is unchanged by it
+IMU_STREAM = 1
 
 
 class ImuConfig(BaseModel):

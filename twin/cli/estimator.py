@@ -1,0 +1,156 @@
+"""``twin estimator tune SOURCE``: tune the velocity estimator on recorded data, compare it with
+classic differentiators, write the tuned ``estimation.yaml`` (``twin.estimation``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from twin.cli.common import JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.errors import InputError
+from twin.runs import RunDir
+
+app = typer.Typer(help="The velocity estimator: tune it on recorded data.", no_args_is_help=True)
+
+
+@app.command("tune")
+def tune_cmd(
+    source: Annotated[
+        Path,
+        typer.Argument(
+            help="A twin run folder, an OptiTrack Motive CSV export, a MAVLink .tlog, or a"
+            " plain CSV of time,x,y,z."
+        ),
+    ],
+    config: Annotated[
+        Path | None,
+        typer.Option("--config", help="estimation.yaml to start from (default: configs/)."),
+    ] = None,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+    trials: Annotated[int, typer.Option(min=1, help="Optuna trials.")] = 40,
+    storage: Annotated[
+        str | None,
+        typer.Option(help="Optuna RDB storage URL (default: sqlite:///<run>/optuna.db)."),
+    ] = None,
+    imu: Annotated[
+        bool | None,
+        typer.Option(help="Tune the IMU-aided filter (default: when the data has an IMU)."),
+    ] = None,
+    body: Annotated[
+        str | None, typer.Option(help="Motive CSV: the rigid body (default: the first).")
+    ] = None,
+) -> None:
+    """Search the motion model and noise (Optuna), report RMSE, lag, NEES/NIS, whiteness,
+    outliers and dropouts against central difference, filtered difference and alpha-beta, and
+    write the tuned estimation.yaml with a twin.yaml for `twin fly --config`."""
+    import yaml
+
+    from twin.config import default_config
+    from twin.estimation import sources, tuning
+    from twin.onboard.estimator import load_estimation
+
+    est_path = config or default_config("estimation.yaml")
+    files = load_estimation(est_path)
+    if source.suffix.lower() == ".csv" and body is not None:
+        rec = sources.load_motive_csv(source, body=body)
+    else:
+        rec = sources.load(source)
+    use_imu = bool(rec.imu) if imu is None else imu
+    if use_imu and not rec.imu:
+        raise InputError(f"{source}: --imu: the data has no accelerometer readings")
+    run = RunDir.create("estimator-tune", out)
+    url = storage or f"sqlite:///{(run.path / 'optuna.db').resolve()}"
+    before = files.estimator
+    if before.aiding == "imu" and not rec.imu:
+        # the given filter cannot run as configured on data without an accelerometer
+        log("the data has no accelerometer: the given filter is compared mocap-only")
+        before = before.model_copy(update={"aiding": "none"})
+    log(f"tuning on {rec.kind} {source} ({len(rec.frames)} frames, {rec.duration_s:.1f} s), "
+        f"{trials} trials, storage {url} ...")  # fmt: skip
+    done = [0]
+
+    def progress() -> None:
+        done[0] += 1
+        if done[0] % 10 == 0 or done[0] == trials:
+            log(f"  {done[0]}/{trials} trials")
+
+    try:
+        best, study = tuning.tune(
+            rec, before, trials=trials, seed=seed, storage=url, imu=use_imu, progress=progress
+        )
+    except (ValueError, ImportError) as exc:
+        if "storage" in str(exc).lower() or "url" in str(exc).lower():
+            raise InputError(f"--storage: {url}: {exc}") from None
+        raise
+    rows, series, ref = tuning.compare(rec, before, best)
+    tuned = files.model_copy(update={"estimator": best})
+    if rec.mocap is not None:
+        tuned = tuned.model_copy(update={"mocap": rec.mocap})
+    est_out = run.path / "estimation.yaml"
+    est_out.write_text(
+        "# Tuned by `twin estimator tune` "
+        f"({rec.kind} {source}, {trials} trials, seed {seed}); see summary.json\n"
+        + yaml.safe_dump(tuned.model_dump(mode="json"), sort_keys=False)
+    )
+    twin_yaml = _twin_yaml_for(est_out)
+    plots = tuning.plot(series, ref, rec, run.path)
+    period_s = _median_period_s(rec)
+    latency_s = rec.mocap.latency_s if rec.mocap is not None else 0.0
+    summary: dict[str, Any] = {
+        "source": str(source),
+        "kind": rec.kind,
+        "frames": len(rec.frames),
+        "duration_s": rec.duration_s,
+        "reference": ref.kind,
+        "trials": len(study.trials),
+        "storage": url,
+        "best_value": study.best_value,
+        "best_params": study.best_params,
+        "aiding": best.aiding,
+        "model": best.model,
+        "kalata_bound_mps": tuning.kalata_bound_mps(best, period_s, latency_s)
+        if best.aiding == "none" and best.model == "constant_velocity"
+        else None,
+        "table": rows,
+        "estimation_yaml": str(est_out),
+        "twin_yaml": str(twin_yaml),
+        "plots": [str(p) for p in plots],
+    }
+    text = tuning.table(rows, ref.kind) + (
+        f"\n\ntuned: {best.aiding} / {best.model}  {study.best_params}\n"
+        f"wrote {est_out} (twin fly --config {twin_yaml})"
+    )
+    finish(run, summary, json_, text)
+
+
+def _median_period_s(rec) -> float:
+    import numpy as np
+
+    t = np.array([f.capture_time_us for f in rec.frames])
+    return float(np.median(np.diff(t))) / 1e6
+
+
+def _twin_yaml_for(est_path: Path) -> Path:
+    """A twin.yaml beside the tuned estimation.yaml: configs/twin.yaml with the other files
+    named by absolute path, so that `twin fly --config` flies the tuned estimator."""
+    import yaml
+
+    from twin.config import default_config
+
+    src = default_config("twin.yaml")
+    data = yaml.safe_load(src.read_text())
+    for key, name in data["files"].items():
+        if key == "policy":
+            continue
+        data["files"][key] = str((src.parent / name).resolve())
+    data["files"]["estimation"] = est_path.name
+    path = est_path.parent / "twin.yaml"
+    path.write_text(
+        f"# {src} with the tuned estimation.yaml beside this file\n"
+        + yaml.safe_dump(data, sort_keys=False)
+    )
+    return path

@@ -1,0 +1,1 @@
+"""Offline estimation tooling: recorded data in, a tuned estimator out (`twin estimator tune`)."""
