@@ -40,6 +40,13 @@ def tune_cmd(
         bool | None,
         typer.Option(help="Tune the IMU-aided filter (default: when the data has an IMU)."),
     ] = None,
+    search_r: Annotated[
+        bool,
+        typer.Option(
+            help="Search R too (recorded data; default: R stays at the config's, the camera's"
+            " noise)."
+        ),
+    ] = False,
     body: Annotated[
         str | None, typer.Option(help="Motive CSV: the rigid body (default: the first).")
     ] = None,
@@ -80,7 +87,14 @@ def tune_cmd(
 
     try:
         best, study = tuning.tune(
-            rec, before, trials=trials, seed=seed, storage=url, imu=use_imu, progress=progress
+            rec,
+            before,
+            trials=trials,
+            seed=seed,
+            storage=url,
+            imu=use_imu,
+            search_r=search_r,
+            progress=progress,
         )
     except (ValueError, ImportError) as exc:
         if "storage" in str(exc).lower() or "url" in str(exc).lower():

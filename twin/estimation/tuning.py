@@ -1,11 +1,13 @@
 """Tune the velocity estimator on recorded data (``twin estimator tune``) and report how it and
 three classic differentiators do on the same frames.
 
-Figures of one estimator on a :class:`twin.estimation.sources.Recording` (:func:`evaluate`):
+Figures of one estimator on a :class:`twin.estimation.sources.Recording` (:func:`figures`):
 forward-velocity RMSE against the truth, or, for recorded data, against a Rauch-Tung-Striebel
-smoothed reference (filterpy's ``rts_smoother``, constant-acceleration model, on the frames
-the filter accepted); lag (``twin.onboard.consistency.lag_s``); mean NEES of the velocity
-(3 dof, against the truth) and mean NIS (3 dof), each with its chi-square 95 % interval;
+smoothed reference (filterpy's ``rts_smoother`` with the tuned motion model, on the frames the
+filter accepted: how far the causal filter is from what the whole take allows); the median
+absolute error (the RMSE of the ungated baselines is the outliers'); lag
+(``twin.onboard.consistency.lag_s``); mean NEES of the velocity (3 dof, against the truth) and
+mean NIS (3 dof), each with its chi-square 95 % interval;
 innovation whiteness (normalised autocorrelation at lags 1-20 against +-1.96/sqrt(N));
 outliers rejected; frames lost and the RMSE while the estimate is stale.
 
@@ -14,8 +16,14 @@ velocity, constant acceleration, Singer) and its noise, or, with an acceleromete
 the IMU-aided filter's noise. The objective is the Gaussian negative log-likelihood: of the
 truth under the estimate (velocity; this is NEES plus the log-determinant: small errors that
 the filter also predicts) where there is truth, of the innovations (filterpy's
-log-likelihood, maximum likelihood) where there is none. Where the truth is known the mocap's
-noise is too (a twin run): R stays at it and is not searched.
+log-likelihood, maximum likelihood) where there is none, over a fixed set of frames: every
+valid frame, rejected by the trial's gate or not (so that rejecting gains nothing), but for the
+outliers that the given filter rejects, taken out once before the search (marker swaps would
+otherwise swamp the likelihood). Where the truth is known the mocap's
+noise is too (a twin run): R stays at it. On recorded data R stays at the given config's (set
+it to the camera's noise, as Motive's calibration reports it) unless asked to search it: with
+a motion model that cannot follow the body's jolts, the likelihood trades R for process noise
+(on the sample take a constant-velocity model's most likely R is 15 um, q 3 m^2/s^3).
 
 Baselines (:func:`baselines`), each causal on the frames as they arrive, outliers not gated:
 central finite difference ``(p[k] - p[k-2]) / (t[k] - t[k-2])`` (it describes frame k-1: half
@@ -101,9 +109,9 @@ def run_kalman(rec: Recording, cfg: EstimatorConfig, name: str = "Kalman") -> Se
 
 
 def reference(rec: Recording, cfg: EstimatorConfig | None = None) -> Reference:
-    """The truth if the recording has one, else an RTS-smoothed constant-acceleration fit of
-    the valid frames (R of ``cfg``, jerk PSD ``cfg.jerk_noise_psd``), without the frames that
-    ``cfg``'s filter rejects as outliers."""
+    """The truth if the recording has one, else the RTS-smoothed fit of the valid frames with
+    ``cfg``'s mocap-only motion model and R (the tuned one: the data's most likely), without
+    the frames that ``cfg``'s filter rejects as outliers."""
     if rec.has_truth:
         assert rec.truth_velocity_mps is not None and rec.truth_times_us is not None
         return Reference("truth", rec.truth_times_us / _US_PER_S, rec.truth_velocity_mps)
@@ -114,23 +122,26 @@ def reference(rec: Recording, cfg: EstimatorConfig | None = None) -> Reference:
         est.update(f)
     rejected = {t for t, _, ok in est.nis_log if not ok}
     good = [f for f in rec.frames if f.valid and f.capture_time_us not in rejected]
-    kf = KalmanFilter(dim_x=9, dim_z=3)
-    kf.H = np.hstack([np.eye(3), np.zeros((3, 6))])
+    dim = mocap_only.dim_x
+    kf = KalmanFilter(dim_x=dim, dim_z=3)
+    kf.H = np.hstack([np.eye(3), np.zeros((3, dim - 3))])
     kf.R = cfg.measurement_noise_std_m**2 * np.eye(3)
-    kf.x = np.zeros((9, 1))
+    kf.x = np.zeros((dim, 1))
     kf.x[:3, 0] = good[0].position_m
-    kf.P = np.diag([cfg.measurement_noise_std_m**2] * 3 + [1.0] * 6)
-    fs, qs = [], []
+    kf.P = np.diag([cfg.measurement_noise_std_m**2] * 3 + [1.0] * (dim - 3))
+    fs, qs, mu, cov = [], [], [], []
     prev = good[0].capture_time_us
     for f in good:
-        dt = max(f.capture_time_us - prev, 1) / _US_PER_S
-        fq = transition("constant_acceleration", dt, cfg.jerk_noise_psd)
-        fs.append(fq[0])
-        qs.append(fq[1])
+        fk, qk = est._transition(max(f.capture_time_us - prev, 1))
         prev = f.capture_time_us
-    zs = np.array([f.position_m for f in good])
-    mu, cov, _, _ = kf.batch_filter(zs, Fs=fs, Qs=qs)
-    xs, _, _, _ = rts_smoother(mu, cov, fs, qs)
+        kf.predict(F=fk, Q=qk)
+        kf.update(f.position_m)
+        fs.append(fk)
+        qs.append(qk)
+        mu.append(kf.x.copy())
+        cov.append(kf.P.copy())
+    # filterpy's rts_smoother takes Fs[k] (and Qs[k]) as the step from frame k to k + 1
+    xs, _, _, _ = rts_smoother(np.array(mu), np.array(cov), fs[1:] + fs[-1:], qs[1:] + qs[-1:])
     t = np.array([f.capture_time_us for f in good]) / _US_PER_S
     return Reference("RTS-smoothed reference", t, xs[:, 3:6, 0])
 
@@ -211,6 +222,7 @@ def figures(s: Series, ref: Reference, rec: Recording) -> dict[str, Any]:
     out: dict[str, Any] = {
         "estimator": s.name,
         "rmse_mps": _rms(err[inside]),
+        "median_abs_error_mps": float(np.median(np.abs(err[inside]))) if inside.any() else None,
         "lag_ms": lag * 1e3 if math.isfinite(lag) else None,
         "stale_frac": float(s.stale.mean()) if len(s.stale) else 0.0,
         "rmse_stale_mps": _rms(err[inside & s.stale]) if (inside & s.stale).any() else None,
@@ -272,8 +284,7 @@ def objective(rec: Recording, cfg: EstimatorConfig) -> float:
         e = nees(s.velocity_mps - v_ref, s.cov_v)
         logdet = np.linalg.slogdet(s.cov_v)[1]
         return float(np.mean(0.5 * (e + logdet)))
-    n = max(est.accepted - 1, 1)
-    return float(-est.log_likelihood / n)
+    return float(-est.log_likelihood_all / max(est.processed, 1))
 
 
 def suggest(trial, base: EstimatorConfig, *, imu: bool, search_r: bool) -> EstimatorConfig:
@@ -314,6 +325,18 @@ def suggest(trial, base: EstimatorConfig, *, imu: bool, search_r: bool) -> Estim
     return EstimatorConfig.model_validate(base.model_copy(update=upd).model_dump())
 
 
+def without_outliers(rec: Recording, cfg: EstimatorConfig) -> Recording:
+    """The recording with the frames that ``cfg``'s filter rejects as outliers marked invalid."""
+    import dataclasses
+
+    est = VelocityEstimator(cfg)
+    run_series(est, rec.frames, [rec.frames[-1].arrival_time_us], rec.imu)
+    out = {t for t, _, ok in est.nis_log if not ok}
+    frames = [dataclasses.replace(f, valid=False) if f.capture_time_us in out else f
+              for f in rec.frames]  # fmt: skip
+    return dataclasses.replace(rec, frames=frames)
+
+
 def tune(
     rec: Recording,
     base: EstimatorConfig,
@@ -323,16 +346,20 @@ def tune(
     storage: str,
     study_name: str = "twin-estimator-tune",
     imu: bool = False,
+    search_r: bool = False,
     progress=None,
 ) -> tuple[EstimatorConfig, Any]:
     """Search with Optuna (TPE, seeded) in the RDB ``storage``; returns the best estimator and
     the study.  A study of that name already in the storage is continued (several workers on
-    one PostgreSQL storage share it)."""
+    one PostgreSQL storage share it).  ``search_r``: search R as well (recorded data whose
+    mocap noise is not known); else R stays at the twin run's mocap noise or at ``base``'s."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    search_r = not rec.has_truth
-    if not search_r and rec.mocap is not None:
+    search_r = search_r and not rec.has_truth
+    if not rec.has_truth:
+        rec = without_outliers(rec, base if rec.imu else base.model_copy(update={"aiding": "none"}))
+    if rec.mocap is not None:
         base = base.model_copy(update={"measurement_noise_std_m": rec.mocap.position_noise_std_m})
     study = optuna.create_study(
         study_name=study_name,
@@ -357,13 +384,14 @@ def tune(
 def compare(
     rec: Recording, before: EstimatorConfig, after: EstimatorConfig | None
 ) -> tuple[list[dict[str, Any]], list[Series], Reference]:
-    """The part-1 table: the Kalman filter before (and after) tuning and the baselines, on
-    the same frames against the same reference."""
-    ref = reference(rec, after or before)
+    """The part-1 table: the Kalman filter before (and after) tuning and the baselines (alpha-
+    beta with ``before``'s q and R), on the same frames against the same reference (the RTS
+    reference with ``before``'s model, independent of the search)."""
+    ref = reference(rec, before)
     series = [run_kalman(rec, before, "Kalman (given config)")]
     if after is not None:
         series.append(run_kalman(rec, after, "Kalman (tuned)"))
-    series += baselines(rec, after or before)
+    series += baselines(rec, before)
     rows = [figures(s, ref, rec) for s in series]
     return rows, series, ref
 
@@ -379,13 +407,14 @@ def table(rows: list[dict[str, Any]], ref_kind: str) -> str:
         return "-" if v is None else f"[{v[0]:.2f}, {v[1]:.2f}]"
 
     head = (
-        f"{'estimator':<42} {'RMSE m/s':>9} {'lag ms':>7} {'NEES':>7} {'95 %':>13} "
+        f"{'estimator':<42} {'RMSE m/s':>9} {'med|e|':>7} {'lag ms':>7} {'NEES':>7} {'95 %':>13} "
         f"{'NIS':>6} {'95 %':>13} {'ac(1)':>6} {'white':>5} {'outl':>4} {'drop':>4}"
     )
     lines = [f"against the {ref_kind}", head]
     for r in rows:
         lines.append(
-            f"{r['estimator'][:42]:<42} {f(r['rmse_mps']):>9} {f(r['lag_ms'], '{:.1f}'):>7} "
+            f"{r['estimator'][:42]:<42} {f(r['rmse_mps']):>9} "
+            f"{f(r['median_abs_error_mps']):>7} {f(r['lag_ms'], '{:.1f}'):>7} "
             f"{f(r['nees_mean'], '{:.3f}'):>7} {interval(r['nees_interval_95']):>13} "
             f"{f(r['nis_mean'], '{:.3f}'):>6} {interval(r['nis_interval_95']):>13} "
             f"{f(r['innovation_autocorr_lag1'], '{:.2f}'):>6} "

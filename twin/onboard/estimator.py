@@ -313,7 +313,8 @@ class VelocityEstimator:
     time), ``reinitialised``, and ``last_nis`` (of the latest valid frame). ``yaw_rad`` is the
     last valid measured yaw. ``nis_log`` holds ``(capture time us, NIS, accepted)`` of every
     valid frame after the first, for consistency checks (16 bytes a frame: 6 MB an hour at
-    100 Hz); ``log_likelihood`` sums filterpy's log-likelihood of the accepted ones.
+    100 Hz); ``log_likelihood`` sums filterpy's log-likelihood of the accepted ones,
+    ``log_likelihood_all`` that of all of them (``processed``), rejected or not.
     """
 
     def __init__(self, cfg: EstimatorConfig) -> None:
@@ -361,6 +362,8 @@ class VelocityEstimator:
         self.reinitialised = 0
         self.last_nis = float("nan")
         self.log_likelihood = 0.0
+        self.log_likelihood_all = 0.0
+        self.processed = 0  # valid frames after the first, accepted or not
         self.nis_log: list[tuple[int, float, bool]] = []
         # set to a list to keep each innovation, normalised per axis (whiteness checks)
         self.innovations: list[np.ndarray] | None = None
@@ -519,6 +522,10 @@ class VelocityEstimator:
         self.last_nis = nis
         if self.innovations is not None:
             self.innovations.append(y[:, 0] / np.sqrt(np.diag(kf.S)))
+        log_det_s = math.log(np.linalg.det(kf.S))
+        # every valid frame's, rejected or not: tuning on it gains nothing by rejecting frames
+        self.log_likelihood_all += -0.5 * (nis + log_det_s + 3 * _LOG_2PI)
+        self.processed += 1
         if nis > self._gate:
             kf.x, kf.P = x_prior, p_prior
             self.nis_log.append((t, nis, False))
@@ -532,7 +539,7 @@ class VelocityEstimator:
         self.nis_log.append((t, nis, True))
         # filterpy's log-likelihood of this innovation, from its own y and S (its
         # log_likelihood property recomputes S's log-determinant: written out it is the same)
-        self.log_likelihood += -0.5 * (nis + math.log(np.linalg.det(kf.S)) + 3 * _LOG_2PI)
+        self.log_likelihood += -0.5 * (nis + log_det_s + 3 * _LOG_2PI)
         self._last_accepted_us = t
         self.accepted += 1
         return True
