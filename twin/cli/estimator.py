@@ -60,6 +60,8 @@ def tune_cmd(
     from twin.estimation import sources, tuning
     from twin.onboard.estimator import load_estimation
 
+    if storage is not None:
+        _check_storage(storage)
     est_path = config or default_config("estimation.yaml")
     files = load_estimation(est_path)
     if source.suffix.lower() == ".csv" and body is not None:
@@ -85,21 +87,16 @@ def tune_cmd(
         if done[0] % 10 == 0 or done[0] == trials:
             log(f"  {done[0]}/{trials} trials")
 
-    try:
-        best, study = tuning.tune(
-            rec,
-            before,
-            trials=trials,
-            seed=seed,
-            storage=url,
-            imu=use_imu,
-            search_r=search_r,
-            progress=progress,
-        )
-    except (ValueError, ImportError) as exc:
-        if "storage" in str(exc).lower() or "url" in str(exc).lower():
-            raise InputError(f"--storage: {url}: {exc}") from None
-        raise
+    best, study = tuning.tune(
+        rec,
+        before,
+        trials=trials,
+        seed=seed,
+        storage=url,
+        imu=use_imu,
+        search_r=search_r,
+        progress=progress,
+    )
     rows, series, ref = tuning.compare(rec, before, best)
     tuned = files.model_copy(update={"estimator": best})
     if rec.mocap is not None:
@@ -139,6 +136,17 @@ def tune_cmd(
         f"wrote {est_out} (twin fly --config {twin_yaml})"
     )
     finish(run, summary, json_, text)
+
+
+def _check_storage(url: str) -> None:
+    """Open the Optuna storage once before any work: a bad URL is bad input."""
+    import optuna
+
+    try:
+        optuna.storages.RDBStorage(url)
+    except Exception as exc:  # noqa: BLE001 - SQLAlchemy's and Optuna's errors alike
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"--storage: {url}: cannot open ({first})") from None
 
 
 def _median_period_s(rec) -> float:

@@ -166,10 +166,7 @@ def baselines(
     fcd[2:] = lfilter(b, a, cd[2:], axis=0)
     # alpha-beta, Kalata's gains for the CV model's q and R at the frame period
     sigma_w = math.sqrt(cfg.accel_noise_psd / period_s)
-    lam = sigma_w * period_s**2 / cfg.measurement_noise_std_m
-    r = (4.0 + lam - math.sqrt(8.0 * lam + lam * lam)) / 4.0
-    alpha = 1.0 - r * r
-    beta = 2.0 * (2.0 - alpha) - 4.0 * math.sqrt(1.0 - alpha)
+    alpha, beta = kalata_gains(sigma_w * period_s**2 / cfg.measurement_noise_std_m)
     ab = np.zeros_like(p)
     x, v = p[0].copy(), np.zeros(3)
     for k in range(1, len(p)):
@@ -190,6 +187,14 @@ def baselines(
         fwd = vq[:, 0] * np.cos(yaw) + vq[:, 1] * np.sin(yaw)
         out.append(Series(name, q / _US_PER_S, fwd, vq, None, np.zeros(len(q), bool)))
     return out
+
+
+def kalata_gains(tracking_index: float) -> tuple[float, float]:
+    """Kalata's steady-state alpha and beta for the tracking index ``lambda``."""
+    lam = tracking_index
+    r = (4.0 + lam - math.sqrt(8.0 * lam + lam * lam)) / 4.0
+    alpha = 1.0 - r * r
+    return alpha, 2.0 * (2.0 - alpha) - 4.0 * math.sqrt(1.0 - alpha)
 
 
 def kalata_bound_mps(cfg: EstimatorConfig, period_s: float, latency_s: float) -> float:
