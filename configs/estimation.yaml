@@ -47,11 +47,13 @@ estimator:
   initial_velocity_std_mps: 1.0     # choice: the paper's walking speeds reach 1.0 m/s (paper.md, Fig. 5)
   initial_acceleration_std_mps2: 1.0  # choice: twice the controller's ~0.5 m/s^2 (constant_acceleration only)
   imu:                         # what the IMU-aided filter assumes of the accelerometer
-    # tuned, 2.6x the part's 0.0039: it also stands for what the accelerometer misses of the
+    # tuned, 2x the part's 0.0039: it also stands for what the accelerometer misses of the
     # plant's motion (MuJoCo's implicit integrator moves the velocity by other than the
-    # acceleration it reports, 0.7 mm/s in x over 10 ms walking, 3.5 mm/s in z, against the
-    # noise's 0.4).  Default flight, seed 0, in the loop: at 0.0039 RMSE 0.0035 m/s, mean NEES 4.3
-    # (interval 0.89-1.12), NIS 3.23 (2.91-3.09); at 0.01 0.0031, 0.82, 2.99; at 0.02 0.0045, 0.54, 2.87
-    accel_noise_density_mps2_rthz: 0.01
+    # acceleration it reports: over 10 ms walking 1.0 mm/s rms in x, 3.5 in z, against the
+    # noise's 0.4).  Default flight, seeds 0-3, in the loop, mean forward-velocity NEES over the
+    # flight (95 % interval 0.89-1.12) and mean NIS (2.91-3.09): at 0.007 NEES 1.14-1.32, NIS
+    # 3.04-3.21; at 0.008 NEES 0.94-1.03, NIS 3.01-3.13; at 0.01 NEES 0.64-0.80, NIS 2.96-3.12.
+    # RMSE 0.0026-0.0029 m/s at each.  `twin estimator tune` on a run folder searches it.
+    accel_noise_density_mps2_rthz: 0.008
     accel_bias_std_mps2: 0.05
     accel_bias_walk_mps2_rts: 0.0005

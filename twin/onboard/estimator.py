@@ -68,7 +68,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from scipy.linalg import expm
 from scipy.stats import chi2
 
-from aero.frames import quat_to_rotmat
+from aero.frames import quat_to_rotmat, quat_yaw
 from aero.quadrotor import G0_MPS2
 from twin.config import default_config, read_yaml, validate
 from twin.onboard.imu import ImuConfig, ImuSample
@@ -276,7 +276,8 @@ class Estimate:
     """The body's estimated state at ``time_us`` (the present, latency compensated).
 
     ``cov`` is the full state covariance (6x6, or 9x9 with acceleration or IMU bias), ordered
-    as the state. ``stale``: no frame accepted for longer than ``max_prediction_s`` (the age
+    as the state. ``yaw_rad``: the heading now (``VelocityEstimator.heading_rad``).
+    ``stale``: no frame accepted for longer than ``max_prediction_s`` (the age
     counts from the capture, so the latency is included), or not initialised. Before the first
     valid frame the state is zero, the position variance infinite and the velocity variance the
     prior's.
@@ -350,6 +351,7 @@ class VelocityEstimator:
             self._imu_q = np.zeros((9, 9))
             self._b_eye = np.eye(9)
         self._imu_n = 0
+        self._imu_yaw: float | None = None  # the heading of the latest reading's attitude
         self.initialised = False
         self._t_us = 0  # the filter's time: capture time of the latest processed valid frame
         self._last_accepted_us = 0
@@ -379,6 +381,13 @@ class VelocityEstimator:
             )
         return fq
 
+    @property
+    def heading_rad(self) -> float:
+        """The heading now: the attitude of the latest IMU reading when aided (no latency, and
+        it goes on through mocap dropouts: in a turn at 1 rad/s a 140 ms dropout leaves the
+        last measured yaw 0.14 rad behind), else the last measured yaw."""
+        return self._imu_yaw if self._imu_yaw is not None else self.yaw_rad
+
     def add_imu(self, sample: ImuSample) -> None:
         """One accelerometer reading (``aiding: imu``; ignored otherwise). Readings must come in
         time order, as they are taken, before the frames captured after them."""
@@ -391,6 +400,7 @@ class VelocityEstimator:
             self._fold_imu()
             n = self._imu_n
         rot = quat_to_rotmat(sample.quat)
+        self._imu_yaw = quat_yaw(*sample.quat)
         self._imu_t[n] = sample.time_us
         self._imu_rot[n] = rot
         self._imu_acc[n] = rot @ sample.specific_force_flu_mps2 + _GRAVITY_WORLD
@@ -572,7 +582,7 @@ class VelocityEstimator:
             velocity_mps=x[3:6],
             cov=p,
             velocity_std_mps=np.sqrt(np.diag(p)[3:6]),
-            yaw_rad=self.yaw_rad,
+            yaw_rad=self.heading_rad,
             stale=time_us - self._last_accepted_us > self._max_prediction_us,
             initialised=True,
         )

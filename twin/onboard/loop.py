@@ -97,8 +97,9 @@ class Onboard:
         shadow = self.shadow
         if self.tick_count % self.policy_ticks == 0:
             e = est.estimate(time_us)
-            self.v_forward_est = e.forward_velocity(est.yaw_rad) if e.initialised else 0.0
-            self.v_forward_std = e.forward_velocity_std(est.yaw_rad) if e.initialised else 0.0
+            # along the heading now (the IMU's attitude when aided, else the last mocap yaw)
+            self.v_forward_est = e.forward_velocity() if e.initialised else 0.0
+            self.v_forward_std = e.forward_velocity_std() if e.initialised else 0.0
             self.v_forward_stale = e.stale
             if stand:
                 self._targets[:] = self.zero_pose
