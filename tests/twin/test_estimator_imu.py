@@ -223,6 +223,14 @@ def test_imu_aiding_needs_its_section(files):
     data["estimator"]["imu"] = None
     with pytest.raises(InputError, match=r"estimation.yaml: estimator.*imu"):
         validate(data, EstimationFile, "estimation.yaml")
+    # an estimation.yaml from before the IMU-aided filter (no imu: section) still loads
+    old = files.model_dump(mode="json")
+    old.pop("imu")
+    old["estimator"]["aiding"] = "none"
+    assert validate(old, EstimationFile, "estimation.yaml").imu is None
+    old["estimator"]["aiding"] = "imu"
+    with pytest.raises(InputError, match="imu: the section is needed"):
+        validate(old, EstimationFile, "estimation.yaml")
     data["estimator"]["aiding"] = "gps"
     data["estimator"]["imu"] = files.estimator.imu.model_dump()
     with pytest.raises(InputError, match="estimator.aiding"):

@@ -68,7 +68,7 @@ class Twin:
         est_cfg = setup.estimation
         self._imu_aided = est_cfg.estimator.aiding == "imu"
         self.mocap = MocapModel(est_cfg.mocap, np.random.default_rng(seed))
-        self.imu = ImuModel(est_cfg.imu, np.random.default_rng((seed, IMU_STREAM)))
+        self.imu = self._imu_model(seed)
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
@@ -95,10 +95,12 @@ class Twin:
         self.onboard.reset()
         # the mocap's noise from the seed again: a reset twin flies as a new one
         self.mocap = MocapModel(self.setup.estimation.mocap, np.random.default_rng(self.seed))
-        self.imu = ImuModel(
-            self.setup.estimation.imu, np.random.default_rng((self.seed, IMU_STREAM))
-        )
+        self.imu = self._imu_model(self.seed)
         self.state: PlantState | None = None
+
+    def _imu_model(self, seed: int) -> ImuModel | None:
+        cfg = self.setup.estimation.imu
+        return ImuModel(cfg, np.random.default_rng((seed, IMU_STREAM))) if cfg else None
 
     def resolved_config(self) -> dict[str, Any]:
         """The configuration that flies, for the run folder: the twin's files as loaded, with
@@ -189,7 +191,7 @@ class Twin:
                 self.fc.reset_ground_integrators()
         prev = self.state  # the last step's accelerometer: it held from then to now
         imu = None
-        if prev is not None and self._imu_aided:
+        if prev is not None and self._imu_aided and self.imu is not None:
             imu = self.imu.read(prev.time_us, prev.specific_force_flu_mps2, prev.quat)
         duties = self.fc.update(plant.readings(), sp)
         if self.tick % self.mocap_ticks == 0:

@@ -17,6 +17,11 @@ import math
 import numpy as np
 from scipy.stats import chi2
 
+# choice: a lag is only told from noise where the truth varies (its std over the window) by at
+# least this many times the estimate's RMS error at the best shift (on the default flight a
+# standing body sways by 2-6 mm/s against a 2 mm/s error: its "lag" came out at 110-170 ms)
+LAG_SIGNAL_TO_NOISE = 2.0
+
 
 def chi2_mean_interval(dof: int, n: int, probability: float = 0.95) -> tuple[float, float]:
     """The two-sided ``probability`` interval of the mean of ``n`` chi-square(``dof``)
@@ -53,7 +58,8 @@ def lag_s(
     finer ``t_true_s``): the shift ``tau`` that minimises the mean square of
     ``v_est(t) - v_true(t - tau)``, on a grid of ``step_s`` refined by a parabola through the
     best three.  Positive: the estimate is late.  NaN with fewer than three estimates, a
-    truth that does not vary, or a best shift at the edge of +-``max_lag_s`` (no lag found)."""
+    truth that varies less than ``LAG_SIGNAL_TO_NOISE`` times the residual, or a best shift at
+    the edge of +-``max_lag_s`` (no lag found)."""
     t_est_s, v_est = np.asarray(t_est_s, float), np.asarray(v_est, float)
     t_true_s, v_true = np.asarray(t_true_s, float), np.asarray(v_true, float)
     if len(t_est_s) < 3 or len(t_true_s) < 2 or np.ptp(v_true) == 0.0:
@@ -67,6 +73,9 @@ def lag_s(
     te, ve = t_est_s[keep], v_est[keep]
     mse = np.array([np.mean((ve - np.interp(te - tau, t_true_s, v_true)) ** 2) for tau in taus])
     k = int(np.argmin(mse))
+    v_at = np.interp(te - taus[k], t_true_s, v_true)
+    if np.std(v_at) < LAG_SIGNAL_TO_NOISE * math.sqrt(mse[k]):
+        return math.nan
     if 0 < k < len(taus) - 1:
         a, b, c = mse[k - 1], mse[k], mse[k + 1]
         den = a - 2.0 * b + c

@@ -170,8 +170,12 @@ class EstimationFile(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     mocap: MocapConfig
-    imu: ImuConfig
+    imu: ImuConfig | None = None  # the simulated accelerometer; the twin needs it when aided
     estimator: EstimatorConfig
+
+    def model_post_init(self, _context) -> None:
+        if self.estimator.aiding == "imu" and self.imu is None:
+            raise ValueError("imu: the section is needed by estimator.aiding: imu")
 
 
 def load_estimation(path: Path | None = None) -> EstimationFile:
