@@ -291,6 +291,13 @@ def test_tune_cli_bad_input_is_one_line_and_exit_2(tmp_path):
     res = _twin("estimator", "tune", str(SAMPLE), "--trials", "1", "--storage", "nosuch://x",
                 "--out", str(tmp_path / "o"), cwd=tmp_path)  # fmt: skip
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "--storage" in res.stderr
+    for args, msg in [
+        (["--objective", "mae"], "--objective: 'mae'"),
+        (["--objective", "rmse"], "--objective rmse: the data has no truth"),
+        (["--imu"], "--imu: the data has no accelerometer"),
+    ]:
+        res = _twin("estimator", "tune", str(SAMPLE), *args, cwd=tmp_path)
+        assert res.returncode == 2 and res.stderr.count("\n") == 1 and msg in res.stderr
 
 
 def test_estimate_series_feeds_imu_before_frames(files):

@@ -47,6 +47,13 @@ def tune_cmd(
             " noise)."
         ),
     ] = False,
+    objective: Annotated[
+        str,
+        typer.Option(
+            help="likelihood (NEES and log-determinant against the truth, or the innovations'"
+            " likelihood) or rmse (against the truth: accuracy alone)."
+        ),
+    ] = "likelihood",
     body: Annotated[
         str | None, typer.Option(help="Motive CSV: the rigid body (default: the first).")
     ] = None,
@@ -60,6 +67,8 @@ def tune_cmd(
     from twin.estimation import sources, tuning
     from twin.onboard.estimator import load_estimation
 
+    if objective not in tuning_objectives():
+        raise InputError(f"--objective: {objective!r}: one of {', '.join(tuning_objectives())}")
     if storage is not None:
         _check_storage(storage)
     est_path = config or default_config("estimation.yaml")
@@ -71,9 +80,14 @@ def tune_cmd(
     use_imu = bool(rec.imu) if imu is None else imu
     if use_imu and not rec.imu:
         raise InputError(f"{source}: --imu: the data has no accelerometer readings")
+    if objective == "rmse" and not rec.has_truth:
+        raise InputError(f"{source}: --objective rmse: the data has no truth ({rec.kind})")
     run = RunDir.create("estimator-tune", out)
     url = storage or f"sqlite:///{(run.path / 'optuna.db').resolve()}"
     before = files.estimator
+    if use_imu and before.imu is None:
+        # a mocap-only file: the search starts from the shipped IMU-aided figures
+        before = before.model_copy(update={"imu": load_estimation().estimator.imu})
     if before.aiding == "imu" and not rec.imu:
         # the given filter cannot run as configured on data without an accelerometer
         log("the data has no accelerometer: the given filter is compared mocap-only")
@@ -95,6 +109,7 @@ def tune_cmd(
         storage=url,
         imu=use_imu,
         search_r=search_r,
+        objective_kind=objective,
         progress=progress,
     )
     rows, series, ref = tuning.compare(rec, before, best)
@@ -119,6 +134,7 @@ def tune_cmd(
         "reference": ref.kind,
         "trials": len(study.trials),
         "storage": url,
+        "objective": objective,
         "best_value": study.best_value,
         "best_params": study.best_params,
         "aiding": best.aiding,
@@ -136,6 +152,12 @@ def tune_cmd(
         f"wrote {est_out} (twin fly --config {twin_yaml})"
     )
     finish(run, summary, json_, text)
+
+
+def tuning_objectives() -> tuple[str, ...]:
+    from twin.estimation.tuning import OBJECTIVES
+
+    return OBJECTIVES
 
 
 def _check_storage(url: str) -> None:

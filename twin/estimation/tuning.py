@@ -275,11 +275,21 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else float("nan")
 
 
-def objective(rec: Recording, cfg: EstimatorConfig) -> float:
-    """The negative log-likelihood per sample (module docstring); lower is better."""
+OBJECTIVES = ("likelihood", "rmse")
+
+
+def objective(rec: Recording, cfg: EstimatorConfig, kind: str = "likelihood") -> float:
+    """Lower is better.  ``likelihood``: the negative log-likelihood per sample (module
+    docstring); ``rmse``: the forward-velocity RMSE against the truth (recordings with one),
+    accuracy alone, whatever the covariance says."""
     s = run_kalman(rec, cfg)
     est = s.est
     assert est is not None
+    if kind == "rmse":
+        if not rec.has_truth:
+            raise ValueError("the rmse objective needs the truth")
+        ref = reference(rec)
+        return figures(s, ref, rec)["rmse_mps"]
     if rec.has_truth:
         ref = reference(rec)
         v_ref = np.stack(
@@ -352,12 +362,14 @@ def tune(
     study_name: str = "twin-estimator-tune",
     imu: bool = False,
     search_r: bool = False,
+    objective_kind: str = "likelihood",
     progress=None,
 ) -> tuple[EstimatorConfig, Any]:
     """Search with Optuna (TPE, seeded) in the RDB ``storage``; returns the best estimator and
     the study.  A study of that name already in the storage is continued (several workers on
-    one PostgreSQL storage share it).  ``search_r``: search R as well (recorded data whose
-    mocap noise is not known); else R stays at the twin run's mocap noise or at ``base``'s."""
+    one PostgreSQL storage share it).  ``objective_kind``: one of ``OBJECTIVES``.
+    ``search_r``: search R as well (recorded data whose mocap noise is not known); else R stays
+    at the twin run's mocap noise or at ``base``'s."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -376,7 +388,10 @@ def tune(
 
     def run(trial) -> float:
         cfg = suggest(trial, base, imu=imu, search_r=search_r)
-        value = objective(rec, cfg)
+        try:
+            value = objective(rec, cfg, objective_kind)
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+            value = math.inf  # numerically broken at these figures: the worst score
         if progress is not None:
             progress()
         return value if math.isfinite(value) else 1e12

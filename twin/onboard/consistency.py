@@ -18,8 +18,9 @@ import numpy as np
 from scipy.stats import chi2
 
 # choice: a lag is only told from noise where the truth varies (its std over the window) by at
-# least this many times the estimate's RMS error at the best shift (on the default flight a
-# standing body sways by 2-6 mm/s against a 2 mm/s error: its "lag" came out at 110-170 ms)
+# least this many times the estimate's (robust) error scale at the best shift (on the default
+# flight a standing body sways by 2-6 mm/s against a 2 mm/s error: its "lag" came out at
+# 110-170 ms)
 LAG_SIGNAL_TO_NOISE = 2.0
 
 
@@ -74,7 +75,10 @@ def lag_s(
     mse = np.array([np.mean((ve - np.interp(te - tau, t_true_s, v_true)) ** 2) for tau in taus])
     k = int(np.argmin(mse))
     v_at = np.interp(te - taus[k], t_true_s, v_true)
-    if np.std(v_at) < LAG_SIGNAL_TO_NOISE * math.sqrt(mse[k]):
+    # the residual's scale, robust (1.4826 MAD: the std of a normal): an estimator that does
+    # not gate outliers still has a lag
+    scale = 1.4826 * float(np.median(np.abs(ve - v_at)))
+    if np.std(v_at) < LAG_SIGNAL_TO_NOISE * scale:
         return math.nan
     if 0 < k < len(taus) - 1:
         a, b, c = mse[k - 1], mse[k], mse[k + 1]

@@ -536,7 +536,9 @@ class VelocityEstimator:
         self.last_nis = nis
         if self.innovations is not None:
             self.innovations.append(y[:, 0] / np.sqrt(np.diag(kf.S)))
-        log_det_s = math.log(np.linalg.det(kf.S))
+        sign, log_det_s = np.linalg.slogdet(kf.S)
+        if sign <= 0.0:  # S lost its positive definiteness (a far-out tuning): no likelihood
+            log_det_s = math.inf
         # every valid frame's, rejected or not: tuning on it gains nothing by rejecting frames
         self.log_likelihood_all += -0.5 * (nis + log_det_s + 3 * _LOG_2PI)
         self.processed += 1
