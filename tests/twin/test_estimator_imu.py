@@ -235,3 +235,39 @@ def test_imu_aiding_needs_its_section(files):
     data["estimator"]["imu"] = files.estimator.imu.model_dump()
     with pytest.raises(InputError, match="estimator.aiding"):
         validate(data, EstimationFile, "estimation.yaml")
+
+
+def test_the_compiled_prediction_rotates_as_the_frames_module():
+    from aero.frames import quat_to_rotmat
+    from twin.onboard.estimator import _imu_prediction
+
+    rng = np.random.default_rng(7)
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    f_body = rng.normal(size=3)
+    f_out, u_out, q_out = np.zeros((9, 9)), np.zeros(9), np.zeros((9, 9))
+    h = 0.002
+    _imu_prediction(np.array([0], dtype=np.int64), q[None, :], f_body[None, :], 0, 1, 0,
+                    round(h * 1e6), G, 0.0, 0.0, f_out, u_out, q_out)  # fmt: skip
+    rot = quat_to_rotmat(q)
+    np.testing.assert_allclose(f_out[3:6, 6:9], -h * rot, atol=1e-15)
+    np.testing.assert_allclose(u_out[3:6], h * (rot @ f_body + np.array([0.0, 0.0, -G])))
+
+
+def test_a_dropout_longer_than_the_imu_buffer_is_predicted_through(files):
+    """1 s of frames, then 10 s without one at 1 kHz (2.5 buffers of readings): the filter
+    predicts through the readings as they come (exact: nothing is lost) and the velocity stays
+    with the truth, open loop on an exact accelerometer."""
+    cfg = _imu_cfg(files)
+    times, pos, vel, yaw, quat, f = _jolty_flight(seconds=11.0)
+    imu = _exact_imu(times, quat, f)
+    est = VelocityEstimator(cfg)
+    for k in range(len(times)):
+        est.add_imu(imu[k])
+        if k % 10 == 0:
+            seen = k < 1000
+            est.update(MocapFrame(int(times[k]), int(times[k]), pos[k], yaw[k], seen, False))
+    e = est.estimate(int(times[-1]))
+    assert est._imu_n < 4096  # folded into the filter, not overflowed
+    assert np.abs(e.velocity_mps - vel[-1]).max() < 0.02
+    assert e.stale and est.dropped == 1000

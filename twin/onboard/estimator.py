@@ -68,7 +68,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from scipy.linalg import expm
 from scipy.stats import chi2
 
-from aero.frames import quat_to_rotmat, quat_yaw
+from aero.frames import quat_yaw
 from aero.quadrotor import G0_MPS2
 from twin.config import default_config, read_yaml, validate
 from twin.onboard.imu import ImuConfig, ImuSample
@@ -80,7 +80,6 @@ _FQ_CACHE_SIZE = 256  # distinct step lengths kept; the loop only ever uses a ha
 # IMU readings kept between the filter's time and now: 4 s at the twin's 1 kHz; a longer
 # dropout folds the oldest into the filter as a prediction (exact: nothing is lost)
 _IMU_BUFFER = 4096
-_GRAVITY_WORLD = np.array([0.0, 0.0, -G0_MPS2])  # z up; standard gravity, as the plant's
 
 
 def _inv3_py(s: np.ndarray) -> np.ndarray:
@@ -96,6 +95,12 @@ def _inv3_py(s: np.ndarray) -> np.ndarray:
     out[1, 0], out[1, 1], out[1, 2] = co_b, a * i - c * g, c * d - a * f
     out[2, 0], out[2, 1], out[2, 2] = co_c, b * g - a * h, a * e - b * d
     return out * inv_det
+
+
+def _det3(s: np.ndarray) -> float:
+    """The determinant of a 3 x 3 matrix (S, for the likelihood), by its cofactors."""
+    (a, b, c), (d, e, f), (g, h, i) = s.tolist()
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
 def _inv3(s: np.ndarray) -> np.ndarray:
@@ -215,12 +220,17 @@ def transition(model: str, dt_s: float, psd: float, tau_s: float = 1.0):
     return np.kron(f, _EYE3), np.kron(q, _EYE3)
 
 
-def _imu_prediction_py(times, rot, accw, n, t0, t1, q_acc, q_bias, f_out, u_out, q_out):
-    """The IMU-aided prediction from ``t0`` to ``t1`` (us) over the readings ``[0, n)``:
+def _imu_prediction_py(times, quats, forces, lo, n, t0, t1, g, q_acc, q_bias, f_out, u_out, q_out):
+    """The IMU-aided prediction from ``t0`` to ``t1`` (us) over the readings ``[lo, n)``:
     ``x(t1) = F x(t0) + u``, ``P(t1) = F P F^T + Q``, into ``f_out``, ``u_out``, ``q_out``.
 
-    Reading ``i`` (world acceleration ``accw[i] = R f + g``, attitude ``rot[i]``) holds from
-    ``times[i]`` to ``times[i + 1]``; the first also back to ``t0``, the last on to ``t1``."""
+    Reading ``i`` (specific force ``forces[i]``, body FLU, with the attitude ``quats[i]``, body
+    to world, w x y z) holds from ``times[i]`` to ``times[i + 1]``; the first also back to
+    ``t0``, the last on to ``t1``.  Its rotation matrix is ``aero.frames.quat_to_rotmat``'s,
+    written out here because this loop is compiled (the IMU-aided tests check the two agree
+    through the prediction's exactness)."""
+    rot = np.zeros((3, 3))
+    accw = np.zeros(3)
     f_out[:, :] = 0.0
     for k in range(9):
         f_out[k, k] = 1.0
@@ -229,24 +239,43 @@ def _imu_prediction_py(times, rot, accw, n, t0, t1, q_acc, q_bias, f_out, u_out,
     fk = np.zeros((9, 9))
     qk = np.zeros((9, 9))
     dk = np.zeros(9)
-    for i in range(n):
-        s = times[i] if i > 0 else min(times[i], t0)
+    for i in range(lo, n):
+        s = times[i] if i > lo else min(times[i], t0)
         e = times[i + 1] if i + 1 < n else max(t1, times[i])
         a_us = max(s, t0)
         b_us = min(e, t1)
         if b_us <= a_us:
             continue
         h = (b_us - a_us) * 1e-6
+        w, x, y, z = quats[i, 0], quats[i, 1], quats[i, 2], quats[i, 3]
+        rot[0, 0], rot[0, 1], rot[0, 2] = (
+            1 - 2 * (y * y + z * z),
+            2 * (x * y - w * z),
+            2 * (x * z + w * y),
+        )
+        rot[1, 0], rot[1, 1], rot[1, 2] = (
+            2 * (x * y + w * z),
+            1 - 2 * (x * x + z * z),
+            2 * (y * z - w * x),
+        )
+        rot[2, 0], rot[2, 1], rot[2, 2] = (
+            2 * (x * z - w * y),
+            2 * (y * z + w * x),
+            1 - 2 * (x * x + y * y),
+        )
+        for r in range(3):
+            accw[r] = rot[r, 0] * forces[i, 0] + rot[r, 1] * forces[i, 1] + rot[r, 2] * forces[i, 2]
+        accw[2] -= g
         fk[:, :] = 0.0
         for k in range(9):
             fk[k, k] = 1.0
         for r in range(3):
             fk[r, 3 + r] = h
             for c in range(3):
-                fk[r, 6 + c] = -h * h * rot[i, r, c]
-                fk[3 + r, 6 + c] = -h * rot[i, r, c]
-            dk[r] = h * h * accw[i, r]
-            dk[3 + r] = h * accw[i, r]
+                fk[r, 6 + c] = -h * h * rot[r, c]
+                fk[3 + r, 6 + c] = -h * rot[r, c]
+            dk[r] = h * h * accw[r]
+            dk[3 + r] = h * accw[r]
             dk[6 + r] = 0.0
         qk[:, :] = 0.0
         for r in range(3):
@@ -348,14 +377,15 @@ class VelocityEstimator:
             self._q_acc = cfg.imu.accel_noise_density_mps2_rthz**2
             self._q_bias = cfg.imu.accel_bias_walk_mps2_rts**2
             self._imu_t = np.zeros(_IMU_BUFFER, dtype=np.int64)
-            self._imu_rot = np.zeros((_IMU_BUFFER, 3, 3))
-            self._imu_acc = np.zeros((_IMU_BUFFER, 3))
+            self._imu_quat = np.zeros((_IMU_BUFFER, 4))
+            self._imu_force = np.zeros((_IMU_BUFFER, 3))
             self._imu_f = np.eye(9)
             self._imu_u = np.zeros(9)
             self._imu_q = np.zeros((9, 9))
             self._b_eye = np.eye(9)
         self._imu_n = 0
-        self._imu_yaw: float | None = None  # the heading of the latest reading's attitude
+        self._imu_lo = 0  # the first reading still needed: the one holding at the filter's time
+        self._have_imu = False
         self.initialised = False
         self._t_us = 0  # the filter's time: capture time of the latest processed valid frame
         self._last_accepted_us = 0
@@ -390,7 +420,10 @@ class VelocityEstimator:
         """The heading now: the attitude of the latest IMU reading when aided (no latency, and
         it goes on through mocap dropouts: in a turn at 1 rad/s a 140 ms dropout leaves the
         last measured yaw 0.14 rad behind), else the last measured yaw."""
-        return self._imu_yaw if self._imu_yaw is not None else self.yaw_rad
+        if not self._have_imu:
+            return self.yaw_rad
+        w, x, y, z = self._imu_quat[self._imu_n - 1]
+        return quat_yaw(w, x, y, z)
 
     def add_imu(self, sample: ImuSample) -> None:
         """One accelerometer reading (``aiding: imu``; ignored otherwise). Readings must come in
@@ -403,31 +436,35 @@ class VelocityEstimator:
         if n == _IMU_BUFFER:
             self._fold_imu()
             n = self._imu_n
-        rot = quat_to_rotmat(sample.quat)
-        self._imu_yaw = quat_yaw(*sample.quat)
         self._imu_t[n] = sample.time_us
-        self._imu_rot[n] = rot
-        self._imu_acc[n] = rot @ sample.specific_force_flu_mps2 + _GRAVITY_WORLD
+        self._imu_quat[n] = sample.quat
+        self._imu_force[n] = sample.specific_force_flu_mps2
         self._imu_n = n + 1
+        self._have_imu = True
 
     def _fold_imu(self) -> None:
-        # a long dropout: predict the filter through the older half of the readings
+        # The buffer is full: a long dropout (or no frame yet).  Predict the filter through the
+        # older half of the readings (exact: nothing is lost) and move them out.
         half = _IMU_BUFFER // 2
         t_new = int(self._imu_t[half])
         if self.initialised and t_new > self._t_us:
             self._predict_to(t_new)
-        self._drop_imu_before(t_new)
+        self._drop_imu_before(max(t_new, self._t_us), compact=True)
 
-    def _drop_imu_before(self, t_us: int) -> None:
-        """Forget the readings that end before ``t_us`` (keep the one that holds at it)."""
+    def _drop_imu_before(self, t_us: int, compact: bool = False) -> None:
+        """Forget the readings that end before ``t_us`` (keep the one that holds at it): they
+        are skipped at once and moved out of the buffer once they fill half of it (or now,
+        with ``compact``)."""
         n = self._imu_n
         j = int(np.searchsorted(self._imu_t[:n], t_us, side="right")) - 1
-        if j > 0:
+        self._imu_lo = max(j, 0)
+        if j > 0 and (compact or j > _IMU_BUFFER // 2):
             m = n - j
             self._imu_t[:m] = self._imu_t[j:n]
-            self._imu_rot[:m] = self._imu_rot[j:n]
-            self._imu_acc[:m] = self._imu_acc[j:n]
+            self._imu_quat[:m] = self._imu_quat[j:n]
+            self._imu_force[:m] = self._imu_force[j:n]
             self._imu_n = m
+            self._imu_lo = 0
 
     def _prediction(self, t0_us: int, t1_us: int):
         """(F, B u, Q) of the prediction from ``t0_us`` to ``t1_us``; ``u`` is None without
@@ -445,18 +482,21 @@ class VelocityEstimator:
             return fx, np.zeros(9), qx
         _imu_prediction(
             self._imu_t,
-            self._imu_rot,
-            self._imu_acc,
+            self._imu_quat,
+            self._imu_force,
+            self._imu_lo,
             self._imu_n,
             t0_us,
             t1_us,
+            G0_MPS2,
             self._q_acc,
             self._q_bias,
             self._imu_f,
             self._imu_u,
             self._imu_q,
         )
-        return self._imu_f.copy(), self._imu_u.copy(), self._imu_q.copy()
+        # views of the kernel's buffers: each caller uses them before the next prediction
+        return self._imu_f, self._imu_u, self._imu_q
 
     def _predict_to(self, t_us: int) -> None:
         f, u, q = self._prediction(self._t_us, t_us)
@@ -536,9 +576,9 @@ class VelocityEstimator:
         self.last_nis = nis
         if self.innovations is not None:
             self.innovations.append(y[:, 0] / np.sqrt(np.diag(kf.S)))
-        sign, log_det_s = np.linalg.slogdet(kf.S)
-        if sign <= 0.0:  # S lost its positive definiteness (a far-out tuning): no likelihood
-            log_det_s = math.inf
+        det_s = _det3(kf.S)
+        # S no longer positive definite (a far-out tuning): no likelihood
+        log_det_s = math.log(det_s) if det_s > 0.0 else math.inf
         # every valid frame's, rejected or not: tuning on it gains nothing by rejecting frames
         self.log_likelihood_all += -0.5 * (nis + log_det_s + 3 * _LOG_2PI)
         self.processed += 1

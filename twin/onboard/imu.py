@@ -22,6 +22,7 @@ _US_PER_S = 1_000_000
 # the twin's IMU noise: its own random stream of the flight's seed, default_rng((seed,
 # IMU_STREAM)), so that the mocap's stream (default_rng(seed)) is unchanged by it
 IMU_STREAM = 1
+_BLOCK = 1024  # readings' draws made at once: the same stream as one reading at a time
 
 
 class ImuConfig(BaseModel):
@@ -37,7 +38,7 @@ class ImuConfig(BaseModel):
     accel_bias_walk_mps2_rts: Annotated[float, Field(ge=0.0, le=1.0)]
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ImuSample:
     """One accelerometer reading: ``specific_force_flu_mps2`` (body FLU; +g up at rest) held
     from ``time_us`` until the next sample, with the attitude ``quat`` (w, x, y, z; body FLU to
@@ -58,21 +59,31 @@ class ImuModel:
         self._rng = rng
         self.bias_mps2 = cfg.accel_bias_std_mps2 * rng.standard_normal(3)
         self._last_us: int | None = None
+        self._draws = np.zeros((0, 6))
+        self._next = 0
+        self._dt_us = -1  # the interval the two factors below are for
+        self._walk = 0.0
+        self._noise_std = 0.0
 
     def read(self, time_us: int, specific_force_flu_mps2: np.ndarray, quat) -> ImuSample:
         """The reading of the exact specific force at ``time_us`` (samples must be newer than
         the last; the noise's std follows from the interval since it)."""
-        cfg = self.cfg
-        dt_s = (time_us - self._last_us) / _US_PER_S if self._last_us is not None else 0.0
+        if self._next == len(self._draws):
+            self._draws = self._rng.standard_normal((_BLOCK, 6))
+            self._next = 0
+        draws = self._draws[self._next]
+        self._next += 1
+        dt_us = time_us - self._last_us if self._last_us is not None else 0
         self._last_us = time_us
-        draws = self._rng.standard_normal(6)
-        if dt_s > 0.0:
-            self.bias_mps2 = (
-                self.bias_mps2 + cfg.accel_bias_walk_mps2_rts * math.sqrt(dt_s) * (draws[3:])
+        if dt_us != self._dt_us:
+            self._dt_us = dt_us
+            dt_s = dt_us / _US_PER_S
+            cfg = self.cfg
+            self._walk = cfg.accel_bias_walk_mps2_rts * math.sqrt(dt_s) if dt_s > 0 else 0.0
+            self._noise_std = (
+                cfg.accel_noise_density_mps2_rthz / math.sqrt(dt_s) if dt_s > 0 else 0.0
             )
-            noise_std = cfg.accel_noise_density_mps2_rthz / math.sqrt(dt_s)
-        else:
-            noise_std = 0.0
-        f = np.asarray(specific_force_flu_mps2, dtype=float) + self.bias_mps2
-        f = f + noise_std * draws[:3]
+        bias = self.bias_mps2
+        bias += self._walk * draws[3:]
+        f = specific_force_flu_mps2 + bias + self._noise_std * draws[:3]
         return ImuSample(int(time_us), f, np.array(quat, dtype=float))
