@@ -389,7 +389,9 @@ def tune(
     def run(trial) -> float:
         cfg = suggest(trial, base, imu=imu, search_r=search_r)
         try:
-            value = objective(rec, cfg, objective_kind)
+            # far-out figures can break the covariance (negative variances): scored worst
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                value = objective(rec, cfg, objective_kind)
         except (ValueError, FloatingPointError, np.linalg.LinAlgError):
             value = math.inf  # numerically broken at these figures: the worst score
         if progress is not None:
