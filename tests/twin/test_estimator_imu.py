@@ -271,3 +271,30 @@ def test_a_dropout_longer_than_the_imu_buffer_is_predicted_through(files):
     assert est._imu_n < 4096  # folded into the filter, not overflowed
     assert np.abs(e.velocity_mps - vel[-1]).max() < 0.02
     assert e.stale and est.dropped == 1000
+
+
+def test_the_imu_model_adds_its_noise_and_a_walking_bias(files):
+    """Reading by reading: white noise of std density * sqrt(rate), a bias drawn once and
+    walking by walk * sqrt(dt) a reading, in that order of draws from the seed (the block
+    draws and the change of interval included)."""
+    cfg = files.imu
+    model = ImuModel(cfg, np.random.default_rng(3))
+    rng = np.random.default_rng(3)
+    bias = cfg.accel_bias_std_mps2 * rng.standard_normal(3)
+    f = np.array([0.1, 0.2, G])
+    times = list(range(0, 3_000_000, 1000)) + list(range(3_000_000, 3_200_000, 2000))
+    last, got, want = None, [], []
+    for t in times:
+        got.append(model.read(t, f, (1.0, 0.0, 0.0, 0.0)).specific_force_flu_mps2)
+        d = rng.standard_normal(6)
+        dt = (t - last) / 1e6 if last is not None else 0.0
+        last = t
+        std = 0.0
+        if dt > 0:
+            bias = bias + cfg.accel_bias_walk_mps2_rts * math.sqrt(dt) * d[3:]
+            std = cfg.accel_noise_density_mps2_rthz / math.sqrt(dt)
+        want.append(f + bias + std * d[:3])
+    np.testing.assert_allclose(got, want, atol=1e-12)
+    noise = np.diff(np.array(got)[1:3000], axis=0)  # the bias's step is 60x smaller
+    expected = cfg.accel_noise_density_mps2_rthz * math.sqrt(1000.0) * math.sqrt(2.0)
+    assert noise.std() == pytest.approx(expected, rel=0.05)

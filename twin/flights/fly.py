@@ -341,6 +341,7 @@ def summarise(
         "flight": flight,
         "segments": segments,
         "estimator": {
+            "aiding": setup.estimation.estimator.aiding,
             "model": setup.estimation.estimator.model,
             "frames_accepted": est.accepted,
             "outliers_rejected": est.rejected_outliers,

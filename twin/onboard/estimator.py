@@ -291,14 +291,19 @@ def _imu_prediction_py(times, quats, forces, lo, n, t0, t1, g, q_acc, q_bias, f_
         q_out[:, :] = q_new
 
 
-def _imu_prediction(*args) -> None:
+def _imu_prediction_kernel():
     """:func:`_imu_prediction_py`, compiled with numba on first use."""
     global _imu_prediction_compiled
     if _imu_prediction_compiled is None:
         import numba
 
         _imu_prediction_compiled = numba.njit(cache=True)(_imu_prediction_py)
-    _imu_prediction_compiled(*args)
+    return _imu_prediction_compiled
+
+
+def _imu_prediction(*args) -> None:
+    """:func:`_imu_prediction_py`, compiled."""
+    _imu_prediction_kernel()(*args)
 
 
 _imu_prediction_compiled = None
@@ -383,6 +388,7 @@ class VelocityEstimator:
             self._imu_u = np.zeros(9)
             self._imu_q = np.zeros((9, 9))
             self._b_eye = np.eye(9)
+            self._kernel = _imu_prediction_kernel()
         self._imu_n = 0
         self._imu_lo = 0  # the first reading still needed: the one holding at the filter's time
         self._have_imu = False
@@ -480,7 +486,7 @@ class VelocityEstimator:
             fx[:6, :6], qx[:6, :6] = f, q
             qx[6:, 6:] = self._q_bias * (t1_us - t0_us) / _US_PER_S * _EYE3
             return fx, np.zeros(9), qx
-        _imu_prediction(
+        self._kernel(
             self._imu_t,
             self._imu_quat,
             self._imu_force,

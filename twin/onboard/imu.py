@@ -57,33 +57,48 @@ class ImuModel:
     def __init__(self, cfg: ImuConfig, rng: np.random.Generator) -> None:
         self.cfg = cfg
         self._rng = rng
-        self.bias_mps2 = cfg.accel_bias_std_mps2 * rng.standard_normal(3)
+        self._bias0 = cfg.accel_bias_std_mps2 * rng.standard_normal(3)  # the turn-on bias
         self._last_us: int | None = None
+        # the draws of a block of readings (the same stream as one reading at a time), and
+        # what they add to the readings from ``_next`` on at the interval ``_dt_us``
         self._draws = np.zeros((0, 6))
+        self._offset = np.zeros((0, 3))
+        self._bias = np.zeros((0, 3))
         self._next = 0
-        self._dt_us = -1  # the interval the two factors below are for
-        self._walk = 0.0
-        self._noise_std = 0.0
+        self._dt_us = -1
+
+    @property
+    def bias_mps2(self) -> np.ndarray:
+        """The bias of the latest reading (the turn-on bias before the first)."""
+        return self._bias[self._next - 1] if self._next else self._bias0
+
+    def _plan(self, dt_us: int) -> None:
+        """Noise and bias walk of the block's remaining readings at the interval ``dt_us``."""
+        cfg = self.cfg
+        dt_s = dt_us / _US_PER_S
+        walk = cfg.accel_bias_walk_mps2_rts * math.sqrt(dt_s) if dt_s > 0 else 0.0
+        std = cfg.accel_noise_density_mps2_rthz / math.sqrt(dt_s) if dt_s > 0 else 0.0
+        d = self._draws[self._next :]
+        bias = self.bias_mps2 + np.cumsum(walk * d[:, 3:], axis=0)
+        self._bias[self._next :] = bias
+        self._offset[self._next :] = bias + std * d[:, :3]
+        self._dt_us = dt_us
 
     def read(self, time_us: int, specific_force_flu_mps2: np.ndarray, quat) -> ImuSample:
         """The reading of the exact specific force at ``time_us`` (samples must be newer than
-        the last; the noise's std follows from the interval since it)."""
-        if self._next == len(self._draws):
-            self._draws = self._rng.standard_normal((_BLOCK, 6))
-            self._next = 0
-        draws = self._draws[self._next]
-        self._next += 1
+        the last; the noise's std and the bias's step follow from the interval since it)."""
         dt_us = time_us - self._last_us if self._last_us is not None else 0
         self._last_us = time_us
+        if self._next == len(self._draws):
+            bias = self.bias_mps2.copy()
+            self._draws = self._rng.standard_normal((_BLOCK, 6))
+            self._offset = np.zeros((_BLOCK, 3))
+            self._bias = np.zeros((_BLOCK, 3))
+            self._next = 0
+            self._bias0 = bias
+            self._dt_us = -1
         if dt_us != self._dt_us:
-            self._dt_us = dt_us
-            dt_s = dt_us / _US_PER_S
-            cfg = self.cfg
-            self._walk = cfg.accel_bias_walk_mps2_rts * math.sqrt(dt_s) if dt_s > 0 else 0.0
-            self._noise_std = (
-                cfg.accel_noise_density_mps2_rthz / math.sqrt(dt_s) if dt_s > 0 else 0.0
-            )
-        bias = self.bias_mps2
-        bias += self._walk * draws[3:]
-        f = specific_force_flu_mps2 + bias + self._noise_std * draws[:3]
+            self._plan(dt_us)
+        f = specific_force_flu_mps2 + self._offset[self._next]
+        self._next += 1
         return ImuSample(int(time_us), f, np.array(quat, dtype=float))
