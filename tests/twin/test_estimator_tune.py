@@ -148,6 +148,27 @@ def test_tlog_round_trip(tmp_path, files):
     np.testing.assert_allclose([f.yaw_rad for f in got.frames], 0.3, atol=1e-6)
 
 
+def test_tlog_accelerometer_and_attitude(tmp_path):
+    from twin.onboard.imu import ImuSample
+
+    rng = np.random.default_rng(2)
+    imu = []
+    for k in range(20):
+        q = rng.normal(size=4)
+        imu.append(ImuSample(k * 1000, rng.normal(size=3) + [0, 0, 9.8], q / np.linalg.norm(q)))
+    frames = [MocapFrame(k * 10_000, k * 10_000 + 5000, np.array([k * 0.01, 0.0, 1.0]), 0.0,
+                         True, False) for k in range(3)]  # fmt: skip
+    path = tmp_path / "imu.tlog"
+    sources.write_tlog(path, frames, imu)
+    got = sources.load(path).imu
+    assert [s.time_us for s in got] == [s.time_us for s in imu]
+    np.testing.assert_allclose([s.specific_force_flu_mps2 for s in got],
+                               [s.specific_force_flu_mps2 for s in imu], atol=1e-5)  # fmt: skip
+    # the same rotation (a quaternion and its negative are one attitude)
+    for a, b in zip(got, imu, strict=True):
+        assert abs(abs(np.dot(a.quat, b.quat)) - 1.0) < 1e-6
+
+
 def test_unknown_sources_are_bad_input(tmp_path):
     with pytest.raises(InputError, match="not found"):
         sources.load(tmp_path / "nope.csv")

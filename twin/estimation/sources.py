@@ -18,6 +18,8 @@ import numpy as np
 import yaml
 
 from aero.frames import (
+    euler_to_quat,
+    flu_to_frd,
     frd_to_flu,
     ned_to_world,
     quat_ned_to_world,
@@ -319,7 +321,8 @@ def load_tlog(path: Path) -> Recording:
     """A MAVLink telemetry log (MAVProxy/QGroundControl ``.tlog``: each message after its
     8-byte big-endian receive time in us), read with pymavlink: mocap from ``ATT_POS_MOCAP``
     (or ``VISION_POSITION_ESTIMATE``), NED, to the twin's world; the accelerometer from
-    ``HIGHRES_IMU`` (or ``SCALED_IMU``, mG), FRD to FLU, with the latest ``ATTITUDE``.
+    ``HIGHRES_IMU`` (or ``SCALED_IMU``, mG), FRD to FLU, with the latest ``ATTITUDE`` or
+    ``ATTITUDE_QUATERNION`` (FRD to NED, to FLU to world).
     Frames are timed by their ``time_usec``; their arrival by the log's receive time."""
     from pymavlink import mavutil
 
@@ -332,7 +335,7 @@ def load_tlog(path: Path) -> Recording:
     quat_ned: tuple[float, float, float, float] | None = None
     t0_us: int | None = None
     types = ["ATT_POS_MOCAP", "VISION_POSITION_ESTIMATE", "HIGHRES_IMU", "SCALED_IMU",
-             "ATTITUDE_QUATERNION"]  # fmt: skip
+             "ATTITUDE_QUATERNION", "ATTITUDE"]  # fmt: skip
     while True:
         msg = mlog.recv_match(type=types)
         if msg is None:
@@ -353,6 +356,8 @@ def load_tlog(path: Path) -> Recording:
             frames.append(MocapFrame(t_us, max(rx_us, t_us), np.asarray(pos), yaw, True, False))
         elif kind == "ATTITUDE_QUATERNION":
             quat_ned = (msg.q1, msg.q2, msg.q3, msg.q4)
+        elif kind == "ATTITUDE":
+            quat_ned = euler_to_quat(msg.roll, msg.pitch, msg.yaw)  # FRD to NED
         elif quat_ned is not None:
             scale = 1.0 if kind == "HIGHRES_IMU" else 9.80665e-3  # SCALED_IMU: mG
             t_us = int(msg.time_usec) if kind == "HIGHRES_IMU" else int(msg.time_boot_ms) * 1000
@@ -363,15 +368,21 @@ def load_tlog(path: Path) -> Recording:
     return Recording("MAVLink tlog", path, frames, imu=imu)
 
 
-def write_tlog(path: Path, frames: list[MocapFrame]) -> None:
+def write_tlog(path: Path, frames: list[MocapFrame], imu: list[ImuSample] = ()) -> None:
     """Write mocap frames as ``ATT_POS_MOCAP`` messages in a tlog, each after its arrival
-    time (tests, samples); the attitude is the heading alone."""
+    time (the attitude is the heading alone), and accelerometer readings as
+    ``ATTITUDE_QUATERNION`` + ``HIGHRES_IMU`` pairs before them (tests, samples)."""
     from pymavlink.dialects.v20 import common as mavlink2
-
-    from aero.frames import euler_to_quat
 
     mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
     with Path(path).open("wb") as f:
+        for s in imu:
+            q = [float(v) for v in quat_world_to_ned(tuple(s.quat))]
+            att = mav.attitude_quaternion_encode(s.time_us // 1000, *q, 0.0, 0.0, 0.0)
+            f.write(struct.pack(">Q", s.time_us) + att.pack(mav))
+            ax, ay, az = (float(v) for v in flu_to_frd(s.specific_force_flu_mps2))
+            msg = mav.highres_imu_encode(s.time_us, ax, ay, az, *([0.0] * 10), 0)
+            f.write(struct.pack(">Q", s.time_us) + msg.pack(mav))
         for fr in frames:
             n, e, d = (float(v) for v in world_to_ned(fr.position_m))
             q_world = euler_to_quat(0.0, 0.0, fr.yaw_rad)
