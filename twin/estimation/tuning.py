@@ -303,7 +303,10 @@ def objective(rec: Recording, cfg: EstimatorConfig, kind: str = "likelihood") ->
 
 
 def suggest(trial, base: EstimatorConfig, *, imu: bool, search_r: bool) -> EstimatorConfig:
-    """One trial's estimator: the search space (module docstring) over ``base``."""
+    """One trial's estimator: the search space (module docstring) over ``base``.  The bounds
+    (log-uniform) are choices: two decades or more either side of the shipped figures and of the
+    sweeps in ``configs/estimation.yaml``'s comments; R from 10 um (a lab system's jitter) to
+    10 mm (a poorly calibrated one)."""
     upd: dict[str, Any] = {}
     if imu:
         assert base.imu is not None
