@@ -55,5 +55,11 @@ estimator:
     # 3.04-3.21; at 0.008 NEES 0.94-1.03, NIS 3.01-3.13; at 0.01 NEES 0.64-0.80, NIS 2.96-3.12.
     # RMSE 0.0026-0.0029 m/s at each.  `twin estimator tune` on a run folder searches it.
     accel_noise_density_mps2_rthz: 0.008
+    # tuned, world vertical: there the plant's motion and its accelerometer disagree 3.5 times as
+    # much as in x (above).  Default flight, seeds 0-3, with 0.008 horizontal: at 0.008 (the
+    # same) NEES 0.89-1.01, NIS 3.00-3.13 (seed 2 over 3.09); at 0.016 (seeds 0, 2) NIS 3.00 and
+    # 3.11; at 0.02 NEES 0.92-1.10, NIS 2.94-3.08, all four inside; at 0.024 (seeds 0, 2) NIS 2.91
+    # and 3.05.
+    vertical_noise_density_mps2_rthz: 0.02
     accel_bias_std_mps2: 0.05
     accel_bias_walk_mps2_rts: 0.0005

@@ -32,7 +32,12 @@ def files() -> EstimationFile:
 def _imu_cfg(files, density=None):
     est = files.estimator.model_copy(update={"aiding": "imu"})
     if density is not None:  # the filter assumes exactly the simulated part's noise
-        imu = est.imu.model_copy(update={"accel_noise_density_mps2_rthz": density})
+        imu = est.imu.model_copy(
+            update={
+                "accel_noise_density_mps2_rthz": density,
+                "vertical_noise_density_mps2_rthz": None,
+            }
+        )
         est = est.model_copy(update={"imu": imu})
     return est
 
@@ -248,7 +253,7 @@ def test_the_compiled_prediction_rotates_as_the_frames_module():
     f_out, u_out, q_out = np.zeros((9, 9)), np.zeros(9), np.zeros((9, 9))
     h = 0.002
     _imu_prediction(np.array([0], dtype=np.int64), q[None, :], f_body[None, :], 0, 1, 0,
-                    round(h * 1e6), G, 0.0, 0.0, f_out, u_out, q_out)  # fmt: skip
+                    round(h * 1e6), G, np.zeros(3), 0.0, f_out, u_out, q_out)  # fmt: skip
     rot = quat_to_rotmat(q)
     np.testing.assert_allclose(f_out[3:6, 6:9], -h * rot, atol=1e-15)
     np.testing.assert_allclose(u_out[3:6], h * (rot @ f_body + np.array([0.0, 0.0, -G])))
@@ -298,3 +303,14 @@ def test_the_imu_model_adds_its_noise_and_a_walking_bias(files):
     noise = np.diff(np.array(got)[1:3000], axis=0)  # the bias's step is 60x smaller
     expected = cfg.accel_noise_density_mps2_rthz * math.sqrt(1000.0) * math.sqrt(2.0)
     assert noise.std() == pytest.approx(expected, rel=0.05)
+
+
+def test_the_vertical_noise_density_is_the_world_z_axis():
+    from twin.onboard.estimator import _imu_prediction
+
+    f_out, u_out, q_out = np.zeros((9, 9)), np.zeros(9), np.zeros((9, 9))
+    h = 0.01
+    tilted = np.array([math.cos(0.2), math.sin(0.2), 0.0, 0.0])  # rolled: the body z is not up
+    _imu_prediction(np.array([0], dtype=np.int64), tilted[None, :], np.zeros((1, 3)), 0, 1, 0,
+                    round(h * 1e6), G, np.array([1.0, 1.0, 4.0]), 0.0, f_out, u_out, q_out)  # fmt: skip
+    np.testing.assert_allclose(np.diag(q_out)[3:6], [h, h, 4.0 * h], rtol=1e-12)

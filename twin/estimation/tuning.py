@@ -316,6 +316,9 @@ def suggest(trial, base: EstimatorConfig, *, imu: bool, search_r: bool) -> Estim
                 "accel_noise_density_mps2_rthz": trial.suggest_float(
                     "accel_noise_density_mps2_rthz", 1e-3, 0.2, log=True
                 ),
+                "vertical_noise_density_mps2_rthz": trial.suggest_float(
+                    "vertical_noise_density_mps2_rthz", 1e-3, 0.2, log=True
+                ),
                 "accel_bias_walk_mps2_rts": trial.suggest_float(
                     "accel_bias_walk_mps2_rts", 1e-5, 1e-2, log=True
                 ),

@@ -124,6 +124,9 @@ class ImuAidingConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     accel_noise_density_mps2_rthz: Annotated[float, Field(gt=0.0, le=1.0)]
+    # the world-vertical axis's, where the plant's motion and the accelerometer disagree most;
+    # None: the same as the horizontal
+    vertical_noise_density_mps2_rthz: Annotated[float, Field(gt=0.0, le=1.0)] | None = None
     accel_bias_std_mps2: Annotated[float, Field(gt=0.0, le=5.0)]  # the prior on the bias
     accel_bias_walk_mps2_rts: Annotated[float, Field(ge=0.0, le=1.0)]
 
@@ -279,9 +282,9 @@ def _imu_prediction_py(times, quats, forces, lo, n, t0, t1, g, q_acc, q_bias, f_
             dk[6 + r] = 0.0
         qk[:, :] = 0.0
         for r in range(3):
-            qk[r, r] = q_acc * h**3 / 3.0
-            qk[r, 3 + r] = qk[3 + r, r] = q_acc * h**2 / 2.0
-            qk[3 + r, 3 + r] = q_acc * h
+            qk[r, r] = q_acc[r] * h**3 / 3.0
+            qk[r, 3 + r] = qk[3 + r, r] = q_acc[r] * h**2 / 2.0
+            qk[3 + r, 3 + r] = q_acc[r] * h
             qk[6 + r, 6 + r] = q_bias * h
         f_new = fk @ f_out
         f_out[:, :] = f_new
@@ -379,7 +382,9 @@ class VelocityEstimator:
         self._fq: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         if self._imu_aided:
             assert cfg.imu is not None
-            self._q_acc = cfg.imu.accel_noise_density_mps2_rthz**2
+            n_h = cfg.imu.accel_noise_density_mps2_rthz
+            n_v = cfg.imu.vertical_noise_density_mps2_rthz or n_h
+            self._q_acc = np.array([n_h**2, n_h**2, n_v**2])  # world x, y, z
             self._q_bias = cfg.imu.accel_bias_walk_mps2_rts**2
             self._imu_t = np.zeros(_IMU_BUFFER, dtype=np.int64)
             self._imu_quat = np.zeros((_IMU_BUFFER, 4))
@@ -480,11 +485,14 @@ class VelocityEstimator:
             return f, None, q
         if self._imu_n == 0:
             # no reading yet: hold the velocity, with the noise the part would have added
-            f, q = transition("constant_velocity", (t1_us - t0_us) / _US_PER_S, self._q_acc)
-            fx = np.eye(9)
-            qx = np.zeros((9, 9))
-            fx[:6, :6], qx[:6, :6] = f, q
-            qx[6:, 6:] = self._q_bias * (t1_us - t0_us) / _US_PER_S * _EYE3
+            dt_s = (t1_us - t0_us) / _US_PER_S
+            fx, qx = np.eye(9), np.zeros((9, 9))
+            fx[:3, 3:6] = dt_s * _EYE3
+            for r in range(3):  # the constant-velocity model's Q, axis by axis
+                q = self._q_acc[r]
+                qx[r, r], qx[3 + r, 3 + r] = q * dt_s**3 / 3.0, q * dt_s
+                qx[r, 3 + r] = qx[3 + r, r] = q * dt_s**2 / 2.0
+            qx[6:, 6:] = self._q_bias * dt_s * _EYE3
             return fx, np.zeros(9), qx
         self._kernel(
             self._imu_t,
