@@ -50,8 +50,8 @@ estimator:
     # tuned, 2x the part's 0.0039: it also stands for what the accelerometer misses of the
     # plant's motion (MuJoCo's implicit integrator moves the velocity by other than the
     # acceleration it reports: over 10 ms walking 1.0 mm/s rms in x, 3.5 in z, against the
-    # noise's 0.4).  Default flight, seeds 0-3, in the loop, mean forward-velocity NEES over the
-    # flight (95 % interval 0.89-1.12) and mean NIS (2.91-3.09): at 0.007 NEES 1.14-1.32, NIS
+    # noise's 0.4).  Default flight, seeds 0-3, in the loop, the vertical the same, mean
+    # forward-velocity NEES over the flight (95 % interval 0.89-1.12) and mean NIS (2.91-3.09): at 0.007 NEES 1.14-1.32, NIS
     # 3.04-3.21; at 0.008 NEES 0.94-1.03, NIS 3.01-3.13; at 0.01 NEES 0.64-0.80, NIS 2.96-3.12.
     # RMSE 0.0026-0.0029 m/s at each.  `twin estimator tune` on a run folder searches it.
     accel_noise_density_mps2_rthz: 0.008
