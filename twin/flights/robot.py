@@ -26,6 +26,7 @@ from aero.frames import ned_to_world, world_to_ned, yaw_world_to_ned
 from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
 from twin.flights.scenario import Reference
+from twin.onboard.imu import IMU_STREAM, ImuModel
 from twin.onboard.loop import Onboard
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
@@ -67,7 +68,9 @@ class Twin:
         self.fc.torque_feedforward_frd_nm = (-mx, -my, -mz)
         self.seed = seed
         est_cfg = setup.estimation
+        self._imu_aided = est_cfg.estimator.aiding == "imu"
         self.mocap = MocapModel(est_cfg.mocap, np.random.default_rng(seed))
+        self.imu = self._imu_model(seed)
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
@@ -97,7 +100,12 @@ class Twin:
         self.onboard.reset()
         # the mocap's noise from the seed again: a reset twin flies as a new one
         self.mocap = MocapModel(self.setup.estimation.mocap, np.random.default_rng(self.seed))
+        self.imu = self._imu_model(self.seed)
         self.state: PlantState | None = None
+
+    def _imu_model(self, seed: int) -> ImuModel | None:
+        cfg = self.setup.estimation.imu
+        return ImuModel(cfg, np.random.default_rng((seed, IMU_STREAM))) if cfg else None
 
     def resolved_config(self) -> dict[str, Any]:
         """The configuration that flies, for the run folder: the twin's files as loaded, with
@@ -209,6 +217,10 @@ class Twin:
             self.fc.set_inertia(self._stand_inertia if pinned else self._walk_inertia)
             if contact:
                 self.fc.reset_ground_integrators()
+        prev = self.state  # the last step's accelerometer: it held from then to now
+        imu = None
+        if prev is not None and self._imu_aided and self.imu is not None:
+            imu = self.imu.read(prev.time_us, prev.specific_force_flu_mps2, prev.quat)
         duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
         self.duties = duties
         if self.tick % self.mocap_ticks == 0:
@@ -216,7 +228,7 @@ class Twin:
             self.mocap.capture(t, pos, yaw)
         frames = self.mocap.poll(t) if self.mocap_on else ()
         if servos is None:
-            servos = self.onboard.tick(t, frames, stand=stand)
+            servos = self.onboard.tick(t, frames, stand=stand, imu=imu)
         self.servos = servos
         state = plant.step(duties, servos)
         self.tick += 1

@@ -132,6 +132,8 @@ class Sitl:
     ):
         self.twin, self.cfg = twin, cfg
         twin.disarm()  # on the rig, motors off, until a ground station arms it
+        # a served vehicle runs for hours: the estimator keeps no per-frame log (36 MB an hour)
+        twin.onboard.estimator.nis_log = None
         home = tuple(float(v) for v in twin.plant.readings()[0:3])
         params = controller_params(twin, cfg.personality)
         if cfg.personality == "px4":
