@@ -54,6 +54,11 @@ class Setpoint:
     contact begins: :meth:`FlightController.reset_ground_integrators`), so that they do not
     wind up against the ground's friction and tilt the vehicle off its feet.  Height is
     controlled as usual.
+    ``weight_support`` (POSITION and VELOCITY modes): the walking mode, a body-weight-support
+    rig rather than a height hold.  The collective carries only the configured share of the
+    weight (:meth:`FlightController.set_weight_support`) plus a spring-damper about the height
+    setpoint with the mode's own gains, without the vertical integrator (which would take the
+    legs' share back); the legs carry the rest.  Off by default; horizontal control as usual.
     """
 
     mode: Mode = Mode.POSITION
@@ -65,6 +70,7 @@ class Setpoint:
     rates_frd_radps: Vec3 = (0.0, 0.0, 0.0)
     thrust_n: float | None = None
     ground_contact: bool = False
+    weight_support: bool = False
 
 
 # N and N m: far above the rounding of the allocation round trip (1e-15 of ~10 N), far below
@@ -89,7 +95,8 @@ SP_RATES = 11  # 3, FRD rad/s
 SP_THRUST = 14  # N
 SP_THRUST_GIVEN = 15
 SP_GROUND = 16  # 1.0: ground contact (Setpoint.ground_contact)
-N_SETPOINT = 17
+SP_WEIGHT_SUPPORT = 17  # 1.0: the walking mode (Setpoint.weight_support)
+N_SETPOINT = 18
 _PACK_READINGS = struct.Struct(f"{N_READINGS}d").pack_into
 _PACK_SETPOINT = struct.Struct(f"{N_SETPOINT}d").pack_into
 
@@ -156,7 +163,11 @@ P_R_EFF = 49  # ohm: a motor's resistance plus its share of the pack's, all four
 P_B = 50  # 16, row-major: [T, tau_x, tau_y, tau_z] = B @ rotor thrusts
 P_BINV = 66  # 16, row-major
 P_TORQUE_FF = 82  # 3, N m FRD: a known steady moment to hold (FlightController.torque_feedforward)
-N_PARAMS = 85
+# the walking mode (Setpoint.weight_support, FlightController.set_weight_support)
+P_WS_SHARE = 85  # share of the weight the collective carries, 0..1
+P_WS_POS_P_Z = 86  # 1/s, height error to vertical velocity
+P_WS_VEL_P_Z = 87  # 1/s, vertical velocity error to acceleration
+N_PARAMS = 88
 
 
 def _lpf_alpha(cutoff_hz: float, dt: float) -> float:
@@ -170,11 +181,15 @@ def _clamp(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
 
-def _position(p: F64Array, r: F64Array, sp: F64Array) -> tuple[float, float, float]:
-    """Position error to a velocity setpoint (NED), the feed-forward added, speed-limited."""
+def _position(
+    p: F64Array, r: F64Array, sp: F64Array, walk: bool
+) -> tuple[float, float, float]:
+    """Position error to a velocity setpoint (NED), the feed-forward added, speed-limited;
+    ``walk``: the walking mode's height gain."""
     vx = p[P_POS_P_XY] * (sp[SP_POS] - r[0]) + sp[SP_VEL]
     vy = p[P_POS_P_XY] * (sp[SP_POS + 1] - r[1]) + sp[SP_VEL + 1]
-    vz = p[P_POS_P_Z] * (sp[SP_POS + 2] - r[2]) + sp[SP_VEL + 2]
+    p_z = p[P_WS_POS_P_Z] if walk else p[P_POS_P_Z]
+    vz = p_z * (sp[SP_POS + 2] - r[2]) + sp[SP_VEL + 2]
     n = math.hypot(vx, vy)
     v_max = p[P_SPEED_MAX_XY]
     if n > v_max:
@@ -184,10 +199,18 @@ def _position(p: F64Array, r: F64Array, sp: F64Array) -> tuple[float, float, flo
 
 
 def _velocity(
-    s: F64Array, p: F64Array, r: F64Array, vsx: float, vsy: float, vsz: float, ground: bool
+    s: F64Array,
+    p: F64Array,
+    r: F64Array,
+    vsx: float,
+    vsy: float,
+    vsz: float,
+    ground: bool,
+    walk: bool,
 ) -> tuple[float, float, float]:
     """Velocity PID (derivative on the measurement) to an acceleration setpoint (NED);
-    ``ground``: the horizontal integrators hold (see ``Setpoint.ground_contact``)."""
+    ``ground``: the horizontal integrators hold (see ``Setpoint.ground_contact``); ``walk``:
+    the vertical axis is the walking mode's P loop, its integrator held and left out."""
     dt = p[P_DT]
     if s[S_VEL_PREV_SET] == 0.0:
         for k in range(3):
@@ -202,7 +225,10 @@ def _velocity(
     p_xy = p[P_VEL_P_XY]
     ax = p_xy * ex + s[S_I_VEL] - p[P_VEL_D_XY] * s[S_VEL_D]
     ay = p_xy * ey + s[S_I_VEL + 1] - p[P_VEL_D_XY] * s[S_VEL_D + 1]
-    az = p[P_VEL_P_Z] * ez + s[S_I_VEL + 2] - p[P_VEL_D_Z] * s[S_VEL_D + 2]
+    if walk:
+        az = p[P_WS_VEL_P_Z] * ez
+    else:
+        az = p[P_VEL_P_Z] * ez + s[S_I_VEL + 2] - p[P_VEL_D_Z] * s[S_VEL_D + 2]
     a_max = p[P_ACCEL_MAX_XY]
     n = math.hypot(ax, ay)
     if n <= a_max:
@@ -218,7 +244,7 @@ def _velocity(
         s[S_I_VEL + 1] = _clamp(s[S_I_VEL + 1] + p[P_VEL_I_XY] * eyl * dt, -il, il)
     # z: stop integrating into a saturated collective (NED: ez < 0 asks for more thrust)
     sat = s[S_SAT_THRUST]
-    if not ((sat > 0.0 and ez < 0.0) or (sat < 0.0 and ez > 0.0)):
+    if not walk and not ((sat > 0.0 and ez < 0.0) or (sat < 0.0 and ez > 0.0)):
         s[S_I_VEL + 2] = _clamp(s[S_I_VEL + 2] + p[P_VEL_I_Z] * ez * dt, -il, il)
     s[S_ACCEL_SP] = axl
     s[S_ACCEL_SP + 1] = ayl
@@ -227,10 +253,11 @@ def _velocity(
 
 
 def _thrust_attitude(
-    p: F64Array, yaw: float, ax: float, ay: float, az: float
+    p: F64Array, yaw: float, ax: float, ay: float, az: float, g_share: float
 ) -> tuple[float, float, float, float, float]:
     """Acceleration setpoint (NED) to attitude (w, x, y, z) and collective thrust, as PX4's
-    ``_accelerationControl`` and ``bodyzToAttitude``."""
+    ``_accelerationControl`` and ``bodyzToAttitude``; the collective holds ``g_share`` of
+    gravity (1 but in the walking mode)."""
     zx, zy, zz = -ax, -ay, G0_MPS2
     n = math.sqrt(zx * zx + zy * zy + zz * zz)
     zx, zy, zz = zx / n, zy / n, zz / n
@@ -239,7 +266,7 @@ def _thrust_attitude(
         k = p[P_SIN_TILT_MAX] / math.hypot(zx, zy)
         zx, zy, zz = zx * k, zy * k, p[P_COS_TILT_MAX]
     # zz >= cos(tilt limit) > 0 here
-    thrust = max(p[P_MASS] * (G0_MPS2 - az) / zz, 0.0)
+    thrust = max(p[P_MASS] * (g_share * G0_MPS2 - az) / zz, 0.0)
     cx, cy = math.cos(yaw), math.sin(yaw)
     # y_b = z_b x x_c with x_c = (cos yaw, sin yaw, 0), then x_b = y_b x z_b
     yx, yy, yz = -zz * cy, zz * cx, zx * cy - zy * cx
@@ -422,15 +449,17 @@ def _update(s: F64Array, p: F64Array, r: F64Array, sp: F64Array, duties: F64Arra
     if sp[SP_YAW_GIVEN] != 0.0:
         s[S_YAW_HOLD] = sp[SP_YAW]
     if mode == _MODE_POSITION or mode == _MODE_VELOCITY:
+        walk = sp[SP_WEIGHT_SUPPORT] != 0.0
         if mode == _MODE_POSITION:
-            vx, vy, vz = _position(p, r, sp)
+            vx, vy, vz = _position(p, r, sp, walk)
         else:
             vx, vy, vz = sp[SP_VEL], sp[SP_VEL + 1], sp[SP_VEL + 2]
         ground = sp[SP_GROUND] != 0.0
         if ground:
             vx, vy = 0.0, 0.0
-        ax, ay, az = _velocity(s, p, r, vx, vy, vz, ground)
-        qw, qx, qy, qz, thrust = _thrust_attitude(p, s[S_YAW_HOLD], ax, ay, az)
+        ax, ay, az = _velocity(s, p, r, vx, vy, vz, ground, walk)
+        g_share = p[P_WS_SHARE] if walk else 1.0
+        qw, qx, qy, qz, thrust = _thrust_attitude(p, s[S_YAW_HOLD], ax, ay, az, g_share)
     else:
         # hover thrust over cos(tilt), the tilt capped at the limit so that a vehicle on
         # its side does not ask for unbounded thrust
@@ -663,6 +692,32 @@ class FlightController:
             p[P_RATE_I_LIM + k] = self.cfg.rate.i_limit_radps2[k] * (j0 / new)
             p[P_INERTIA + k] = new
 
+    def set_weight_support(self, share: float, pos_p_z: float, vel_p_z: float) -> None:
+        """Configure the walking mode (``Setpoint.weight_support``): the collective carries
+        ``share`` (0..1) of the weight the thrust feed-forward assumes, and the height loop is
+        ``pos_p_z`` (1/s, height error to vertical speed) over ``vel_p_z`` (1/s, vertical speed
+        error to acceleration), without integrator: a spring of ``mass * pos_p_z * vel_p_z``
+        (N/m) and a damper of ``mass * vel_p_z`` (N s/m) about the height setpoint, as a
+        body-weight-support rig.  Unused until a setpoint asks for the mode."""
+        if not 0.0 <= share <= 1.0:
+            raise ValueError(f"weight-support share must be in [0, 1], got {share}")
+        if pos_p_z < 0.0 or vel_p_z < 0.0:
+            raise ValueError("weight-support height gains must be >= 0")
+        p = self._params
+        p[P_WS_SHARE], p[P_WS_POS_P_Z], p[P_WS_VEL_P_Z] = share, pos_p_z, vel_p_z
+
+    @property
+    def weight_support(self) -> tuple[float, float, float]:
+        """The walking mode's (share, pos_p_z, vel_p_z), :meth:`set_weight_support`."""
+        p = self._params
+        return (float(p[P_WS_SHARE]), float(p[P_WS_POS_P_Z]), float(p[P_WS_VEL_P_Z]))
+
+    def max_collective_thrust_n(self, v_batt: float, i_batt: float) -> float:
+        """The most the four rotors give together now (N): the mixer's ceiling at the pack's
+        open-circuit voltage from its loaded voltage and current."""
+        p = self._params
+        return N_ROTORS * _max_rotor_thrust_n(p, v_batt + p[P_R_BATT] * i_batt)
+
     # -- state ------------------------------------------------------------------------------
     def arm(self, readings: tuple[float, ...] | F64Array | None) -> None:
         """Reset integrators and filters (PX4 resets them on arming) and hold the current yaw
@@ -783,6 +838,7 @@ class FlightController:
             0.0 if thrust is None else thrust,
             0.0 if thrust is None else 1.0,
             1.0 if sp.ground_contact else 0.0,
+            1.0 if sp.weight_support else 0.0,
         )
         _update(self._state, self._params, r, a, self._duties)
         return self._duties.tolist()

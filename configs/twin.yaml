@@ -60,5 +60,15 @@ autopilot:
   # onto one foot, and against the feet's friction they would wind up (measured without it: the
   # default flight ended with both feet down 0 % of its last second on seeds 0, 2 and 3).
   stand_ground_contact: true
+  # The walking mode (issue 9, aero.controller Setpoint.weight_support), flown by the coupled
+  # training env (PseudoLocomotionCoupled-v0), not by `twin fly`: a body-weight-support rig as in
+  # gait rehabilitation.  The collective carries vehicle_share of the robot's weight and the legs
+  # the rest (choice: 15 % on the legs, from issue 9's toy study, where 0 % did not learn at all
+  # and 15-30 % learnt steadily); the height loop is a spring-damper without integrator (an
+  # integrator would take the legs' share back): natural frequency sqrt(7 * 14) = 9.9 rad/s
+  # (1.6 Hz, the toy's "height loop a quadrotor can fly"), damping ratio 14 / (2 * 9.9) = 0.71,
+  # i.e. 1.87 kg * 98 = 183 N/m and 26 N s/m; PX4's default (MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0)
+  # is 7.5 N/m, which let a stance push launch the toy's body 8-11 cm.
+  weight_support: {vehicle_share: 0.85, pos_p_z: 7.0, vel_p_z: 14.0}
 bars:
   velocity_rmse_mps: 0.03         # issue 4: the estimator's forward-velocity RMSE on the default scenario

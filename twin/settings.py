@@ -58,6 +58,16 @@ class PolicyLoopConfig(_Strict):
     joint_angles: Literal["measured", "shadow"]
 
 
+class WeightSupportConfig(_Strict):
+    """The autopilot's walking mode (``aero.controller.Setpoint.weight_support``): the vehicle
+    carries ``vehicle_share`` of the robot's weight, the legs the rest, with a height loop of
+    its own gains and no integrator (a body-weight-support rig, not a stiff height hold)."""
+
+    vehicle_share: Annotated[float, Field(ge=0.0, le=1.0)]
+    pos_p_z: Annotated[float, Field(ge=0.0)]  # 1/s, height error to vertical speed
+    vel_p_z: Annotated[float, Field(ge=0.0)]  # 1/s, vertical speed error to acceleration
+
+
 class AutopilotConfig(_Strict):
     """How the twin flies the built-in autopilot (twin/flights/robot.py).
 
@@ -70,6 +80,9 @@ class AutopilotConfig(_Strict):
     walk_inertia: Literal["bolted", "composite"]
     stand_inertia: Literal["bolted", "composite"]
     stand_ground_contact: bool
+    # the walking mode's share and gains; the coupled training env (twin/envs/) flies with it,
+    # ``twin fly`` does not (yet): the shipped policy was trained on a body the vehicle holds
+    weight_support: WeightSupportConfig | None = None
 
 
 class BarsConfig(_Strict):
