@@ -181,9 +181,7 @@ def _clamp(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
 
-def _position(
-    p: F64Array, r: F64Array, sp: F64Array, walk: bool
-) -> tuple[float, float, float]:
+def _position(p: F64Array, r: F64Array, sp: F64Array, walk: bool) -> tuple[float, float, float]:
     """Position error to a velocity setpoint (NED), the feed-forward added, speed-limited;
     ``walk``: the walking mode's height gain."""
     vx = p[P_POS_P_XY] * (sp[SP_POS] - r[0]) + sp[SP_VEL]

@@ -6,6 +6,7 @@ import csv
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -19,8 +20,10 @@ def theoretical_max_return(cfg: LegsConfig) -> float:
     return cfg.env.reward.alpha * cfg.env.episode_steps
 
 
-def make_vec_env(cfg: LegsConfig, seed: int):
-    """``n_envs`` seeded envs in a Dummy- or SubprocVecEnv, with episode monitoring."""
+def make_vec_env(cfg: LegsConfig, seed: int, make_env: Callable[[], Any] | None = None):
+    """``n_envs`` seeded envs in a Dummy- or SubprocVecEnv, with episode monitoring.
+    ``make_env``: builds one env of another task (default ``PseudoLocomotion-v0`` from
+    ``cfg``); each is wrapped in ``TimeLimit`` of ``env.episode_steps``."""
     from gymnasium.wrappers import TimeLimit
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
@@ -28,9 +31,12 @@ def make_vec_env(cfg: LegsConfig, seed: int):
 
     def factory(rank: int) -> Callable[[], TimeLimit]:
         def make() -> TimeLimit:
-            env = PseudoLocomotionEnv(
-                config=cfg, observation=t.observation, reward_sampling=t.reward_sampling
-            )
+            if make_env is not None:
+                env = make_env()
+            else:
+                env = PseudoLocomotionEnv(
+                    config=cfg, observation=t.observation, reward_sampling=t.reward_sampling
+                )
             env = TimeLimit(env, max_episode_steps=cfg.env.episode_steps)
             env.reset(seed=seed + rank)
             env.action_space.seed(seed + rank)
@@ -78,8 +84,10 @@ def make_ppo(cfg: LegsConfig, venv, seed: int, log_dir: Path | None):
     return model
 
 
-def _episode_callback(curve_path: Path):
-    """SB3 callback that appends (samples, return, length) of every finished episode to a CSV."""
+def _episode_callback(curve_path: Path, score_key: str | None = None):
+    """SB3 callback that appends (samples, return, length) of every finished episode to a CSV.
+    ``score_key``: the return is that key of the episode's last info (an env whose training
+    reward has terms beyond the reported score), the monitor's return in ``train_return``."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class EpisodeLog(BaseCallback):
@@ -88,7 +96,8 @@ def _episode_callback(curve_path: Path):
             self._fh = open(curve_path, "a", newline="", buffering=1)  # noqa: SIM115
             self._w = csv.writer(self._fh)
             if new:
-                self._w.writerow(["samples", "return", "length", "wall_s"])
+                head = ["samples", "return", "length", "wall_s"]
+                self._w.writerow(head + (["train_return"] if score_key else []))
             self._t0 = time.perf_counter()
 
         def _on_step(self) -> bool:
@@ -96,7 +105,9 @@ def _episode_callback(curve_path: Path):
                 ep = info.get("episode")
                 if ep is not None:
                     wall = time.perf_counter() - self._t0
-                    self._w.writerow([self.num_timesteps, f"{ep['r']:.3f}", ep["l"], f"{wall:.1f}"])
+                    ret = ep["r"] if score_key is None else info[score_key]
+                    row = [self.num_timesteps, f"{ret:.3f}", ep["l"], f"{wall:.1f}"]
+                    self._w.writerow(row + ([f"{ep['r']:.3f}"] if score_key else []))
             return True
 
         def _on_training_end(self) -> None:
@@ -105,21 +116,23 @@ def _episode_callback(curve_path: Path):
     return EpisodeLog()
 
 
-def load_for_resume(path: Path, cfg: LegsConfig):
-    """An SB3 PPO model to continue training; ``ValueError`` (one line) if it cannot be."""
+def load_for_resume(path: Path, cfg: LegsConfig, observation_space=None, what: str = ""):
+    """An SB3 PPO model to continue training; ``ValueError`` (one line) if it cannot be.
+    ``observation_space``: the env's it will train on (default the paper env's from ``cfg``),
+    ``what`` names that observation in the message."""
     from stable_baselines3 import PPO
 
     try:
         model = PPO.load(path, device="cpu")
     except Exception as exc:
         raise ValueError(f"not an SB3 PPO model ({type(exc).__name__})") from None
-    env = PseudoLocomotionEnv(config=cfg, observation=cfg.train.observation)
-    got, want = model.observation_space.shape, env.observation_space.shape
+    if observation_space is None:
+        env = PseudoLocomotionEnv(config=cfg, observation=cfg.train.observation)
+        observation_space = env.observation_space
+        what = f"train.observation {cfg.train.observation!r}"
+    got, want = model.observation_space.shape, observation_space.shape
     if got != want:
-        raise ValueError(
-            f"takes observations of shape {got}, train.observation "
-            f"{cfg.train.observation!r} gives {want}"
-        )
+        raise ValueError(f"takes observations of shape {got}, {what} gives {want}")
     return model
 
 
@@ -153,16 +166,31 @@ def train(
     seed: int,
     total_timesteps: int | None = None,
     resume: Path | None = None,
+    fine_tune: Path | None = None,
     progress: bool = True,
+    make_env: Callable[[], Any] | None = None,
+    score_key: str | None = None,
+    extra_meta: dict | None = None,
 ) -> dict:
-    """Train (or resume) PPO; writes checkpoints, logs, the final model and its NumPy export."""
+    """Train (or resume) PPO; writes checkpoints, logs, the final model and its NumPy export.
+
+    ``resume`` continues a run (its sample count goes on); ``fine_tune`` starts a new run from
+    a trained model's weights (the count starts at 0).  ``make_env``, ``score_key``: another
+    task (:func:`make_vec_env`, :func:`_episode_callback`); ``extra_meta``: more provenance for the
+    export (its observation name, for one)."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
+    if resume is not None and fine_tune is not None:
+        raise ValueError("resume or fine-tune, not both")
     t = cfg.train
     total = total_timesteps if total_timesteps is not None else t.total_timesteps
-    venv = make_vec_env(cfg, seed)
-    if resume is not None:
-        model = load_for_resume(resume, cfg)
+    venv = make_vec_env(cfg, seed, make_env)
+    start_from = resume if resume is not None else fine_tune
+    if start_from is not None:
+        import torch
+
+        torch.set_num_threads(t.torch_threads)
+        model = load_for_resume(start_from, cfg, venv.observation_space, "the env")
         model.set_env(venv)
         from stable_baselines3.common.logger import configure
 
@@ -180,7 +208,8 @@ def train(
     model.learn(
         total_timesteps=total,
         callback=CallbackList(
-            [ckpt, _episode_callback(curve)] + ([_progress_callback(total)] if progress else [])
+            [ckpt, _episode_callback(curve, score_key)]
+            + ([_progress_callback(total)] if progress else [])
         ),
         reset_num_timesteps=resume is None,
     )
@@ -192,7 +221,9 @@ def train(
         "samples": int(model.num_timesteps),
         "train_wall_s": round(wall, 1),
         "seed": seed,
-    }
+    } | (extra_meta or {})
+    if fine_tune is not None:
+        meta["fine_tuned_from"] = str(fine_tune)
     policy = from_sb3(model, meta)
     policy.save(run_dir / "policy.npz")
     venv.close()

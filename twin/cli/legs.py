@@ -55,16 +55,34 @@ def train_cmd(
     resume: Annotated[
         Path | None, typer.Option(help="Continue from a checkpoint or model .zip.")
     ] = None,
+    fine_tune: Annotated[
+        Path | None,
+        typer.Option(help="Start from a trained SB3 model (e.g. legs/policies/walker_sb3.zip)."),
+    ] = None,
+    env: Annotated[
+        str,
+        typer.Option(
+            help="paper (PseudoLocomotion-v0, --config legs.yaml) or coupled "
+            "(PseudoLocomotionCoupled-v0, --config train_coupled.yaml)."
+        ),
+    ] = "paper",
 ) -> None:
     """Train the leg policy with PPO (paper Table I); logs, checkpoints, learning curve."""
     from legs.train import plot_learning_curve, train
 
-    cfg = _config(config)
+    if env not in ("paper", "coupled"):
+        raise InputError(f"--env: {env!r}: must be paper or coupled")
+    if resume is not None and fine_tune is not None:
+        raise InputError("--resume and --fine-tune: give one of them")
     upd = {
         k: v
         for k, v in {"n_envs": n_envs, "vec_env": vec_env, "observation": observation}.items()
         if v is not None
     }
+    if env == "coupled":
+        _train_coupled(config, out, seed, json_, timesteps, upd, resume, fine_tune)
+        return
+    cfg = _config(config)
     if upd:
         from legs.config import TrainConfig
         from twin.config import validate
@@ -82,10 +100,14 @@ def train_cmd(
             load_for_resume(resume, cfg)
         except ValueError as exc:
             raise InputError(f"--resume: {resume}: {exc}") from None
+    if fine_tune is not None:
+        _check_start(fine_tune, "--fine-tune", cfg, None)
     run = RunDir.create("legs-train", out)
     run.write_config(cfg.model_dump())
     log(f"training in {run.path} ...")
-    summary = train(cfg, run.path, seed=seed, total_timesteps=timesteps, resume=resume)
+    summary = train(
+        cfg, run.path, seed=seed, total_timesteps=timesteps, resume=resume, fine_tune=fine_tune
+    )
     from legs.train import theoretical_max_return
 
     png = plot_learning_curve(
@@ -93,6 +115,67 @@ def train_cmd(
         run.path / "learning_curve.png",
         theoretical_max_return(cfg),
     )
+    summary["learning_curve_png"] = str(png)
+    table = "\n".join(f"{k:>22}: {v}" for k, v in summary.items())
+    finish(run, summary, json_, table)
+
+
+def _check_start(path: Path, flag: str, cfg, observation_space) -> None:
+    """Bad input unless ``path`` is a PPO model that takes the env's observations."""
+    from legs.train import load_for_resume
+
+    if not path.is_file():
+        raise InputError(f"{flag}: {path}: no such file")
+    try:
+        load_for_resume(path, cfg, observation_space, "the env's observation")
+    except ValueError as exc:
+        raise InputError(f"{flag}: {path}: {exc}") from None
+
+
+def _train_coupled(config, out, seed, json_, timesteps, upd, resume, fine_tune) -> None:
+    """``twin legs train --env coupled``: the same machinery on PseudoLocomotionCoupled-v0."""
+    from legs.train import plot_learning_curve, theoretical_max_return, train
+    from twin.envs.training import load_training
+
+    tr = load_training(config, upd)
+    cfg = tr.legs
+    if timesteps is not None and timesteps < 1:
+        raise InputError("--timesteps: must be >= 1")
+    make_env = tr.make_env_factory(seed)
+    if resume is not None or fine_tune is not None:
+        probe = make_env()
+        for path, flag in ((resume, "--resume"), (fine_tune, "--fine-tune")):
+            if path is not None:
+                _check_start(path, flag, cfg, probe.observation_space)
+        make_env = tr.make_env_factory(seed)
+    run = RunDir.create("legs-train-coupled", out)
+    run.write_config(
+        {
+            "coupled": tr.coupled.model_dump(),
+            "legs": cfg.model_dump(),
+            "twin": tr.setup.twin.model_dump(),
+            "source": str(tr.source),
+        }
+    )
+    log(f"training on the coupled plant in {run.path} ...")
+    summary = train(
+        cfg,
+        run.path,
+        seed=seed,
+        total_timesteps=timesteps,
+        resume=resume,
+        fine_tune=fine_tune,
+        make_env=make_env,
+        score_key="episode_score",
+        extra_meta=tr.meta(),
+    )
+    png = plot_learning_curve(
+        run.path / "learning_curve.csv",
+        run.path / "learning_curve.png",
+        theoretical_max_return(cfg),
+        cfg.train.reward_sampling,
+    )
+    summary["env"] = "coupled"
     summary["learning_curve_png"] = str(png)
     table = "\n".join(f"{k:>22}: {v}" for k, v in summary.items())
     finish(run, summary, json_, table)

@@ -1,0 +1,45 @@
+# The coupled training env (issue 9, twin/envs/, PseudoLocomotionCoupled-v0) and its training
+# (`twin legs train --env coupled`).  The robot is the twin's: twin.yaml and the files it names,
+# the autopilot's walking mode in its autopilot.weight_support.  Paths relative to this file.
+twin: twin.yaml
+env:
+  velocity_source: estimator   # the policy sees the Kalman estimate from the mocap model (truth: the plant's own)
+  body_state: true             # issue 9: add hip height error, vertical speed, pitch, pitch rate (mocap and telemetry give them)
+  # The velocity setpoint follows Algorithm 2 at this rate: the rate `twin fly`'s scenario and
+  # `twin legs eval` ramp at (configs/scenarios/walk.yaml, legs.yaml eval.ramp_accel_mps2),
+  # 0.5 m/s^2, a tilt of 3 deg, well inside the autopilot's 5 m/s^2 (aero.yaml limits).
+  # Algorithm 2's jumps (up to 0.3 m/s in a 50 ms step, 6 m/s^2) are beyond what the vehicle
+  # can follow level.
+  setpoint_accel_mps2: 0.5
+  # choice: a quarter of Algorithm 2's jumps (every k = 20 steps, 1 s) start a standing phase of
+  # k steps instead (setpoint 0, both feet down asked once the setpoint is below epsilon), as
+  # `twin fly`'s scenario starts and ends standing
+  stand_prob: 0.25
+  settle_s: 1.0                # choice: the rotors spin up and the vehicle takes its share before the first step
+  fall_tilt_deg: 45.0          # choice: a fall, beyond the autopilot's 35 deg tilt limit (aero.yaml)
+  fall_height_error_m: 0.2     # choice: the hip 20 cm off the ride height (the legs reach 66 mm below it)
+# Domain randomisation (legged_gym style), drawn at each reset of a training env, always off in
+# evaluation.  Off by default here: turn `enabled` on to train with it.  Every range is a choice
+# around the nominal figure unless a source is given.
+randomisation:
+  enabled: false
+  servo_kp_scale: {low: 0.8, high: 1.2}             # choice: +-20 % of the position gain
+  servo_stall_torque_scale: {low: 0.8, high: 1.1}    # choice: KRS-2572HV's 2.5 N m at 11.1 V; a sagging pack gives less
+  servo_lag_scale: {low: 0.5, high: 2.0}            # choice: the 5 ms lag is an estimate (legs.yaml)
+  leg_mass_scale: {low: 0.9, high: 1.1}             # choice: +-10 % (links, servos and wiring)
+  airframe_mass_scale: {low: 0.95, high: 1.05}      # choice: +-5 % (a battery of another make, a camera)
+  friction_scale: {low: 0.6, high: 1.2}             # choice: floors from polished to rubber mat around legs.yaml's 1.0
+  mocap_latency_s: {low: 0.005, high: 0.02}         # choice: 5-20 ms around the Flex 3's 10 ms (estimation.yaml)
+  mocap_noise_std_m: {low: 0.0002, high: 0.002}     # choice: 0.2-2 mm around the 0.5 mm estimate (estimation.yaml)
+# Optional training terms, weights of penalties (legs config's reward is Algorithm 1; these are
+# added for training only, each in info, 0 = off, the default).  The score reported is
+# Algorithm 1's.
+reward_terms:
+  hip_torque: 0.0
+  ground_force: 0.0
+  action_rate: 0.0
+  pitch_rate: 0.0
+# PPO: the legs' train section (configs/legs.yaml, paper Table I) with these overrides
+train:
+  total_timesteps: 3000000     # issue 9: expect millions of samples (the toy: 500k for 62 % of the maximum)
+  checkpoint_every: 50000

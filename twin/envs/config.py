@@ -1,0 +1,100 @@
+"""The typed configuration of the coupled training env (``configs/train_coupled.yaml``).
+
+The task's own settings (how Algorithm 2 drives the autopilot, what the policy observes), the
+domain randomisation and the optional reward terms; the robot itself is the twin's
+(``configs/twin.yaml`` and the files it names), PPO's settings the legs' ``train`` section with
+the overrides given here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from twin.config import default_config, load
+from twin.errors import InputError
+
+_NonNeg = Annotated[float, Field(ge=0.0)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Range(_Strict):
+    """A uniform range ``[low, high]`` for one randomised figure; ``enabled`` false keeps it at
+    its nominal value (the scale 1, or the offset 0)."""
+
+    enabled: bool = True
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Range:
+        if not self.low <= self.high:
+            raise ValueError(f"need low <= high (got {self.low}, {self.high})")
+        return self
+
+
+class RandomisationConfig(_Strict):
+    """Domain randomisation, drawn at every reset of a training env (legged_gym's shape: one
+    section of named ranges, each on or off).  Scales multiply the nominal figure; the mocap's
+    are absolute values.  ``enabled`` false (the default, and always in evaluation) turns the
+    whole section off."""
+
+    enabled: bool = False
+    servo_kp_scale: Range
+    servo_stall_torque_scale: Range
+    servo_lag_scale: Range
+    leg_mass_scale: Range
+    airframe_mass_scale: Range
+    friction_scale: Range
+    mocap_latency_s: Range
+    mocap_noise_std_m: Range
+
+
+class RewardTermsConfig(_Strict):
+    """Optional training terms, each a weight that multiplies a penalty (0 turns it off, the
+    default); every term is in ``info`` whatever its weight.  The score reported is always
+    Algorithm 1's."""
+
+    hip_torque: _NonNeg = 0.0  # per (mean |hip torque| / stall torque)^2 over the step
+    ground_force: _NonNeg = 0.0  # per (ground force beyond the legs' share of the weight / weight)
+    action_rate: _NonNeg = 0.0  # per squared norm of the change of the normalised action
+    pitch_rate: _NonNeg = 0.0  # per (airframe pitch rate, rad/s)^2
+
+
+class CoupledTaskConfig(_Strict):
+    """How the task drives the coupled plant (twin/envs/coupled.py)."""
+
+    velocity_source: Literal["estimator", "truth"]
+    body_state: bool  # add hip height error, vertical speed, pitch and pitch rate to the obs
+    setpoint_accel_mps2: Annotated[float, Field(gt=0.0)]
+    stand_prob: Annotated[float, Field(ge=0.0, le=1.0)]
+    settle_s: _NonNeg
+    # the episode ends early if the robot falls: pitch or roll beyond this, or the hip beyond
+    # this distance from the ride height
+    fall_tilt_deg: Annotated[float, Field(gt=0.0, le=90.0)]
+    fall_height_error_m: Annotated[float, Field(gt=0.0)]
+
+
+class CoupledFile(_Strict):
+    """The whole of ``configs/train_coupled.yaml``."""
+
+    twin: str  # the twin's config, relative to this file
+    env: CoupledTaskConfig
+    randomisation: RandomisationConfig
+    reward_terms: RewardTermsConfig = RewardTermsConfig()
+    train: dict[str, Any] = {}  # overrides of the legs' train section (legs/config.py)
+
+
+def load_coupled(path: Path | None = None) -> tuple[CoupledFile, Path]:
+    """``configs/train_coupled.yaml`` (or ``path``) and the twin config path it names."""
+    path = Path(path) if path is not None else default_config("train_coupled.yaml")
+    cfg = load(path, CoupledFile)
+    twin_path = (path.parent / cfg.twin).resolve()
+    if not twin_path.is_file():
+        raise InputError(f"{path}: twin: {twin_path} not found")
+    return cfg, twin_path

@@ -1,0 +1,357 @@
+"""``PseudoLocomotionCoupled-v0``: the paper's leg-training task on the coupled plant.
+
+The physics is the twin's (:mod:`twin.cosim`: MuJoCo and JSBSim in lockstep, the autopilot of
+:mod:`aero.controller` flying it), the motion capture and estimator are the robot's
+(:mod:`twin.onboard`); this module holds only the task: Algorithm 2 driving the autopilot's
+velocity setpoint, the observation, Algorithm 1's reward and the optional training terms.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from aero.controller import FlightController, Mode, Setpoint
+from aero.frames import world_to_ned
+from legs.env import Observation
+from legs.model import JOINTS
+from legs.motion import PaperMotion
+from legs.reward import reward_terms_mean
+from twin.cosim.plant import Plant
+from twin.envs.config import CoupledFile, RandomisationConfig, load_coupled
+from twin.envs.randomise import Randomiser
+from twin.onboard.estimator import VelocityEstimator
+from twin.onboard.mocap import MocapModel
+from twin.settings import Setup, load_setup
+
+BODY_STATE = ("hip_height_error_m", "vertical_speed_mps", "pitch_rad", "pitch_rate_radps")
+# bounds of the body-state observation: beyond any state the episode survives (fall limits)
+_BODY_LOW = np.array([-0.3, -2.0, -math.pi / 2, -10.0], dtype=np.float32)
+_BODY_HIGH = -_BODY_LOW
+EXTRA_TERMS = ("hip_torque", "ground_force", "action_rate", "pitch_rate")
+
+
+def observation_kind(base: str, body_state: bool) -> str:
+    """The name a policy export records for its observation (``extended+body``, ...)."""
+    return f"{base}+body" if body_state else base
+
+
+class PseudoLocomotionCoupledEnv(gym.Env):
+    """Make the legs walk under a quadrotor that really carries them (issue 9).
+
+    **Description.** The twin's robot (``configs/twin.yaml``): a JSBSim Phantom-3-class
+    quadrotor with two servo legs in MuJoCo, one integrator for all bodies.  The autopilot
+    flies it along x in its walking mode (``autopilot.weight_support``: the vehicle carries a
+    share of the weight, a soft height spring-damper, the legs the rest).  Each policy step the
+    paper's Algorithm 2 gives a forward velocity; the autopilot's setpoint follows it at
+    ``setpoint_accel_mps2`` (the velocity and the position it integrates to).  With
+    ``stand_prob`` an Algorithm-2 jump is a standing phase instead: the setpoint goes to 0 m/s
+    for the next k steps and Algorithm 1 asks for both feet down.
+
+    **Action space.** ``Box(-1, 1, (4,))``, as ``PseudoLocomotion-v0``: servo targets mapped
+    onto the joint range; hip_L, knee_L, hip_R, knee_R.
+
+    **Observation space.** As ``PseudoLocomotion-v0`` (``paper`` or ``extended``), index 0 the
+    forward velocity the robot knows: the Kalman estimate from the mocap model
+    (``velocity_source: estimator``) or the truth (``truth``).  The joint angles are the joint
+    sensors' (the twin's ``measured`` loop).  With ``body_state`` four values follow:
+
+    ===== ================================================ =====
+    index meaning                                          unit
+    ===== ================================================ =====
+    +0    hip height minus the ride height                 m
+    +1    vertical speed of the airframe's CG (up)         m/s
+    +2    airframe pitch (nose up)                         rad
+    +3    airframe pitch rate (FRD q)                      rad/s
+    ===== ================================================ =====
+
+    (what the real robot gets from mocap and the autopilot's telemetry), clipped to bounds.
+
+    **Rewards.** Algorithm 1 (``alive``, ``foot_speed``, ``no_support``), averaged over the
+    policy step's physics steps (``reward_sampling: interval``) or at its last one
+    (``instant``), with ``v_body`` the autopilot's velocity setpoint (the task's phase; the
+    body's own velocity never is below epsilon).  Optional terms (``reward_terms``, weight 0 =
+    off): ``hip_torque``, ``ground_force``, ``action_rate``, ``pitch_rate``.  The reward is the
+    sum of the seven terms in ``info``; ``info["score"]`` is Algorithm 1's part, and
+    ``info["episode_score"]`` its running sum, the figure reported.
+
+    **Starting state.** The robot standing at the ride height in the zero posture (plus
+    ``reset_noise_rad``), the autopilot armed in walking mode and given ``settle_s`` to carry
+    its share before the first step; randomised figures drawn afresh (when enabled).
+
+    **Episode end.** Terminates when the robot falls (tilt beyond ``fall_tilt_deg`` or hip
+    beyond ``fall_height_error_m`` from the ride height); truncated by ``TimeLimit`` after
+    ``env.episode_steps`` (500).
+
+    **Info.** The seven terms, ``score``, ``episode_score``, ``v_setpoint_mps``,
+    ``v_observed_mps``, ``v_true_mps``, ``contact``, ``foot_speed_mps``, ``pitch_deg``,
+    ``hip_height_error_m``, ``thrust_n``, ``thrust_margin`` (1 - thrust / the rotors' ceiling,
+    the step's minimum), ``ground_force_n``, ``fell``.
+
+    **Arguments** (keyword-only): ``config`` (a :class:`CoupledFile` or a path, default
+    ``configs/train_coupled.yaml``), ``setup`` (the twin's, default the one it names),
+    ``observation`` and ``reward_sampling`` (default the legs' ``train`` section),
+    ``velocity_source``, ``body_state``, ``randomise`` (override the config; evaluation
+    passes ``randomise=False``), ``plant_seed`` (JSBSim's turbulence seed).
+
+    **Version history.** v0: first version.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 20}
+
+    def __init__(
+        self,
+        *,
+        config: CoupledFile | Path | str | None = None,
+        setup: Setup | None = None,
+        observation: str | None = None,
+        reward_sampling: str | None = None,
+        velocity_source: str | None = None,
+        body_state: bool | None = None,
+        randomise: bool | None = None,
+        plant_seed: int = 0,
+    ):
+        if isinstance(config, CoupledFile):
+            cfg, twin_path = config, None
+        else:
+            cfg, twin_path = load_coupled(None if config is None else Path(config))
+        self.cfg = cfg
+        if setup is None:
+            setup = load_setup(twin_path)
+        self.setup = setup
+        legs_cfg = setup.legs
+        task = cfg.env
+        self.velocity_source = velocity_source or task.velocity_source
+        if self.velocity_source not in ("estimator", "truth"):
+            raise ValueError("velocity_source must be 'estimator' or 'truth'")
+        self.body_state = task.body_state if body_state is None else body_state
+        self.observation_kind = observation or legs_cfg.train.observation
+        self.reward_sampling = reward_sampling or legs_cfg.train.reward_sampling
+        if self.reward_sampling not in ("instant", "interval"):
+            raise ValueError("reward_sampling must be 'instant' or 'interval'")
+        ws = setup.twin.autopilot.weight_support
+        if ws is None:
+            raise ValueError(f"{setup.source}: autopilot.weight_support: needed by the coupled env")
+        self.weight_support = ws
+
+        # the robot, built as the twin builds it (twin/flights/robot.py)
+        self.plant = plant = Plant(setup.aero, legs_cfg, setup.twin.coupling, seed=plant_seed)
+        self._walk_inertia = plant.bolted_inertia_kgm2()
+        if setup.twin.autopilot.walk_inertia == "composite":
+            self._walk_inertia = plant.composite_inertia_kgm2()
+        import dataclasses
+
+        vehicle = dataclasses.replace(
+            plant.quad.params, mass_kg=plant.mass_kg, inertia_kgm2=self._walk_inertia
+        )
+        self.fc = FlightController(setup.aero.controller, vehicle, plant.dt_s)
+        mx, my, mz = plant.hanging_moment_frd_nm()
+        self.fc.torque_feedforward_frd_nm = (-mx, -my, -mz)
+        self.fc.set_weight_support(ws.vehicle_share, ws.pos_p_z, ws.vel_p_z)
+        self.sp = Setpoint(mode=Mode.POSITION, weight_support=True, yaw_rad=0.0)
+
+        self.frame_skip = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
+        self.dt = self.frame_skip * plant.dt_s
+        if abs(self.dt - legs_cfg.sim.policy_dt_s) > 1e-9:
+            raise ValueError(
+                f"{setup.source}: rates.policy_hz gives {self.dt} s, legs sim.policy_dt_s is "
+                f"{legs_cfg.sim.policy_dt_s} s"
+            )
+        self.mocap_ticks = setup.ticks(setup.estimation.mocap.rate_hz, "mocap.rate_hz")
+        self.ride_height_m = setup.twin.coupling.ride_height_m
+        self.motion = PaperMotion(legs_cfg.env.body_motion)
+        self._k = legs_cfg.env.body_motion.k
+        self._dv_max = task.setpoint_accel_mps2 * plant.dt_s
+        self._settle_ticks = round(task.settle_s / plant.dt_s)
+        self._fall_cos = math.cos(math.radians(task.fall_tilt_deg))
+        self._fall_dz = task.fall_height_error_m
+        self._rcfg = legs_cfg.env.reward
+        self._terms_w = cfg.reward_terms
+        self._stall = legs_cfg.servo.stall_torque_nm
+        self._legs_share_n = (1.0 - ws.vehicle_share) * plant.weight_n()
+        self._weight_n = plant.weight_n()
+
+        self.obs = Observation(legs_cfg, self.observation_kind, plant.legs)
+        low, high = self.obs.low, self.obs.high
+        if self.body_state:
+            low, high = np.concatenate([low, _BODY_LOW]), np.concatenate([high, _BODY_HIGH])
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(len(JOINTS),), dtype=np.float32)
+        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+
+        rnd: RandomisationConfig = cfg.randomisation
+        enabled = rnd.enabled if randomise is None else randomise
+        self.randomiser = Randomiser(rnd, plant, setup.estimation.mocap, enabled=enabled)
+        idx = plant.idx
+        self._s_touch, self._s_footvel = idx.touch, idx.foot_vel
+        servo0 = idx.servos.start
+        self._hips = np.array([servo0 + JOINTS.index("hip_L"), servo0 + JOINTS.index("hip_R")])
+        n = self.frame_skip
+        self._touch_buf = np.zeros((n, 2))
+        self._footvel_buf = np.zeros((n, 6))
+        self._hip_torque_buf = np.zeros((n, 2))
+        self._prev_action = np.zeros(len(JOINTS))
+        self._reset_state()
+
+    # --- accessors: the robot now -------------------------------------------------------------
+    def _readings(self) -> np.ndarray:
+        return self.plant.readings()
+
+    def hip_height_error_m(self, r: np.ndarray) -> float:
+        """The hip's height above the ride height, from the autopilot's readings (NED CG)."""
+        up = -r[2] - self.plant.lever_m * math.cos(r[6]) * math.cos(r[7])
+        return float(up - self.ride_height_m)
+
+    def forward_velocity_true(self, r: np.ndarray) -> float:
+        return float(r[3])  # NED north is world x, the walking direction
+
+    # --- task ---------------------------------------------------------------------------------
+    def _reset_state(self) -> None:
+        self._v_cmd = 0.0
+        self._v_ref = 0.0
+        self._x_ref = 0.0
+        self._standing = False
+        self._i = 0
+        self._episode_score = 0.0
+        self.time_us = 0
+        self.tick = 0
+
+    def _next_command(self) -> float:
+        """Algorithm 2's velocity for the coming policy step, with the standing phases."""
+        rng = self.np_random
+        jump = self._i % self._k == 0
+        v = self.motion.step(rng) if self._i > 0 else self.motion.reset(rng)
+        if jump:
+            self._standing = bool(rng.random() < self.cfg.env.stand_prob)
+        self._i += 1
+        return 0.0 if self._standing else v
+
+    def _get_obs(self) -> np.ndarray:
+        r = self._readings()
+        obs = self.obs.build(self._v_observed(r), self._prev_action)
+        if not self.body_state:
+            return obs
+        body = np.array(
+            [self.hip_height_error_m(r), -r[5], r[7], r[10]],
+            dtype=np.float32,
+        )
+        return np.concatenate([obs, np.clip(body, _BODY_LOW, _BODY_HIGH)])
+
+    def _v_observed(self, r: np.ndarray) -> float:
+        if self.velocity_source == "truth":
+            return self.forward_velocity_true(r)
+        e = self.estimator.estimate(self.time_us)
+        return e.forward_velocity(self.estimator.yaw_rad) if e.initialised else 0.0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        rng = self.np_random
+        mocap_cfg = self.randomiser.draw(rng)
+        noise = self.setup.legs.env.reset_noise_rad
+        q0 = rng.uniform(-noise, noise, size=len(JOINTS))
+        plant, fc = self.plant, self.fc
+        plant.reset(q0)
+        fc.set_inertia(self._walk_inertia)
+        fc.arm(plant.readings())
+        self.mocap = MocapModel(mocap_cfg, np.random.default_rng(rng.integers(2**32)))
+        self.estimator = VelocityEstimator(self.setup.estimation.estimator)
+        self._reset_state()
+        self._targets = self.obs.action_to_targets(self.obs.targets_to_action(q0))
+        self._prev_action = self.obs.targets_to_action(q0)
+        for _ in range(self._settle_ticks):
+            self._physics_tick(None)
+        self._v_cmd = self._next_command()
+        return self._get_obs(), self._info_now(self._readings(), {}, 1.0)
+
+    def _physics_tick(self, row: int | None) -> float:
+        """One physics step at the setpoint; ``row``: where its sensors go in the buffers.
+        Returns the thrust margin of the step."""
+        plant, sp = self.plant, self.sp
+        dv = self._v_cmd - self._v_ref
+        dv = max(-self._dv_max, min(self._dv_max, dv))
+        self._v_ref += dv
+        self._x_ref += self._v_ref * plant.dt_s
+        n, e, d = world_to_ned(np.array([self._x_ref, 0.0, self.ride_height_m]))
+        sp.position_ned_m = (float(n), float(e), float(d - plant.lever_m))
+        sp.velocity_ned_mps = (self._v_ref, 0.0, 0.0)
+        r = plant.readings()
+        duties = self.fc.update(r, sp)
+        margin = 1.0 - self.fc.last_thrust_n / self.fc.max_collective_thrust_n(r[12], r[13])
+        t = self.time_us
+        if self.tick % self.mocap_ticks == 0:
+            pos, yaw = plant.cg_pose_now()
+            self.mocap.capture(t, pos, yaw)
+        for frame in self.mocap.poll(t):
+            self.estimator.update(frame)
+        state = plant.step(duties, self._targets)
+        if row is not None:
+            s = state.raw_sensors
+            self._touch_buf[row] = s[self._s_touch]
+            self._footvel_buf[row] = s[self._s_footvel]
+            self._hip_torque_buf[row] = plant.data.actuator_force[self._hips]
+        self.tick += 1
+        self.time_us += plant.dt_us
+        return margin
+
+    def step(self, action: np.ndarray):
+        action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        self._targets = self.obs.action_to_targets(action)
+        margin = 1.0
+        for i in range(self.frame_skip):
+            margin = min(margin, self._physics_tick(i))
+        # the task's phase: Algorithm 1's v_body is the setpoint the step ends at
+        terms = self._get_rew(self._v_ref, action)
+        reward = float(sum(terms.values()))
+        score = terms["alive"] + terms["foot_speed"] + terms["no_support"]
+        self._episode_score += score
+        self._prev_action = action
+        r = self._readings()
+        fell = self._fallen(r)
+        self._v_cmd = self._next_command()
+        info = self._info_now(r, terms, margin) | {"score": score, "fell": fell}
+        return self._get_obs(), reward, fell, False, info
+
+    def _fallen(self, r: np.ndarray) -> bool:
+        tilt_cos = math.cos(r[6]) * math.cos(r[7])
+        return tilt_cos < self._fall_cos or abs(self.hip_height_error_m(r)) > self._fall_dz
+
+    def _get_rew(self, v_body: float, action: np.ndarray) -> dict[str, float]:
+        rc = self._rcfg
+        kw = {"alpha": rc.alpha, "beta": rc.beta, "epsilon": rc.epsilon}
+        touch = self._touch_buf > 0.0
+        speed = np.linalg.norm(self._footvel_buf.reshape(-1, 2, 3), axis=2)
+        if self.reward_sampling == "instant":
+            touch, speed = touch[-1:], speed[-1:]
+        terms = reward_terms_mean(v_body, touch, speed, **kw)
+        w = self._terms_w
+        hip = float(np.mean(np.abs(self._hip_torque_buf))) / self._stall
+        excess = np.maximum(self._touch_buf.sum(axis=1) - self._legs_share_n, 0.0)
+        da = action - self._prev_action
+        q = float(self._readings()[10])
+        terms["hip_torque"] = -w.hip_torque * hip * hip
+        terms["ground_force"] = -w.ground_force * float(np.mean(excess)) / self._weight_n
+        terms["action_rate"] = -w.action_rate * float(da @ da)
+        terms["pitch_rate"] = -w.pitch_rate * q * q
+        return terms
+
+    def _info_now(self, r: np.ndarray, terms: dict[str, float], margin: float) -> dict[str, Any]:
+        s = self.plant.data.sensordata
+        vel = s[self._s_footvel].reshape(2, 3)
+        touch = s[self._s_touch]
+        info = {
+            "episode_score": self._episode_score,
+            "v_setpoint_mps": self._v_ref,
+            "v_observed_mps": self._v_observed(r),
+            "v_true_mps": self.forward_velocity_true(r),
+            "contact": touch > 0.0,
+            "foot_speed_mps": np.linalg.norm(vel, axis=1),
+            "ground_force_n": float(touch.sum()),
+            "pitch_deg": math.degrees(r[7]),
+            "hip_height_error_m": self.hip_height_error_m(r),
+            "thrust_n": self.fc.last_thrust_n,
+            "thrust_margin": margin,
+        }
+        return info | terms

@@ -1,0 +1,71 @@
+"""Training on the coupled env with the legs' machinery (``legs.train``): the config it needs
+and the factory of its envs, for ``twin legs train --env coupled`` and ``twin bench train``."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from legs.config import LegsConfig, TrainConfig
+from twin.config import validate
+from twin.envs.config import CoupledFile, load_coupled
+from twin.envs.coupled import PseudoLocomotionCoupledEnv, observation_kind
+from twin.settings import Setup, load_setup
+
+
+@dataclass(frozen=True)
+class CoupledTraining:
+    """What ``legs.train.train`` takes to train on the coupled env."""
+
+    coupled: CoupledFile
+    setup: Setup
+    legs: LegsConfig  # the twin's legs config with train_coupled.yaml's train overrides
+    source: Path
+
+    def make_env_factory(
+        self, seed: int, *, randomise: bool | None = None
+    ) -> Callable[[], PseudoLocomotionCoupledEnv]:
+        """Builds one env per call, each with its own JSBSim turbulence seed (seed, seed + 1,
+        ...); observation and reward sampling from the train section."""
+        counter = itertools.count(seed)
+        t = self.legs.train
+
+        def make() -> PseudoLocomotionCoupledEnv:
+            return PseudoLocomotionCoupledEnv(
+                config=self.coupled,
+                setup=self.setup,
+                observation=t.observation,
+                reward_sampling=t.reward_sampling,
+                randomise=randomise,
+                plant_seed=next(counter),
+            )
+
+        return make
+
+    def meta(self) -> dict:
+        """Provenance for the policy export."""
+        env = self.coupled.env
+        return {
+            "observation": observation_kind(self.legs.train.observation, env.body_state),
+            "env": "PseudoLocomotionCoupled-v0",
+            "velocity_source": env.velocity_source,
+            "randomisation": self.coupled.randomisation.enabled,
+            "reward_terms": self.coupled.reward_terms.model_dump(),
+            "weight_support": self.setup.twin.autopilot.weight_support.model_dump(),
+        }
+
+
+def load_training(path: Path | None = None, train_overrides: dict | None = None) -> CoupledTraining:
+    """``configs/train_coupled.yaml`` (or ``path``), the twin it names, its legs config with
+    the file's ``train`` overrides and then ``train_overrides`` (the command line's)."""
+    coupled, twin_path = load_coupled(path)
+    setup = load_setup(twin_path)
+    src = path or Path("configs/train_coupled.yaml")
+    merged = setup.legs.train.model_dump() | coupled.train
+    train = validate(merged, TrainConfig, f"{src}: train")
+    if train_overrides:
+        train = validate(train.model_dump() | train_overrides, TrainConfig, "command line")
+    legs = setup.legs.model_copy(update={"train": train})
+    return CoupledTraining(coupled, setup, legs, Path(src))
