@@ -25,6 +25,7 @@ bench_app = typer.Typer(
 bench_app.callback()(fly.bench_cmd)
 bench_app.command("aero")(aero.bench_cmd)
 bench_app.command("legs")(legs.bench_cmd)
+bench_app.command("train")(legs.bench_train_cmd)
 app.command("fly")(fly.fly_cmd)
 app.add_typer(legs.app, name="legs")
 app.add_typer(aero.app, name="aero")

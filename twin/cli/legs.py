@@ -341,3 +341,32 @@ def bench_cmd(
     summary = bench_legs(cfg, seconds=seconds, seed=seed)
     table = "\n".join(f"{k:>24}: {v}" for k, v in summary.items())
     finish(run, summary, json_, table)
+
+
+def bench_train_cmd(
+    config: ConfigOpt = None,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+    seconds: Annotated[float, typer.Option(help="Wall time per env measurement.")] = 5.0,
+    n_steps: Annotated[
+        int | None, typer.Option(help="PPO steps per env per rollout (default: train.n_steps).")
+    ] = None,
+    n_envs: Annotated[int | None, typer.Option(help="PPO's envs (default: train.n_envs).")] = None,
+) -> None:
+    """The coupled env's steps/s and PPO's samples/s on it, with the paper env's as the
+    baseline, in one run (--config train_coupled.yaml)."""
+    from twin.envs.training import load_training
+    from twin.flights.bench import bench_train
+
+    if seconds <= 0:
+        raise InputError("--seconds: must be > 0")
+    upd = {k: v for k, v in {"n_steps": n_steps, "n_envs": n_envs}.items() if v is not None}
+    tr = load_training(config, upd)
+    run = RunDir.create("bench-train", out)
+    run.write_config({"coupled": tr.coupled.model_dump(), "legs": tr.legs.model_dump()})
+    log(f"measuring, {seconds:g} s per env and one PPO rollout each ...")
+    summary = bench_train(tr, seconds=seconds, seed=seed)
+    summary = {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
+    table = "\n".join(f"{k:>32}: {v}" for k, v in summary.items())
+    finish(run, summary, json_, table)

@@ -90,3 +90,68 @@ def bench_twin(twin: Twin, *, seconds: float) -> dict[str, float]:
         "physics_rate_hz": 1.0 / dt_s,
         "policy_loop": setup.twin.policy.joint_angles,
     }
+
+
+def _env_rate(env, seconds: float, seed: int) -> float:
+    """Steps per second of a Gymnasium env under seeded random actions (resets included, as
+    in training)."""
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    env.step(env.action_space.sample())  # warm up
+    n, t0 = 0, time.perf_counter()
+    while (wall := time.perf_counter() - t0) < seconds or n == 0:
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        n += 1
+        if terminated or truncated:
+            env.reset()
+    return n / wall
+
+
+def _ppo_rate(cfg, seed: int, make_env=None) -> float:
+    """PPO's samples per second over one rollout and one update (legs.train's machinery)."""
+    from legs.train import make_ppo, make_vec_env
+
+    venv = make_vec_env(cfg, seed, make_env)
+    model = make_ppo(cfg, venv, seed, None)
+    n = cfg.train.n_steps * cfg.train.n_envs
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=n)
+    rate = n / (time.perf_counter() - t0)
+    venv.close()
+    return rate
+
+
+def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
+    """``twin bench train``: the coupled env's steps per second and PPO's samples per second on
+    it, with the paper env's as the baseline, all in one run (``training``: a
+    :class:`twin.envs.training.CoupledTraining`; its legs config is PPO's for both)."""
+    from gymnasium.wrappers import TimeLimit
+
+    from legs.env import PseudoLocomotionEnv
+
+    cfg = training.legs
+    t = cfg.train
+    steps = cfg.env.episode_steps
+    paper = TimeLimit(
+        PseudoLocomotionEnv(
+            config=cfg, observation=t.observation, reward_sampling=t.reward_sampling
+        ),
+        max_episode_steps=steps,
+    )
+    coupled = TimeLimit(training.make_env_factory(seed)(), max_episode_steps=steps)
+    paper_env = _env_rate(paper, seconds, seed)
+    coupled_env = _env_rate(coupled, seconds, seed)
+    paper_ppo = _ppo_rate(cfg, seed)
+    coupled_ppo = _ppo_rate(cfg, seed, training.make_env_factory(seed))
+    return {
+        "paper_env_steps_per_s": paper_env,
+        "coupled_env_steps_per_s": coupled_env,
+        "coupled_env_vs_paper": coupled_env / paper_env,
+        "paper_ppo_samples_per_s": paper_ppo,
+        "coupled_ppo_samples_per_s": coupled_ppo,
+        "coupled_ppo_vs_paper": coupled_ppo / paper_ppo,
+        "coupled_minutes_per_1m_samples": 1e6 / coupled_ppo / 60.0,
+        "ppo_samples_per_rollout": t.n_steps * t.n_envs,
+        "ppo_n_envs": t.n_envs,
+        "ppo_vec_env": t.vec_env,
+    }
