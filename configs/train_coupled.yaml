@@ -43,3 +43,8 @@ reward_terms:
 train:
   total_timesteps: 3000000     # issue 9: expect millions of samples (the toy: 500k for 62 % of the maximum)
   checkpoint_every: 50000
+  # choice: the Table I policy starts with unit action noise (SB3's log_std 0); on the coupled
+  # body such thrashing tips the airframe over in 1-4 s (random actions, seeds 0-3: falls after
+  # 15-90 steps, the hips' reactions beyond the 1.9 N m pitch authority), so the search starts
+  # from a noise of e^-1 = 0.37 of the action range
+  log_std_init: -1.0

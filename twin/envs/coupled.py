@@ -84,8 +84,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     its share before the first step; randomised figures drawn afresh (when enabled).
 
     **Episode end.** Terminates when the robot falls (tilt beyond ``fall_tilt_deg`` or hip
-    beyond ``fall_height_error_m`` from the ride height); truncated by ``TimeLimit`` after
-    ``env.episode_steps`` (500).
+    beyond ``fall_height_error_m`` from the ride height), the episode's remaining steps scored
+    as ``no_support`` in that last step (-beta each, so that a fall never pays: without it,
+    ending a run of -1 steps early would be the best a poor policy could do); truncated by
+    ``TimeLimit`` after ``env.episode_steps`` (500).
 
     **Info.** The seven terms, ``score``, ``episode_score``, ``v_setpoint_mps``,
     ``v_observed_mps``, ``v_true_mps``, ``contact``, ``foot_speed_mps``, ``pitch_deg``,
@@ -170,6 +172,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._fall_cos = math.cos(math.radians(task.fall_tilt_deg))
         self._fall_dz = task.fall_height_error_m
         self._rcfg = legs_cfg.env.reward
+        self._episode_steps = legs_cfg.env.episode_steps
         self._terms_w = cfg.reward_terms
         self._stall = legs_cfg.servo.stall_torque_nm
         self._legs_share_n = (1.0 - ws.vehicle_share) * plant.weight_n()
@@ -306,10 +309,17 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         terms = self._get_rew(self._v_ref, action)
         reward = float(sum(terms.values()))
         score = terms["alive"] + terms["foot_speed"] + terms["no_support"]
-        self._episode_score += score
         self._prev_action = action
         r = self._readings()
         fell = self._fallen(r)
+        if fell:
+            # the steps the fall leaves are scored as Algorithm 1 scores a robot without
+            # support: falling must never pay more than staying up with both feet off
+            lost = -self._rcfg.beta * max(self._episode_steps - self._i, 0)
+            terms["no_support"] += lost
+            reward += lost
+            score += lost
+        self._episode_score += score
         self._v_cmd = self._next_command()
         info = self._info_now(r, terms, margin) | {"score": score, "fell": fell}
         return self._get_obs(), reward, fell, False, info
