@@ -17,6 +17,7 @@ import numpy as np
 
 from aero.controller import FlightController, Mode, Setpoint
 from aero.frames import world_to_ned
+from aero.quadrotor import Quadrotor
 from legs.env import Observation
 from legs.model import JOINTS
 from legs.motion import PaperMotion
@@ -256,6 +257,11 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         noise = self.setup.legs.env.reset_noise_rad
         q0 = rng.uniform(-noise, noise, size=len(JOINTS))
         plant, fc = self.plant, self.fc
+        # A fresh JSBSim vehicle each episode (6 ms): Quadrotor.reset leaves a trace of the
+        # last flight (the force models' x/y loads differ by ~1e-12 N from the second step of
+        # a reset vehicle on, depending on what flew before), and Gymnasium's determinism
+        # check wants an episode to depend on its seed alone
+        plant.quad = Quadrotor(plant.aero_config, host_propagation=True)
         plant.reset(q0)
         fc.set_inertia(self._walk_inertia)
         fc.arm(plant.readings())

@@ -1,0 +1,142 @@
+"""``PseudoLocomotionCoupled-v0``: the Gymnasium API, the reward's terms, determinism under a
+seed, the observation, and domain randomisation (off unless asked, always off in evaluation)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import twin.envs
+from twin.envs.config import load_coupled
+from twin.envs.coupled import BODY_STATE, EXTRA_TERMS, PseudoLocomotionCoupledEnv
+from twin.settings import load_setup
+
+ALG1 = ("alive", "foot_speed", "no_support")
+
+
+@pytest.fixture(scope="module")
+def setup():
+    return load_setup()
+
+
+@pytest.fixture(scope="module")
+def coupled():
+    return load_coupled()[0]
+
+
+def _env(setup, coupled, **kw) -> PseudoLocomotionCoupledEnv:
+    return PseudoLocomotionCoupledEnv(config=coupled, setup=setup, **kw)
+
+
+def test_registered_with_the_papers_episode_length() -> None:
+    spec = gym.spec(twin.envs.ENV_ID)
+    assert spec.max_episode_steps == 500
+    assert spec.entry_point == "twin.envs.coupled:PseudoLocomotionCoupledEnv"
+
+
+def test_gymnasiums_env_checker_passes(setup, coupled) -> None:
+    # check_env resets and steps under seeds and compares: it catches a NaN in info or a
+    # reset that does not reseed everything random (the mocap, Algorithm 2, the draws)
+    check_env(_env(setup, coupled), skip_render_check=True)
+
+
+def test_reward_is_the_sum_of_the_terms_in_info_and_the_score_algorithm_1s(setup, coupled):
+    weights = {"hip_torque": 0.1, "ground_force": 0.2, "action_rate": 0.05, "pitch_rate": 0.01}
+    cfg = coupled.model_copy(
+        update={"reward_terms": coupled.reward_terms.model_copy(update=weights)}
+    )
+    env = _env(setup, cfg)
+    env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    total = 0.0
+    for _ in range(12):
+        _, reward, terminated, _, info = env.step(rng.uniform(-0.3, 0.3, 4))
+        terms = [info[k] for k in ALG1 + EXTRA_TERMS]
+        assert reward == pytest.approx(sum(terms), abs=1e-12)
+        assert info["score"] == pytest.approx(sum(info[k] for k in ALG1), abs=1e-12)
+        total += info["score"]
+        assert info["episode_score"] == pytest.approx(total, abs=1e-9)
+        if terminated:
+            break
+    # the optional terms bite when weighted (the hips work, the airframe turns)
+    assert info["hip_torque"] < 0 and info["pitch_rate"] < 0 and info["action_rate"] < 0
+
+
+def test_optional_terms_are_off_by_default(setup, coupled) -> None:
+    env = _env(setup, coupled)
+    env.reset(seed=1)
+    _, reward, _, _, info = env.step(np.full(4, 0.2))
+    assert all(info[k] == 0.0 for k in EXTRA_TERMS)
+    assert reward == pytest.approx(info["score"], abs=1e-12)
+
+
+def test_same_seed_same_episode(setup, coupled) -> None:
+    runs = []
+    for _ in range(2):
+        env = _env(setup, coupled)
+        obs, _ = env.reset(seed=7)
+        rows = [obs]
+        rng = np.random.default_rng(1)
+        for _ in range(8):
+            obs, r, *_ = env.step(rng.uniform(-0.5, 0.5, 4))
+            rows.append(np.append(obs, r))
+        runs.append(np.concatenate(rows))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    # and another seed gives another episode (Algorithm 2, the mocap's noise)
+    env = _env(setup, coupled)
+    other, _ = env.reset(seed=8)
+    assert not np.array_equal(other, runs[0][: len(other)])
+
+
+def test_observation_layouts_and_the_velocity_it_sees(setup, coupled) -> None:
+    env = _env(setup, coupled)
+    assert env.observation_space.shape == (13 + len(BODY_STATE),)
+    paper = _env(setup, coupled, observation="paper", body_state=False, velocity_source="truth")
+    assert paper.observation_space.shape == (5,)
+    obs, info = paper.reset(seed=0)
+    assert obs[0] == pytest.approx(max(info["v_true_mps"], 0.0), abs=1e-6)
+    # walking at the setpoint, the estimate follows the truth (mocap + Kalman in the loop)
+    obs, info = env.reset(seed=2)
+    errs = []
+    for _ in range(60):
+        obs, _, terminated, _, info = env.step(env.obs.targets_to_action(np.zeros(4)))
+        errs.append(info["v_observed_mps"] - info["v_true_mps"])
+        if terminated:
+            break
+    assert obs[0] == pytest.approx(np.clip(info["v_observed_mps"], 0, 1.8), abs=1e-6)
+    assert 0 < np.sqrt(np.mean(np.square(errs))) < 0.05
+    # the body state: hip height error, vertical speed, pitch, pitch rate, in bounds
+    body = obs[-len(BODY_STATE) :]
+    assert body[0] == pytest.approx(info["hip_height_error_m"], abs=1e-6)
+    assert body[2] == pytest.approx(np.radians(info["pitch_deg"]), abs=1e-6)
+    assert env.observation_space.contains(obs)
+
+
+def test_randomisation_is_off_unless_asked_and_off_in_evaluation(setup, coupled) -> None:
+    env = _env(setup, coupled)
+    nominal = env.plant.model.actuator_gainprm[:4, 0].copy()
+    env.reset(seed=0)
+    assert all(v == 1.0 for k, v in env.randomiser.last.items() if k.endswith("_scale"))
+    assert env.mocap.cfg == setup.estimation.mocap
+    on = coupled.model_copy(
+        update={"randomisation": coupled.randomisation.model_copy(update={"enabled": True})}
+    )
+    train = _env(setup, on)
+    train.reset(seed=0)
+    drawn = train.randomiser.last
+    assert all(v != 1.0 for k, v in drawn.items() if k.endswith("_scale"))
+    kp = train.plant.model.actuator_gainprm[:4, 0]
+    np.testing.assert_allclose(kp, nominal * drawn["servo_kp_scale"])
+    assert train.mocap.cfg.latency_s == drawn["mocap_latency_s"]
+    assert train.mocap.cfg.latency_s * 1000 == round(train.mocap.cfg.latency_s * 1000)
+    train.reset(seed=1)  # draws do not compound: each is a scale of the nominal model
+    np.testing.assert_allclose(
+        train.plant.model.actuator_gainprm[:4, 0], nominal * train.randomiser.last["servo_kp_scale"]
+    )
+    # evaluation asks for none, whatever the config says
+    ev = _env(setup, on, randomise=False)
+    ev.reset(seed=0)
+    np.testing.assert_array_equal(ev.plant.model.actuator_gainprm[:4, 0], nominal)
+    assert ev.mocap.cfg == setup.estimation.mocap
