@@ -143,9 +143,14 @@ class PseudoLocomotionCoupledEnv(gym.Env):
 
         # the robot, built as the twin builds it (twin/flights/robot.py)
         self.plant = plant = Plant(setup.aero, legs_cfg, setup.twin.coupling, seed=plant_seed)
-        self._walk_inertia = plant.bolted_inertia_kgm2()
-        if setup.twin.autopilot.walk_inertia == "composite":
-            self._walk_inertia = plant.composite_inertia_kgm2()
+        ap = setup.twin.autopilot
+        inertia = {
+            "bolted": plant.bolted_inertia_kgm2(),
+            "composite": plant.composite_inertia_kgm2(),
+        }
+        self._walk_inertia = inertia[ap.walk_inertia]
+        self._stand_inertia = inertia[ap.stand_inertia]
+        self._stand_ground_contact = ap.stand_ground_contact
         import dataclasses
 
         vehicle = dataclasses.replace(
@@ -218,6 +223,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._v_ref = 0.0
         self._x_ref = 0.0
         self._standing = False
+        self._at_rest = False  # the autopilot's standing schedule (twin/flights/robot.py)
         self._i = 0
         self._episode_score = 0.0
         self.time_us = 0
@@ -264,6 +270,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         plant.quad = Quadrotor(plant.aero_config, host_propagation=True)
         plant.reset(q0)
         fc.set_inertia(self._walk_inertia)
+        self.sp.ground_contact = False
         fc.arm(plant.readings())
         self.mocap = MocapModel(mocap_cfg, np.random.default_rng(rng.integers(2**32)))
         self.estimator = VelocityEstimator(self.setup.estimation.estimator)
@@ -282,6 +289,17 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         dv = self._v_cmd - self._v_ref
         dv = max(-self._dv_max, min(self._dv_max, dv))
         self._v_ref += dv
+        at_rest = self._v_ref == 0.0 and self._v_cmd == 0.0
+        if at_rest is not self._at_rest:
+            # standing, the autopilot flies as the twin's does when its legs stand: the whole
+            # robot's inertia and PX4's ground contact (configs/twin.yaml, autopilot), the
+            # height still the walking mode's
+            self._at_rest = at_rest
+            ground = at_rest and self._stand_ground_contact
+            self.fc.set_inertia(self._stand_inertia if at_rest else self._walk_inertia)
+            sp.ground_contact = ground
+            if ground:
+                self.fc.reset_ground_integrators()
         self._x_ref += self._v_ref * plant.dt_s
         n, e, d = world_to_ned(np.array([self._x_ref, 0.0, self.ride_height_m]))
         sp.position_ned_m = (float(n), float(e), float(d - plant.lever_m))

@@ -1,0 +1,73 @@
+"""The autopilot's walking mode (body weight support) on the coupled plant: the vehicle carries
+its configured share of the weight and the legs the rest, measured; off, the controller is
+the one it was."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aero.controller import Setpoint
+from twin.envs.config import load_coupled
+from twin.envs.coupled import PseudoLocomotionCoupledEnv
+from twin.settings import load_setup
+
+
+def _standing(share: float) -> PseudoLocomotionCoupledEnv:
+    setup = load_setup()
+    coupled = load_coupled()[0]
+    # always standing: every Algorithm-2 jump starts a standing phase, the setpoint stays at 0
+    coupled = coupled.model_copy(update={"env": coupled.env.model_copy(update={"stand_prob": 1.0})})
+    env = PseudoLocomotionCoupledEnv(config=coupled, setup=setup, velocity_source="truth")
+    ws = setup.twin.autopilot.weight_support
+    env.fc.set_weight_support(share, ws.pos_p_z, ws.vel_p_z)
+    env._legs_share_n = (1.0 - share) * env._weight_n
+    return env
+
+
+@pytest.mark.parametrize("share", [0.85, 0.7])
+def test_the_vehicle_carries_its_share_and_the_legs_the_rest(share) -> None:
+    env = _standing(share)
+    env.reset(seed=0)
+    hold = env.obs.targets_to_action(np.zeros(4))  # the zero posture
+    ground, thrust, margin = [], [], []
+    for i in range(40):  # 2 s
+        _, _, terminated, _, info = env.step(hold)
+        assert not terminated
+        assert info["v_setpoint_mps"] == 0.0
+        if i >= 20:
+            ground.append(info["ground_force_n"])
+            thrust.append(info["thrust_n"])
+            margin.append(info["thrust_margin"])
+    w = env.plant.weight_n()
+    # the legs carry the rest of the weight, within 10 % of their share; both feet down
+    assert np.mean(ground) == pytest.approx((1 - share) * w, rel=0.10)
+    assert info["contact"].all()
+    # thrust and ground together carry the robot, the thrust its share
+    assert np.mean(thrust) + np.mean(ground) == pytest.approx(w, rel=0.02)
+    assert np.mean(thrust) == pytest.approx(share * w, rel=0.02)
+    # the margin left: the rotors' ceiling (T/W 2.67 at the airframe's 1.28 kg, aero check)
+    # is about 33.5 N against the share's 15.6 N
+    assert 0.4 < np.mean(margin) < 0.7
+    # the height loop's spring holds the hip near the ride height, not the legs' reach
+    assert abs(info["hip_height_error_m"]) < 0.01
+
+
+def test_walking_mode_is_off_by_default_and_off_changes_nothing() -> None:
+    assert Setpoint().weight_support is False
+    env = _standing(0.85)
+    fc = env.fc
+    r = env.plant.readings().copy()
+    sp = Setpoint(position_ned_m=(0.0, 0.0, r[2] - 0.01), yaw_rad=0.0)
+    fc.arm(r)
+    plain = fc.update(r, sp)
+    t_plain = fc.last_thrust_n
+    fc.set_weight_support(0.5, 1.0, 1.0)  # configured but not asked for: the same duties
+    fc.arm(r)
+    assert fc.update(r, sp) == plain
+    sp.weight_support = True
+    fc.arm(r)
+    fc.update(r, sp)
+    assert fc.last_thrust_n < t_plain
+    with pytest.raises(ValueError):
+        fc.set_weight_support(1.2, 1.0, 1.0)
