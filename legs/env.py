@@ -27,38 +27,61 @@ def default_config() -> LegsConfig:
     return LegsConfig.model_validate(yaml.safe_load(DEFAULT_CONFIG.read_text()))
 
 
+# the body state a policy may observe (``paper+body``, ``extended+body``): hip height minus
+# the ride height (m), vertical speed (m/s, up), pitch (rad, nose up), pitch rate (rad/s);
+# bounds beyond any state a coupled episode survives (twin/envs/coupled.py ends it on a fall)
+BODY_STATE = ("hip_height_error_m", "vertical_speed_mps", "pitch_rad", "pitch_rate_radps")
+BODY_LOW = np.array([-0.3, -2.0, -np.pi / 2, -10.0], dtype=np.float32)
+BODY_HIGH = -BODY_LOW
+OBSERVATIONS = ("paper", "extended", "paper+body", "extended+body")
+
+
 class Observation:
     """What the policy sees and how its action maps to servo targets: one definition for the
     env and for the twin, which runs the same policy on the estimated velocity.
 
     ``paper``: body velocity (m/s) and the four joint angles (rad).  ``extended`` adds the joint
-    velocities over the servo's no-load speed and the previous action.  Values are clipped to
-    ``low``/``high``.
+    velocities over the servo's no-load speed and the previous action.  ``+body`` appends the
+    body state (:data:`BODY_STATE`), which the caller must give: the coupled env
+    (``PseudoLocomotionCoupled-v0``) measures it; in this env's body, at constant height and
+    level, it is zero.  Values are clipped to ``low``/``high``.
     """
 
     def __init__(self, cfg: LegsConfig, kind: str, legs: LegModel):
-        if kind not in ("paper", "extended"):
-            raise ValueError(f"observation must be 'paper' or 'extended', not {kind!r}")
+        if kind not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not {kind!r}")
         self.kind = kind
+        self.body_state = kind.endswith("+body")
         self.legs = legs
         lo, hi = legs.joint_low, legs.joint_high
         self._act_mid, self._act_half = (hi + lo) / 2, (hi - lo) / 2
         obs_lo = [0.0, *lo]
         obs_hi = [cfg.env.body_motion.v_max_mps, *hi]
-        if kind == "extended":
+        if kind.startswith("extended"):
             n = len(JOINTS)
             # Joint speed over no-load speed: at most 1 in steady motion, a bit more in transients.
             obs_lo += [-2.0] * n + [-1.0] * n
             obs_hi += [2.0] * n + [1.0] * n
+        if self.body_state:
+            obs_lo += BODY_LOW.tolist()
+            obs_hi += BODY_HIGH.tolist()
         self.low = np.array(obs_lo, dtype=np.float32)
         self.high = np.array(obs_hi, dtype=np.float32)
         self._omega0 = cfg.servo.no_load_speed_rad_s
 
-    def build(self, v_body_mps: float, prev_action: np.ndarray) -> np.ndarray:
-        """The observation from the body velocity and the legs' joint sensors now."""
+    def build(
+        self, v_body_mps: float, prev_action: np.ndarray, body: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The observation from the body velocity and the legs' joint sensors now; ``body``:
+        the body state, required by a ``+body`` observation (a loop that cannot measure it
+        must not run such a policy on made-up values)."""
         parts = [[v_body_mps], self.legs.joint_angles()]
-        if self.kind == "extended":
+        if self.kind.startswith("extended"):
             parts += [self.legs.joint_velocities() / self._omega0, prev_action]
+        if self.body_state:
+            if body is None:
+                raise ValueError(f"a {self.kind!r} observation needs the body state")
+            parts.append(body)
         return np.clip(np.concatenate(parts).astype(np.float32), self.low, self.high)
 
     def action_to_targets(self, action: np.ndarray) -> np.ndarray:
@@ -98,7 +121,10 @@ class PseudoLocomotionEnv(gym.Env):
 
     ``observation="extended"`` appends 5-8: joint velocities over the servo's no-load speed
     (dimensionless), and 9-12: the previous action. Both are available on the real robot (the
-    servos report their angle; the previous command is known). Values are clipped to the bounds.
+    servos report their angle; the previous command is known). ``paper+body`` and
+    ``extended+body`` append the body state of ``PseudoLocomotionCoupled-v0`` (hip height
+    error, vertical speed, pitch, pitch rate), here always 0: this body neither rises nor
+    turns.  Values are clipped to the bounds.
 
     **Rewards.** Algorithm 1 of the paper, with ``alpha``, ``beta``, ``epsilon`` from config;
     ``info`` carries the terms ``alive``, ``foot_speed``, ``no_support`` (their sum is the
@@ -157,6 +183,7 @@ class PseudoLocomotionEnv(gym.Env):
         self._sensor_buf = np.zeros((self.frame_skip, self.legs.model.nsensordata))
         self._x_buf = np.zeros(self.frame_skip)
         self._prev_action = np.zeros(len(JOINTS))
+        self._zero_body = np.zeros(len(BODY_STATE))
         self._v = 0.0
 
     # --- task -------------------------------------------------------------------------------
@@ -165,7 +192,9 @@ class PseudoLocomotionEnv(gym.Env):
         return self.obs.action_to_targets(action)
 
     def _get_obs(self) -> np.ndarray:
-        return self.obs.build(self.legs.body_velocity(), self._prev_action)
+        # the body state of this body: at the ride height, level, no vertical motion
+        body = self._zero_body if self.obs.body_state else None
+        return self.obs.build(self.legs.body_velocity(), self._prev_action, body)
 
     def _get_rew(self, v_body: float) -> dict[str, float]:
         r = self._rcfg

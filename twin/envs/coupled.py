@@ -29,10 +29,6 @@ from twin.onboard.estimator import VelocityEstimator
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup, load_setup
 
-BODY_STATE = ("hip_height_error_m", "vertical_speed_mps", "pitch_rad", "pitch_rate_radps")
-# bounds of the body-state observation: beyond any state the episode survives (fall limits)
-_BODY_LOW = np.array([-0.3, -2.0, -math.pi / 2, -10.0], dtype=np.float32)
-_BODY_HIGH = -_BODY_LOW
 EXTRA_TERMS = ("hip_torque", "ground_force", "action_rate", "pitch_rate")
 
 
@@ -131,8 +127,11 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self.velocity_source = velocity_source or task.velocity_source
         if self.velocity_source not in ("estimator", "truth"):
             raise ValueError("velocity_source must be 'estimator' or 'truth'")
-        self.body_state = task.body_state if body_state is None else body_state
         self.observation_kind = observation or legs_cfg.train.observation
+        if self.observation_kind.endswith("+body"):  # a policy's name for it (its export)
+            self.observation_kind = self.observation_kind.removesuffix("+body")
+            body_state = True if body_state is None else body_state
+        self.body_state = task.body_state if body_state is None else body_state
         self.reward_sampling = reward_sampling or legs_cfg.train.reward_sampling
         if self.reward_sampling not in ("instant", "interval"):
             raise ValueError("reward_sampling must be 'instant' or 'interval'")
@@ -184,12 +183,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._legs_share_n = (1.0 - ws.vehicle_share) * plant.weight_n()
         self._weight_n = plant.weight_n()
 
-        self.obs = Observation(legs_cfg, self.observation_kind, plant.legs)
-        low, high = self.obs.low, self.obs.high
-        if self.body_state:
-            low, high = np.concatenate([low, _BODY_LOW]), np.concatenate([high, _BODY_HIGH])
+        kind = observation_kind(self.observation_kind, self.body_state)
+        self.obs = Observation(legs_cfg, kind, plant.legs)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(len(JOINTS),), dtype=np.float32)
-        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        self.observation_space = gym.spaces.Box(self.obs.low, self.obs.high, dtype=np.float32)
 
         rnd: RandomisationConfig = cfg.randomisation
         enabled = rnd.enabled if randomise is None else randomise
@@ -241,14 +238,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
 
     def _get_obs(self) -> np.ndarray:
         r = self._readings()
-        obs = self.obs.build(self._v_observed(r), self._prev_action)
-        if not self.body_state:
-            return obs
-        body = np.array(
-            [self.hip_height_error_m(r), -r[5], r[7], r[10]],
-            dtype=np.float32,
-        )
-        return np.concatenate([obs, np.clip(body, _BODY_LOW, _BODY_HIGH)])
+        body = None
+        if self.body_state:
+            body = np.array([self.hip_height_error_m(r), -r[5], r[7], r[10]])
+        return self.obs.build(self._v_observed(r), self._prev_action, body)
 
     def _v_observed(self, r: np.ndarray) -> float:
         if self.velocity_source == "truth":
