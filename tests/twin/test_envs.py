@@ -9,8 +9,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import twin.envs
+from legs.env import BODY_STATE
 from twin.envs.config import load_coupled
-from twin.envs.coupled import BODY_STATE, EXTRA_TERMS, PseudoLocomotionCoupledEnv
+from twin.envs.coupled import EXTRA_TERMS, PseudoLocomotionCoupledEnv
 from twin.settings import load_setup
 
 ALG1 = ("alive", "foot_speed", "no_support")
