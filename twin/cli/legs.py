@@ -197,13 +197,21 @@ def eval_cmd(
         int | None, typer.Option(help="Algorithm-2 episodes for the return.")
     ] = None,
     check: Annotated[bool, typer.Option(help="Exit 1 unless the eval.bars hold.")] = False,
+    env: Annotated[
+        str,
+        typer.Option(
+            help="paper (--config legs.yaml) or coupled (the twin's plant, --config "
+            "train_coupled.yaml; no randomisation)."
+        ),
+    ] = "paper",
 ) -> None:
     """Evaluate a policy at constant speeds (paper Fig. 5) and on Algorithm-2 episodes."""
     from legs.evaluate import SERIES_COLUMNS, check_bars, evaluate, series_rows
     from legs.export import NumpyPolicy
     from legs.plots import plot_foot_speed, plot_foot_trajectories
 
-    cfg = _config(config)
+    if env not in ("paper", "coupled"):
+        raise InputError(f"--env: {env!r}: must be paper or coupled")
     path = policy or SHIPPED_POLICY
     if not path.is_file():
         raise InputError(f"--policy: {path}: no such file")
@@ -211,6 +219,10 @@ def eval_cmd(
         pol = NumpyPolicy.load(path)
     except Exception as exc:  # a wrong or damaged file: say which, not a traceback
         raise InputError(f"--policy: {path}: not a policy export ({exc})") from None
+    if env == "coupled":
+        _eval_coupled(config, out, seed, json_, pol, path, speeds, episodes)
+        return
+    cfg = _config(config)
     speed_list = _parse_speeds(speeds, cfg.eval.speeds_mps)
     n_ep = episodes if episodes is not None else cfg.eval.episodes
     if n_ep < 1:
@@ -259,6 +271,56 @@ def eval_cmd(
         print("plots: " + ", ".join(summary["plots"]))
     if check and not all(summary["pass"].values()):
         raise typer.Exit(EXIT_CHECK_FAILED)
+
+
+def _eval_coupled(config, out, seed, json_, pol, path, speeds, episodes) -> None:
+    """``twin legs eval --env coupled``: the policy on the coupled plant (twin/envs/evaluate.py)."""
+    from twin.envs.evaluate import evaluate_coupled
+    from twin.envs.training import load_training
+
+    tr = load_training(config)
+    cfg = tr.legs
+    speed_list = _parse_speeds(speeds, cfg.eval.speeds_mps)
+    n_ep = episodes if episodes is not None else cfg.eval.episodes
+    if n_ep < 1:
+        raise InputError("--episodes: must be >= 1")
+    run = RunDir.create("legs-eval-coupled", out)
+    run.write_config({"coupled": tr.coupled.model_dump(), "policy": str(path)})
+    from tqdm import tqdm
+
+    with tqdm(total=len(speed_list) + 1, desc="eval", unit="part", leave=False) as bar:
+
+        def progress(done: str) -> None:
+            bar.set_postfix_str(done)
+            bar.update(1)
+
+        try:
+            summary = evaluate_coupled(
+                pol, tr, speeds_mps=speed_list, episodes=n_ep, seed=seed, on_progress=progress
+            )
+        except ValueError as exc:  # a policy whose observation the env cannot give
+            raise InputError(f"--policy: {path}: {exc}") from None
+    summary["policy"] = str(path)
+    summary["policy_meta"] = pol.meta
+    lines = [
+        f"return over {n_ep} Algorithm-2 episodes on the coupled plant: "
+        f"{summary['return_mean']:.1f} +- {summary['return_std']:.1f} "
+        f"({summary['return_pct']:.1f} % of {summary['theoretical_max_return']:g})",
+        f"{'speed':>6} {'median':>7} {'mid':>7} {'mean':>7} {'off':>5} {'stride':>7} "
+        f"{'pitch':>6} {'hip p95':>7} {'v rmse':>7} {'fell':>6}",
+    ]
+    for r in summary["speeds"]:
+        if "duration_s" not in r:
+            lines.append(f"{r['speed_mps']:>6.2f} fell at x = {r['fell_at_x_m']} m")
+            continue
+        lines.append(
+            f"{r['speed_mps']:>6.2f} {r['stance_foot_speed_median_mps']:>7.4f} "
+            f"{r['midstance_foot_speed_mean_mps']:>7.4f} {r['stance_foot_speed_mean_mps']:>7.4f} "
+            f"{r['both_feet_off_frac']:>5.2f} {r['stride_m']:>7.3f} "
+            f"{r['airframe_pitch_deg']['max_abs']:>6.1f} {r['hip_height_error_m']['p95']:>7.3f} "
+            f"{r['velocity_rmse_mps']:>7.3f} {str(r['fell_at_x_m']):>6}"
+        )
+    finish(run, summary, json_, "\n".join(lines))
 
 
 def _eval_table(s: dict) -> str:

@@ -20,7 +20,7 @@ from aero.frames import world_to_ned
 from aero.quadrotor import Quadrotor
 from legs.env import Observation
 from legs.model import JOINTS
-from legs.motion import PaperMotion
+from legs.motion import BodyMotion, PaperMotion
 from legs.reward import reward_terms_mean
 from twin.cosim.plant import Plant
 from twin.envs.config import CoupledFile, RandomisationConfig, load_coupled
@@ -95,7 +95,11 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     ``configs/train_coupled.yaml``), ``setup`` (the twin's, default the one it names),
     ``observation`` and ``reward_sampling`` (default the legs' ``train`` section),
     ``velocity_source``, ``body_state``, ``randomise`` (override the config; evaluation
-    passes ``randomise=False``), ``plant_seed`` (JSBSim's turbulence seed).
+    passes ``randomise=False``), ``plant_seed`` (JSBSim's turbulence seed), ``body_motion``
+    (another source of the velocity command than Algorithm 2, e.g. the evaluation's
+    ``legs.motion.ConstantMotion``; no standing phases then), ``record_substeps`` (``info
+    ["substeps"]``: per physics step feet, hip, pitch, true and set velocity, contacts,
+    ground force; row i the state at the start of physics step i).
 
     **Version history.** v0: first version.
     """
@@ -113,6 +117,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         body_state: bool | None = None,
         randomise: bool | None = None,
         plant_seed: int = 0,
+        body_motion: BodyMotion | None = None,
+        record_substeps: bool = False,
     ):
         if isinstance(config, CoupledFile):
             cfg, twin_path = config, None
@@ -170,7 +176,11 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             )
         self.mocap_ticks = setup.ticks(setup.estimation.mocap.rate_hz, "mocap.rate_hz")
         self.ride_height_m = setup.twin.coupling.ride_height_m
-        self.motion = PaperMotion(legs_cfg.env.body_motion)
+        # Algorithm 2 with the standing phases, or another source (the evaluation's constant
+        # speed), which then has none
+        self._paper_motion = body_motion is None
+        self.motion = PaperMotion(legs_cfg.env.body_motion) if body_motion is None else body_motion
+        self.record_substeps = record_substeps
         self._k = legs_cfg.env.body_motion.k
         self._dv_max = task.setpoint_accel_mps2 * plant.dt_s
         self._settle_ticks = round(task.settle_s / plant.dt_s)
@@ -199,6 +209,14 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._touch_buf = np.zeros((n, 2))
         self._footvel_buf = np.zeros((n, 6))
         self._hip_torque_buf = np.zeros((n, 2))
+        self._sub = {
+            "foot_pos_m": np.zeros((n, 2, 3)),
+            "hip_pos_m": np.zeros((n, 3)),
+            "pitch_rad": np.zeros(n),
+            "v_true_mps": np.zeros(n),
+            "v_setpoint_mps": np.zeros(n),
+        }
+        self._s_footpos, self._s_hippos = idx.foot_pos, idx.hip_pos
         self._prev_action = np.zeros(len(JOINTS))
         self._reset_state()
 
@@ -231,7 +249,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         rng = self.np_random
         jump = self._i % self._k == 0
         v = self.motion.step(rng) if self._i > 0 else self.motion.reset(rng)
-        if jump:
+        if jump and self._paper_motion:
             self._standing = bool(rng.random() < self.cfg.env.stand_prob)
         self._i += 1
         return 0.0 if self._standing else v
@@ -312,6 +330,13 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             self._touch_buf[row] = s[self._s_touch]
             self._footvel_buf[row] = s[self._s_footvel]
             self._hip_torque_buf[row] = plant.data.actuator_force[self._hips]
+            if self.record_substeps:
+                sub = self._sub
+                sub["foot_pos_m"][row] = s[self._s_footpos].reshape(2, 3)
+                sub["hip_pos_m"][row] = s[self._s_hippos]
+                sub["pitch_rad"][row] = r[7]
+                sub["v_true_mps"][row] = r[3]
+                sub["v_setpoint_mps"][row] = self._v_ref
         self.tick += 1
         self.time_us += plant.dt_us
         return margin
@@ -339,6 +364,12 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._episode_score += score
         self._v_cmd = self._next_command()
         info = self._info_now(r, terms, margin) | {"score": score, "fell": fell}
+        if self.record_substeps:
+            info["substeps"] = {k: v.copy() for k, v in self._sub.items()} | {
+                "foot_vel_mps": self._footvel_buf.reshape(-1, 2, 3).copy(),
+                "contact": self._touch_buf > 0.0,
+                "ground_force_n": self._touch_buf.sum(axis=1),
+            }
         return self._get_obs(), reward, fell, False, info
 
     def _fallen(self, r: np.ndarray) -> bool:

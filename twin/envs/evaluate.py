@@ -1,0 +1,134 @@
+"""A policy on the coupled env, as ``twin legs eval`` measures one on the paper's: constant
+speeds (ramp from rest, the paper's window of body x from 5 to 10 m, every physics step) and
+seeded Algorithm-2 episodes scored by Algorithm 1.  Randomisation is always off here.
+
+Besides the gait metrics of :mod:`legs.metrics` (same keys, same definitions), each speed
+gives what issue 9's acceptance asks of the body: ``airframe_pitch_deg`` {max_abs, std},
+``hip_height_error_m`` {p95 of |error|}, ``both_feet_off_frac``, the estimator's
+``velocity_rmse_mps`` (at the policy rate, against the truth) and ``peak_ground_force_n``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from legs.export import NumpyPolicy
+from legs.metrics import gait_metrics
+from legs.motion import ConstantMotion
+from twin.envs.coupled import PseudoLocomotionCoupledEnv
+from twin.envs.training import CoupledTraining
+
+
+def _env(policy: NumpyPolicy, training: CoupledTraining, **kw) -> PseudoLocomotionCoupledEnv:
+    return PseudoLocomotionCoupledEnv(
+        config=training.coupled,
+        setup=training.setup,
+        observation=policy.observation,
+        body_state=policy.observation.endswith("+body"),
+        reward_sampling="instant",
+        randomise=False,
+        **kw,
+    )
+
+
+def run_constant_speed(
+    policy: NumpyPolicy, training: CoupledTraining, speed_mps: float, seed: int
+) -> dict:
+    """Ramp to ``speed_mps`` and walk the window; the metrics over it, or ``fell`` with the
+    body x where it did."""
+    legs = training.legs
+    ev = legs.eval
+    motion = ConstantMotion(speed_mps, ev.ramp_accel_mps2, legs.sim.policy_dt_s)
+    env = _env(policy, training, body_motion=motion, record_substeps=True)
+    obs, _ = env.reset(seed=seed)
+    x0, x1 = ev.window_m
+    keep, est_err = [], []
+    max_steps = int(np.ceil((x1 / speed_mps + 2 * speed_mps / ev.ramp_accel_mps2) / env.dt)) + 40
+    fell_at = None
+    for _ in range(max_steps):
+        obs, _, terminated, _, info = env.step(policy.act(obs))
+        sub = info["substeps"]
+        hip_x = sub["hip_pos_m"][:, 0]
+        if hip_x[-1] >= x0:
+            keep.append(sub)
+            est_err.append(info["v_observed_mps"] - info["v_true_mps"])
+        if terminated:
+            fell_at = float(hip_x[-1])
+            break
+        if hip_x[-1] >= x1:
+            break
+    row: dict = {"speed_mps": speed_mps, "fell_at_x_m": fell_at}
+    if not keep:
+        return row
+    cat = {k: np.concatenate([s[k] for s in keep]) for k in keep[0]}
+    inside = (cat["hip_pos_m"][:, 0] >= x0) & (cat["hip_pos_m"][:, 0] <= x1)
+    cat = {k: v[inside] for k, v in cat.items()}
+    dt = legs.sim.physics_dt_s
+    m = gait_metrics(
+        cat["contact"], cat["foot_pos_m"], cat["foot_vel_mps"], dt,
+        midstance_trim_s=ev.midstance_trim_s,
+    )  # fmt: skip
+    pitch = np.degrees(cat["pitch_rad"])
+    hip_err = cat["hip_pos_m"][:, 2] - training.setup.twin.coupling.ride_height_m
+    row |= m | {
+        "both_feet_off_frac": m["airborne_frac"],
+        "airframe_pitch_deg": {
+            "max_abs": float(np.abs(pitch).max()),
+            "std": float(pitch.std()),
+        },
+        "hip_height_error_m": {"p95": float(np.percentile(np.abs(hip_err), 95))},
+        "velocity_rmse_mps": float(np.sqrt(np.mean(np.square(est_err)))),
+        "peak_ground_force_n": float(cat["ground_force_n"].max()),
+        "duration_s": float(inside.sum() * dt),
+    }
+    return row
+
+
+def episode_scores(
+    policy: NumpyPolicy, training: CoupledTraining, episodes: int, seed: int
+) -> np.ndarray:
+    """Algorithm 1's score of seeded Algorithm-2 episodes (seeds seed .. seed + n - 1)."""
+    env = _env(policy, training)
+    steps = training.legs.env.episode_steps
+    out = []
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=seed + ep)
+        info: dict = {}
+        for _ in range(steps):
+            obs, _, terminated, _, info = env.step(policy.act(obs))
+            if terminated:
+                break
+        out.append(info["episode_score"])
+    return np.array(out)
+
+
+def evaluate_coupled(
+    policy: NumpyPolicy,
+    training: CoupledTraining,
+    *,
+    speeds_mps: list[float],
+    episodes: int,
+    seed: int,
+    on_progress: Callable[[str], None] = lambda _: None,
+) -> dict:
+    """The summary of ``twin legs eval --env coupled``."""
+    rows = []
+    for v in speeds_mps:
+        rows.append(run_constant_speed(policy, training, v, seed))
+        on_progress(f"{v} m/s done")
+    scores = episode_scores(policy, training, episodes, seed)
+    on_progress(f"{episodes} Algorithm-2 episodes done")
+    max_return = training.legs.env.reward.alpha * training.legs.env.episode_steps
+    return {
+        "env": "coupled",
+        "return_mean": float(scores.mean()),
+        "return_std": float(scores.std()),
+        "return_pct": float(100 * scores.mean() / max_return),
+        "return_min": float(scores.min()),
+        "episodes": episodes,
+        "theoretical_max_return": max_return,
+        "observation": policy.observation,
+        "speeds": rows,
+    }
