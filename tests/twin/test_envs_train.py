@@ -1,0 +1,116 @@
+"""Training on the coupled env with the legs' machinery: a smoke run of a few hundred samples,
+resume, the export, the learning curve's score; ``twin legs train --env coupled``'s bad input;
+``twin bench train``'s figures (a short smoke run: the rates themselves are the machine's)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from legs.export import NumpyPolicy
+from legs.train import train
+from twin.envs.training import load_training
+
+REPO = Path(__file__).resolve().parents[2]
+SMALL = {"n_envs": 1, "n_steps": 64, "batch_size": 32, "n_epochs": 1}
+
+
+def _twin(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = os.environ | {"PYTHONPATH": str(REPO)}
+    return subprocess.run(
+        [sys.executable, "-m", "twin", *args], capture_output=True, text=True, cwd=cwd, env=env
+    )
+
+
+def test_a_short_training_run_exports_a_policy_that_acts_as_sb3(tmp_path) -> None:
+    from stable_baselines3 import PPO
+
+    tr = load_training(None, SMALL)
+    run = tmp_path / "run"
+    run.mkdir()
+    summary = train(
+        tr.legs,
+        run,
+        seed=0,
+        total_timesteps=256,
+        progress=False,
+        make_env=tr.make_env_factory(0),
+        score_key="episode_score",
+        extra_meta=tr.meta(),
+    )
+    assert summary["samples"] == 256
+    policy = NumpyPolicy.load(run / "policy.npz")
+    assert policy.observation == "extended+body"
+    assert policy.meta["env"] == "PseudoLocomotionCoupled-v0"
+    model = PPO.load(run / "model.zip", device="cpu")
+    env = tr.make_env_factory(5)()
+    obs, _ = env.reset(seed=5)
+    for _ in range(3):
+        want, _ = model.predict(obs, deterministic=True)
+        np.testing.assert_allclose(policy.act(obs), np.clip(want, -1, 1), atol=1e-5)
+        obs, *_ = env.step(want)
+    # the learning curve's return is Algorithm 1's score (here equal to the training return:
+    # the optional terms are off)
+    rows = list(csv.DictReader((run / "learning_curve.csv").open()))
+    assert rows and set(rows[0]) == {"samples", "return", "length", "wall_s", "train_return"}
+    assert all(float(r["return"]) == pytest.approx(float(r["train_return"])) for r in rows)
+    assert all(-500.0 <= float(r["return"]) <= 500.0 for r in rows)
+    # resume goes on counting; TensorBoard logs are written
+    again = tmp_path / "again"
+    again.mkdir()
+    summary = train(
+        tr.legs,
+        again,
+        seed=0,
+        total_timesteps=64,
+        resume=run / "model.zip",
+        progress=False,
+        make_env=tr.make_env_factory(0),
+        score_key="episode_score",
+        extra_meta=tr.meta(),
+    )
+    assert summary["samples"] == 320
+    assert any((again / "logs").glob("events.out.tfevents.*"))
+
+
+def test_train_coupled_refuses_a_model_of_another_observation(tmp_path) -> None:
+    from twin.cli.legs import _train_coupled
+    from twin.errors import InputError
+
+    shipped = REPO / "legs" / "policies" / "walker_sb3.zip"
+    out = tmp_path / "t"
+    with pytest.raises(InputError) as err:
+        _train_coupled(None, out, 0, False, None, {}, None, shipped)
+    line = str(err.value)
+    assert "--fine-tune" in line and "(13,)" in line and "(17,)" in line
+    assert "\n" not in line
+    assert not out.exists()  # checked before the run folder is made
+    res = _twin("legs", "train", "--env", "walking", cwd=tmp_path)
+    assert res.returncode == 2 and "--env" in res.stderr
+
+
+def test_bench_train_prints_both_envs_and_their_ratios(tmp_path) -> None:
+    out = tmp_path / "b"
+    res = _twin(
+        "bench", "train", "--json", "--seconds", "0.1", "--n-steps", "16", "--n-envs", "1",
+        "--out", str(out), cwd=tmp_path,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    s = json.loads(res.stdout)
+    assert s == json.loads((out / "summary.json").read_text())
+    for k in ("paper_env_steps_per_s", "coupled_env_steps_per_s", "coupled_ppo_samples_per_s"):
+        assert s[k] > 0
+    assert s["coupled_env_vs_paper"] == pytest.approx(
+        s["coupled_env_steps_per_s"] / s["paper_env_steps_per_s"], rel=1e-2
+    )
+    assert s["coupled_minutes_per_1m_samples"] == pytest.approx(
+        1e6 / s["coupled_ppo_samples_per_s"] / 60, rel=1e-2
+    )
+    assert s["ppo_samples_per_rollout"] == 16
