@@ -5,7 +5,8 @@ seeded Algorithm-2 episodes scored by Algorithm 1.  Randomisation is always off 
 Besides the gait metrics of :mod:`legs.metrics` (same keys, same definitions), each speed
 gives what issue 9's acceptance asks of the body: ``airframe_pitch_deg`` {max_abs, std},
 ``hip_height_error_m`` {p95 of |error|}, ``both_feet_off_frac``, the estimator's
-``velocity_rmse_mps`` (at the policy rate, against the truth) and ``peak_ground_force_n``.
+``velocity_rmse_mps`` (at the policy rate, against the truth), ``peak_ground_force_n`` and
+``thrust_margin_min`` (1 - collective thrust / the rotors' ceiling, its least over the window).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def run_constant_speed(
     env = _env(policy, training, body_motion=motion, record_substeps=True)
     obs, _ = env.reset(seed=seed)
     x0, x1 = ev.window_m
-    keep, est_err = [], []
+    keep, est_err, margin = [], [], []
     max_steps = int(np.ceil((x1 / speed_mps + 2 * speed_mps / ev.ramp_accel_mps2) / env.dt)) + 40
     fell_at = None
     for _ in range(max_steps):
@@ -54,6 +55,7 @@ def run_constant_speed(
         if hip_x[-1] >= x0:
             keep.append(sub)
             est_err.append(info["v_observed_mps"] - info["v_true_mps"])
+            margin.append(info["thrust_margin"])
         if terminated:
             fell_at = float(hip_x[-1])
             break
@@ -81,6 +83,7 @@ def run_constant_speed(
         "hip_height_error_m": {"p95": float(np.percentile(np.abs(hip_err), 95))},
         "velocity_rmse_mps": float(np.sqrt(np.mean(np.square(est_err)))),
         "peak_ground_force_n": float(cat["ground_force_n"].max()),
+        "thrust_margin_min": float(np.min(margin)),
         "duration_s": float(inside.sum() * dt),
     }
     return row
