@@ -3,6 +3,8 @@ seed, the observation, and domain randomisation (off unless asked, always off in
 
 from __future__ import annotations
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -141,3 +143,33 @@ def test_randomisation_is_off_unless_asked_and_off_in_evaluation(setup, coupled)
     ev.reset(seed=0)
     np.testing.assert_array_equal(ev.plant.model.actuator_gainprm[:4, 0], nominal)
     assert ev.mocap.cfg == setup.estimation.mocap
+
+
+def test_evaluation_runs_without_randomisation_and_measures_the_window(setup, coupled) -> None:
+    from legs.export import NumpyPolicy
+    from twin.envs.evaluate import run_constant_speed
+    from twin.envs.training import load_training
+
+    tr = load_training()
+    on = coupled.model_copy(
+        update={"randomisation": coupled.randomisation.model_copy(update={"enabled": True})}
+    )
+    tr = type(tr)(on, tr.setup, tr.legs, tr.source)
+    # a policy that holds the zero posture whatever it sees
+    hold = float((0.0 - 0.25) / 1.25)
+    pol = NumpyPolicy(
+        [np.zeros((4, 17))], [np.full(4, hold)], "tanh", {"observation": "extended+body"}
+    )
+    row = run_constant_speed(pol, tr, 0.5, seed=0)
+    assert row["fell_at_x_m"] is None
+    # the paper's window, x 5 to 10 m, at 0.5 m/s: 10 s of physics steps
+    assert row["duration_s"] == pytest.approx(10.0, abs=0.1)
+    assert row["both_feet_off_frac"] == row["airborne_frac"]
+    # feet held in the zero posture are dragged and bounce: the figures say so
+    assert row["stance_foot_speed_median_mps"] > 0.02 and row["airborne_frac"] > 0.5
+    assert row["velocity_rmse_mps"] < 0.03  # the estimator in the loop, issue 4's bar
+    assert row["hip_height_error_m"]["p95"] < 0.02
+    assert 0 < row["thrust_margin_min"] < 1
+    # and the same again (no randomisation drawn, the same seed)
+    again = run_constant_speed(pol, tr, 0.5, seed=0)
+    assert json.dumps(again) == json.dumps(row)  # NaN where undefined (no steps), as there
