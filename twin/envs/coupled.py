@@ -88,8 +88,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
 
     **Info.** The seven terms, ``score``, ``episode_score``, ``v_setpoint_mps``,
     ``v_observed_mps``, ``v_true_mps``, ``contact``, ``foot_speed_mps``, ``pitch_deg``,
-    ``hip_height_error_m``, ``thrust_n``, ``thrust_margin`` (1 - thrust / the rotors' ceiling,
-    the step's minimum), ``ground_force_n``, ``fell``.
+    ``hip_height_error_m``, ``thrust_n``, ``thrust_margin`` (1 - the step's peak collective
+    thrust / the rotors' ceiling at the step's end), ``ground_force_n``, ``fell``.
 
     **Arguments** (keyword-only): ``config`` (a :class:`CoupledFile` or a path, default
     ``configs/train_coupled.yaml``), ``setup`` (the twin's, default the one it names),
@@ -176,6 +176,12 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             )
         self.mocap_ticks = setup.ticks(setup.estimation.mocap.rate_hz, "mocap.rate_hz")
         self.ride_height_m = setup.twin.coupling.ride_height_m
+        # the setpoint walks along world x at the ride height: in NED, an origin (the CG the
+        # lever above the hip) and a direction, converted once
+        n0, e0, d0 = world_to_ned(np.array([0.0, 0.0, self.ride_height_m]))
+        self._sp_origin_ned = (float(n0), float(e0), float(d0 - plant.lever_m))
+        self._forward_ned = tuple(float(c) for c in world_to_ned(np.array([1.0, 0.0, 0.0])))
+        self._thrust_peak = 0.0
         # Algorithm 2 with the standing phases, or another source (the evaluation's constant
         # speed), which then has none
         self._paper_motion = body_motion is None
@@ -230,7 +236,9 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         return float(up - self.ride_height_m)
 
     def forward_velocity_true(self, r: np.ndarray) -> float:
-        return float(r[3])  # NED north is world x, the walking direction
+        """The CG's velocity along the walking direction (world x), from the NED readings."""
+        fn, fe, fd = self._forward_ned
+        return float(r[3] * fn + r[4] * fe + r[5] * fd)
 
     # --- task ---------------------------------------------------------------------------------
     def _reset_state(self) -> None:
@@ -293,9 +301,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._v_cmd = self._next_command()
         return self._get_obs(), self._info_now(self._readings(), {}, 1.0)
 
-    def _physics_tick(self, row: int | None) -> float:
-        """One physics step at the setpoint; ``row``: where its sensors go in the buffers.
-        Returns the thrust margin of the step."""
+    def _physics_tick(self, row: int | None) -> None:
+        """One physics step at the setpoint; ``row``: where its sensors go in the buffers."""
         plant, sp = self.plant, self.sp
         dv = self._v_cmd - self._v_ref
         dv = max(-self._dv_max, min(self._dv_max, dv))
@@ -311,13 +318,16 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             sp.ground_contact = ground
             if ground:
                 self.fc.reset_ground_integrators()
-        self._x_ref += self._v_ref * plant.dt_s
-        n, e, d = world_to_ned(np.array([self._x_ref, 0.0, self.ride_height_m]))
-        sp.position_ned_m = (float(n), float(e), float(d - plant.lever_m))
-        sp.velocity_ned_mps = (self._v_ref, 0.0, 0.0)
+        x = self._x_ref = self._x_ref + self._v_ref * plant.dt_s
+        v = self._v_ref
+        (n0, e0, d0), (fn, fe, fd) = self._sp_origin_ned, self._forward_ned
+        sp.position_ned_m = (n0 + x * fn, e0 + x * fe, d0 + x * fd)
+        sp.velocity_ned_mps = (v * fn, v * fe, v * fd)
         r = plant.readings()
         duties = self.fc.update(r, sp)
-        margin = 1.0 - self.fc.last_thrust_n / self.fc.max_collective_thrust_n(r[12], r[13])
+        thrust = self.fc.last_thrust_n
+        if thrust > self._thrust_peak:
+            self._thrust_peak = thrust
         t = self.time_us
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
@@ -335,18 +345,19 @@ class PseudoLocomotionCoupledEnv(gym.Env):
                 sub["foot_pos_m"][row] = s[self._s_footpos].reshape(2, 3)
                 sub["hip_pos_m"][row] = s[self._s_hippos]
                 sub["pitch_rad"][row] = r[7]
-                sub["v_true_mps"][row] = r[3]
+                sub["v_true_mps"][row] = self.forward_velocity_true(r)
                 sub["v_setpoint_mps"][row] = self._v_ref
         self.tick += 1
         self.time_us += plant.dt_us
-        return margin
 
     def step(self, action: np.ndarray):
         action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         self._targets = self.obs.action_to_targets(action)
-        margin = 1.0
+        self._thrust_peak = 0.0
         for i in range(self.frame_skip):
-            margin = min(margin, self._physics_tick(i))
+            self._physics_tick(i)
+        r = self._readings()
+        margin = 1.0 - self._thrust_peak / self.fc.max_collective_thrust_n(r[12], r[13])
         # the task's phase: Algorithm 1's v_body is the setpoint the step ends at
         terms = self._get_rew(self._v_ref, action)
         reward = float(sum(terms.values()))
