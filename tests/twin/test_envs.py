@@ -173,3 +173,17 @@ def test_evaluation_runs_without_randomisation_and_measures_the_window(setup, co
     # and the same again (no randomisation drawn, the same seed)
     again = run_constant_speed(pol, tr, 0.5, seed=0)
     assert json.dumps(again) == json.dumps(row)  # NaN where undefined (no steps), as there
+
+
+def test_a_body_state_policy_runs_in_the_paper_env_on_its_zero_body_state_only() -> None:
+    from legs.env import Observation, PseudoLocomotionEnv
+
+    env = PseudoLocomotionEnv(observation="extended+body")
+    assert env.observation_space.shape == (17,)
+    obs, _ = env.reset(seed=0)
+    obs, *_ = env.step(np.zeros(4))
+    np.testing.assert_array_equal(obs[-len(BODY_STATE) :], 0.0)  # level, at the ride height
+    # a loop that does not measure the body state cannot feed such a policy made-up values
+    obs_def = Observation(env.cfg, "extended+body", env.legs)
+    with pytest.raises(ValueError, match="body state"):
+        obs_def.build(0.5, np.zeros(4))

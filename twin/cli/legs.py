@@ -352,7 +352,10 @@ def export_cmd(
     force: Annotated[bool, typer.Option(help="Overwrite --out if it exists.")] = False,
     observation: Annotated[
         str | None,
-        typer.Option(help="paper or extended (default: the config's train.observation)."),
+        typer.Option(
+            help="paper, extended, paper+body or extended+body (default: the config's "
+            "train.observation)."
+        ),
     ] = None,
     config: ConfigOpt = None,
     json_: JsonOpt = False,
@@ -367,9 +370,11 @@ def export_cmd(
         raise InputError(f"--model: {model}: no such file")
     if out.exists() and not force:
         raise InputError(f"--out: {out}: exists (use --force to overwrite)")
+    from legs.env import OBSERVATIONS
+
     obs = observation or cfg.train.observation
-    if obs not in ("paper", "extended"):
-        raise InputError(f"--observation: {obs!r}: must be paper or extended")
+    if obs not in OBSERVATIONS:
+        raise InputError(f"--observation: {obs!r}: must be one of {', '.join(OBSERVATIONS)}")
     try:
         sb3 = PPO.load(model, device="cpu")
     except Exception as exc:
