@@ -15,7 +15,11 @@ env:
   # k steps instead (setpoint 0, both feet down asked once the setpoint is below epsilon), as
   # `twin fly`'s scenario starts and ends standing
   stand_prob: 0.25
-  settle_s: 1.0                # choice: the rotors spin up and the vehicle takes its share before the first step
+  # the rotors spin up and the vehicle takes its share before the first step: from a standing
+  # start with the rotors still the ground force is within 2 % of its steady 2.72 N after 0.5 s
+  # (measured; 24.7 N at 50 ms, 4.0 N at 200 ms).  Falls make episodes short early in training,
+  # and at 1 s the settling took a fifth of the physics steps
+  settle_s: 0.5
   fall_tilt_deg: 45.0          # choice: a fall, beyond the autopilot's 35 deg tilt limit (aero.yaml)
   fall_height_error_m: 0.2     # choice: the hip 20 cm off the ride height (the legs reach 66 mm below it)
 # Domain randomisation (legged_gym style), drawn at each reset of a training env, always off in
