@@ -35,6 +35,10 @@ randomisation:
   friction_scale: {low: 0.6, high: 1.2}             # choice: floors from polished to rubber mat around legs.yaml's 1.0
   mocap_latency_s: {low: 0.005, high: 0.02}         # choice: 5-20 ms around the Flex 3's 10 ms (estimation.yaml)
   mocap_noise_std_m: {low: 0.0002, high: 0.002}     # choice: 0.2-2 mm around the 0.5 mm estimate (estimation.yaml)
+  wind_speed_mps: {low: 0.0, high: 1.0}             # choice: indoor draughts up to 1 m/s (the paper flies indoors; aero.yaml: still air)
+  turbulence_wind_at_6m_mps: {low: 0.0, high: 2.0}  # choice: light MIL-F-8785C gusts (severity from aero.yaml), 0 = none
+  # not randomised: the motor time constant (it follows from the E305's constants and the
+  # rotor's inertia in the JSBSim model, aero/models/README.md, with no figure to scale here)
 # Optional training terms, weights of penalties (legs config's reward is Algorithm 1; these are
 # added for training only, each in info, 0 = off, the default).  The score reported is
 # Algorithm 1's.

@@ -130,10 +130,16 @@ def test_randomisation_is_off_unless_asked_and_off_in_evaluation(setup, coupled)
     train.reset(seed=0)
     drawn = train.randomiser.last
     assert all(v != 1.0 for k, v in drawn.items() if k.endswith("_scale"))
+    assert drawn["wind_speed_mps"] > 0
     kp = train.plant.model.actuator_gainprm[:4, 0]
     np.testing.assert_allclose(kp, nominal * drawn["servo_kp_scale"])
     assert train.mocap.cfg.latency_s == drawn["mocap_latency_s"]
     assert train.mocap.cfg.latency_s * 1000 == round(train.mocap.cfg.latency_s * 1000)
+    # the wind and gusts reach JSBSim: the episode's vehicle flies in them
+    wind = train.plant.quad.config.wind
+    assert np.hypot(*wind.steady_ned_mps[:2]) == pytest.approx(drawn["wind_speed_mps"])
+    assert wind.turbulence.kind == "milspec"
+    assert wind.turbulence.wind_at_6m_mps == drawn["turbulence_wind_at_6m_mps"] > 0
     train.reset(seed=1)  # draws do not compound: each is a scale of the nominal model
     np.testing.assert_allclose(
         train.plant.model.actuator_gainprm[:4, 0], nominal * train.randomiser.last["servo_kp_scale"]
@@ -143,6 +149,7 @@ def test_randomisation_is_off_unless_asked_and_off_in_evaluation(setup, coupled)
     ev.reset(seed=0)
     np.testing.assert_array_equal(ev.plant.model.actuator_gainprm[:4, 0], nominal)
     assert ev.mocap.cfg == setup.estimation.mocap
+    assert ev.plant.quad.config.wind == ev.plant.aero_config.wind  # aero.yaml's still air
 
 
 def test_evaluation_runs_without_randomisation_and_measures_the_window(setup, coupled) -> None:

@@ -53,6 +53,10 @@ class RandomisationConfig(_Strict):
     friction_scale: Range
     mocap_latency_s: Range
     mocap_noise_std_m: Range
+    # wind: a steady wind from a random horizontal direction (m/s) and MIL-F-8785C turbulence
+    # (JSBSim's milspec, its intensity set by the wind speed at 6 m, m/s; 0 turns it off)
+    wind_speed_mps: Range
+    turbulence_wind_at_6m_mps: Range
 
 
 class RewardTermsConfig(_Strict):

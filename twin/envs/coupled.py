@@ -278,7 +278,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         rng = self.np_random
-        mocap_cfg = self.randomiser.draw(rng)
+        mocap_cfg, aero_cfg = self.randomiser.draw(rng)
         noise = self.setup.legs.env.reset_noise_rad
         q0 = rng.uniform(-noise, noise, size=len(JOINTS))
         plant, fc = self.plant, self.fc
@@ -286,7 +286,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         # last flight (the force models' x/y loads differ by ~1e-12 N from the second step of
         # a reset vehicle on, depending on what flew before), and Gymnasium's determinism
         # check wants an episode to depend on its seed alone
-        plant.quad = Quadrotor(plant.aero_config, host_propagation=True)
+        # (and the episode's wind and turbulence, when randomised)
+        plant.quad = Quadrotor(aero_cfg, host_propagation=True)
         plant.reset(q0)
         fc.set_inertia(self._walk_inertia)
         self.sp.ground_contact = False

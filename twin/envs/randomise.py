@@ -1,7 +1,7 @@
 """Domain randomisation of the coupled plant: figures drawn at each reset from the ranges in
 ``configs/train_coupled.yaml`` (``randomisation``), written into the plant's MuJoCo model, and
-the mocap model's config for the episode.  Off, every figure is its nominal value, restored at
-every reset.
+the mocap model's and the quadrotor's config (wind, turbulence) for the episode.  Off, every
+figure is its nominal value, restored at every reset.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from aero.config import AeroConfig
 from legs.model import JOINTS
 from twin.cosim.plant import Plant
 from twin.envs.config import RandomisationConfig, Range
@@ -33,6 +34,7 @@ class Randomiser:
         self.cfg = cfg
         self.enabled = enabled
         self.mocap_nominal = mocap
+        self.aero_nominal = plant.aero_config
         self.model = m = plant.model
         self._dt_s = plant.dt_s
         s = plant.idx.servos
@@ -57,12 +59,13 @@ class Randomiser:
         self.last: dict[str, float] = {}
         assert len(self._servos) == len(JOINTS)
 
-    def draw(self, rng: np.random.Generator) -> MocapConfig:
-        """Set the episode's figures (nominal when off) and return its mocap config.  Draws a
-        fixed number of random numbers whether on or off, so that a seed gives the same task
-        stream either way."""
+    def draw(self, rng: np.random.Generator) -> tuple[MocapConfig, AeroConfig]:
+        """Set the episode's figures (nominal when off) and return its mocap config and the
+        quadrotor's (wind, turbulence and its seed).  Draws a fixed number of random numbers
+        whether on or off, so that a seed gives the same task stream either way."""
         c, n, m = self.cfg, self._nominal, self.model
-        u = rng.random(8)  # one per range, used only when on
+        u = rng.random(11)  # one per range, used only when on, and the wind's direction
+        jsbsim_seed = int(rng.integers(0, 2**31 - 1))
         on = self.enabled and c.enabled
 
         def pick(k: int, r: Range, nominal: float) -> float:
@@ -79,6 +82,9 @@ class Randomiser:
         nom = self.mocap_nominal
         latency = pick(6, c.mocap_latency_s, nom.latency_s)
         noise = pick(7, c.mocap_noise_std_m, nom.position_noise_std_m)
+        wind = pick(8, c.wind_speed_mps, 0.0)
+        turbulence = pick(9, c.turbulence_wind_at_6m_mps, 0.0)
+        heading = 2.0 * np.pi * float(u[10])
         # the mocap's latency on the master clock: whole physics steps
         latency = round(latency / self._dt_s) * self._dt_s
         latency = round(latency * 1e6) / 1e6
@@ -105,7 +111,23 @@ class Randomiser:
             "friction_scale": friction,
             "mocap_latency_s": latency,
             "mocap_noise_std_m": noise,
+            "wind_speed_mps": wind,
+            "turbulence_wind_at_6m_mps": turbulence,
         }
-        if latency == nom.latency_s and noise == nom.position_noise_std_m:
-            return nom
-        return nom.model_copy(update={"latency_s": latency, "position_noise_std_m": noise})
+        mocap = nom
+        if latency != nom.latency_s or noise != nom.position_noise_std_m:
+            mocap = nom.model_copy(update={"latency_s": latency, "position_noise_std_m": noise})
+        aero = self.aero_nominal
+        if wind > 0.0 or turbulence > 0.0:
+            w = aero.wind
+            steady = (
+                w.steady_ned_mps[0] + wind * float(np.cos(heading)),
+                w.steady_ned_mps[1] + wind * float(np.sin(heading)),
+                w.steady_ned_mps[2],
+            )
+            turb = w.turbulence
+            if turbulence > 0.0:
+                turb = turb.model_copy(update={"kind": "milspec", "wind_at_6m_mps": turbulence})
+            wind_cfg = w.model_copy(update={"steady_ned_mps": steady, "turbulence": turb})
+            aero = aero.model_copy(update={"wind": wind_cfg, "seed": jsbsim_seed})
+        return mocap, aero
