@@ -114,3 +114,30 @@ def test_bench_train_prints_both_envs_and_their_ratios(tmp_path) -> None:
         1e6 / s["coupled_ppo_samples_per_s"] / 60, rel=1e-2
     )
     assert s["ppo_samples_per_rollout"] == 16
+
+
+def test_eval_coupled_prints_the_acceptance_figures(tmp_path) -> None:
+    # a policy that holds the zero posture, exported as training would export one
+    hold = (0.0 - 0.25) / 1.25
+    pol = NumpyPolicy(
+        [np.zeros((4, 17))], [np.full(4, hold)], "tanh", {"observation": "extended+body"}
+    )
+    pol.save(tmp_path / "hold.npz")
+    out = tmp_path / "e"
+    res = _twin(
+        "legs", "eval", "--env", "coupled", "--policy", str(tmp_path / "hold.npz"), "--speeds",
+        "0.5", "--episodes", "1", "--json", "--out", str(out), cwd=tmp_path,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    s = json.loads(res.stdout)
+    assert s["env"] == "coupled" and s["episodes"] == 1
+    row = s["speeds"][0]
+    for key in (
+        "airframe_pitch_deg",
+        "hip_height_error_m",
+        "both_feet_off_frac",
+        "velocity_rmse_mps",
+    ):
+        assert key in row
+    assert set(row["airframe_pitch_deg"]) == {"max_abs", "std"}
+    assert (out / "summary.json").is_file()
