@@ -55,16 +55,34 @@ def train_cmd(
     resume: Annotated[
         Path | None, typer.Option(help="Continue from a checkpoint or model .zip.")
     ] = None,
+    fine_tune: Annotated[
+        Path | None,
+        typer.Option(help="Start from a trained SB3 model (e.g. legs/policies/walker_sb3.zip)."),
+    ] = None,
+    env: Annotated[
+        str,
+        typer.Option(
+            help="paper (PseudoLocomotion-v0, --config legs.yaml) or coupled "
+            "(PseudoLocomotionCoupled-v0, --config train_coupled.yaml)."
+        ),
+    ] = "paper",
 ) -> None:
     """Train the leg policy with PPO (paper Table I); logs, checkpoints, learning curve."""
     from legs.train import plot_learning_curve, train
 
-    cfg = _config(config)
+    if env not in ("paper", "coupled"):
+        raise InputError(f"--env: {env!r}: must be paper or coupled")
+    if resume is not None and fine_tune is not None:
+        raise InputError("--resume and --fine-tune: give one of them")
     upd = {
         k: v
         for k, v in {"n_envs": n_envs, "vec_env": vec_env, "observation": observation}.items()
         if v is not None
     }
+    if env == "coupled":
+        _train_coupled(config, out, seed, json_, timesteps, upd, resume, fine_tune)
+        return
+    cfg = _config(config)
     if upd:
         from legs.config import TrainConfig
         from twin.config import validate
@@ -82,10 +100,14 @@ def train_cmd(
             load_for_resume(resume, cfg)
         except ValueError as exc:
             raise InputError(f"--resume: {resume}: {exc}") from None
+    if fine_tune is not None:
+        _check_start(fine_tune, "--fine-tune", cfg, None)
     run = RunDir.create("legs-train", out)
     run.write_config(cfg.model_dump())
     log(f"training in {run.path} ...")
-    summary = train(cfg, run.path, seed=seed, total_timesteps=timesteps, resume=resume)
+    summary = train(
+        cfg, run.path, seed=seed, total_timesteps=timesteps, resume=resume, fine_tune=fine_tune
+    )
     from legs.train import theoretical_max_return
 
     png = plot_learning_curve(
@@ -93,6 +115,67 @@ def train_cmd(
         run.path / "learning_curve.png",
         theoretical_max_return(cfg),
     )
+    summary["learning_curve_png"] = str(png)
+    table = "\n".join(f"{k:>22}: {v}" for k, v in summary.items())
+    finish(run, summary, json_, table)
+
+
+def _check_start(path: Path, flag: str, cfg, observation_space) -> None:
+    """Bad input unless ``path`` is a PPO model that takes the env's observations."""
+    from legs.train import load_for_resume
+
+    if not path.is_file():
+        raise InputError(f"{flag}: {path}: no such file")
+    try:
+        load_for_resume(path, cfg, observation_space, "the env's observation")
+    except ValueError as exc:
+        raise InputError(f"{flag}: {path}: {exc}") from None
+
+
+def _train_coupled(config, out, seed, json_, timesteps, upd, resume, fine_tune) -> None:
+    """``twin legs train --env coupled``: the same machinery on PseudoLocomotionCoupled-v0."""
+    from legs.train import plot_learning_curve, theoretical_max_return, train
+    from twin.envs.training import load_training
+
+    tr = load_training(config, upd)
+    cfg = tr.legs
+    if timesteps is not None and timesteps < 1:
+        raise InputError("--timesteps: must be >= 1")
+    make_env = tr.make_env_factory(seed)
+    if resume is not None or fine_tune is not None:
+        probe = make_env()
+        for path, flag in ((resume, "--resume"), (fine_tune, "--fine-tune")):
+            if path is not None:
+                _check_start(path, flag, cfg, probe.observation_space)
+        make_env = tr.make_env_factory(seed)
+    run = RunDir.create("legs-train-coupled", out)
+    run.write_config(
+        {
+            "coupled": tr.coupled.model_dump(),
+            "legs": cfg.model_dump(),
+            "twin": tr.setup.twin.model_dump(),
+            "source": str(tr.source),
+        }
+    )
+    log(f"training on the coupled plant in {run.path} ...")
+    summary = train(
+        cfg,
+        run.path,
+        seed=seed,
+        total_timesteps=timesteps,
+        resume=resume,
+        fine_tune=fine_tune,
+        make_env=make_env,
+        score_key="episode_score",
+        extra_meta=tr.meta(),
+    )
+    png = plot_learning_curve(
+        run.path / "learning_curve.csv",
+        run.path / "learning_curve.png",
+        theoretical_max_return(cfg),
+        cfg.train.reward_sampling,
+    )
+    summary["env"] = "coupled"
     summary["learning_curve_png"] = str(png)
     table = "\n".join(f"{k:>22}: {v}" for k, v in summary.items())
     finish(run, summary, json_, table)
@@ -114,13 +197,21 @@ def eval_cmd(
         int | None, typer.Option(help="Algorithm-2 episodes for the return.")
     ] = None,
     check: Annotated[bool, typer.Option(help="Exit 1 unless the eval.bars hold.")] = False,
+    env: Annotated[
+        str,
+        typer.Option(
+            help="paper (--config legs.yaml) or coupled (the twin's plant, --config "
+            "train_coupled.yaml; no randomisation)."
+        ),
+    ] = "paper",
 ) -> None:
     """Evaluate a policy at constant speeds (paper Fig. 5) and on Algorithm-2 episodes."""
     from legs.evaluate import SERIES_COLUMNS, check_bars, evaluate, series_rows
     from legs.export import NumpyPolicy
     from legs.plots import plot_foot_speed, plot_foot_trajectories
 
-    cfg = _config(config)
+    if env not in ("paper", "coupled"):
+        raise InputError(f"--env: {env!r}: must be paper or coupled")
     path = policy or SHIPPED_POLICY
     if not path.is_file():
         raise InputError(f"--policy: {path}: no such file")
@@ -128,6 +219,10 @@ def eval_cmd(
         pol = NumpyPolicy.load(path)
     except Exception as exc:  # a wrong or damaged file: say which, not a traceback
         raise InputError(f"--policy: {path}: not a policy export ({exc})") from None
+    if env == "coupled":
+        _eval_coupled(config, out, seed, json_, pol, path, speeds, episodes)
+        return
+    cfg = _config(config)
     speed_list = _parse_speeds(speeds, cfg.eval.speeds_mps)
     n_ep = episodes if episodes is not None else cfg.eval.episodes
     if n_ep < 1:
@@ -178,6 +273,56 @@ def eval_cmd(
         raise typer.Exit(EXIT_CHECK_FAILED)
 
 
+def _eval_coupled(config, out, seed, json_, pol, path, speeds, episodes) -> None:
+    """``twin legs eval --env coupled``: the policy on the coupled plant (twin/envs/evaluate.py)."""
+    from twin.envs.evaluate import evaluate_coupled
+    from twin.envs.training import load_training
+
+    tr = load_training(config)
+    cfg = tr.legs
+    speed_list = _parse_speeds(speeds, cfg.eval.speeds_mps)
+    n_ep = episodes if episodes is not None else cfg.eval.episodes
+    if n_ep < 1:
+        raise InputError("--episodes: must be >= 1")
+    run = RunDir.create("legs-eval-coupled", out)
+    run.write_config({"coupled": tr.coupled.model_dump(), "policy": str(path)})
+    from tqdm import tqdm
+
+    with tqdm(total=len(speed_list) + 1, desc="eval", unit="part", leave=False) as bar:
+
+        def progress(done: str) -> None:
+            bar.set_postfix_str(done)
+            bar.update(1)
+
+        try:
+            summary = evaluate_coupled(
+                pol, tr, speeds_mps=speed_list, episodes=n_ep, seed=seed, on_progress=progress
+            )
+        except ValueError as exc:  # a policy whose observation the env cannot give
+            raise InputError(f"--policy: {path}: {exc}") from None
+    summary["policy"] = str(path)
+    summary["policy_meta"] = pol.meta
+    lines = [
+        f"return over {n_ep} Algorithm-2 episodes on the coupled plant: "
+        f"{summary['return_mean']:.1f} +- {summary['return_std']:.1f} "
+        f"({summary['return_pct']:.1f} % of {summary['theoretical_max_return']:g})",
+        f"{'speed':>6} {'median':>7} {'mid':>7} {'mean':>7} {'off':>5} {'stride':>7} "
+        f"{'pitch':>6} {'hip p95':>7} {'v rmse':>7} {'fell':>6}",
+    ]
+    for r in summary["speeds"]:
+        if "duration_s" not in r:
+            lines.append(f"{r['speed_mps']:>6.2f} fell at x = {r['fell_at_x_m']} m")
+            continue
+        lines.append(
+            f"{r['speed_mps']:>6.2f} {r['stance_foot_speed_median_mps']:>7.4f} "
+            f"{r['midstance_foot_speed_mean_mps']:>7.4f} {r['stance_foot_speed_mean_mps']:>7.4f} "
+            f"{r['both_feet_off_frac']:>5.2f} {r['stride_m']:>7.3f} "
+            f"{r['airframe_pitch_deg']['max_abs']:>6.1f} {r['hip_height_error_m']['p95']:>7.3f} "
+            f"{r['velocity_rmse_mps']:>7.3f} {str(r['fell_at_x_m']):>6}"
+        )
+    finish(run, summary, json_, "\n".join(lines))
+
+
 def _eval_table(s: dict) -> str:
     lines = [
         f"return over {s['episodes']} Algorithm-2 episodes: {s['return_mean']:.1f} "
@@ -207,7 +352,10 @@ def export_cmd(
     force: Annotated[bool, typer.Option(help="Overwrite --out if it exists.")] = False,
     observation: Annotated[
         str | None,
-        typer.Option(help="paper or extended (default: the config's train.observation)."),
+        typer.Option(
+            help="paper, extended, paper+body or extended+body (default: the config's "
+            "train.observation)."
+        ),
     ] = None,
     config: ConfigOpt = None,
     json_: JsonOpt = False,
@@ -222,9 +370,11 @@ def export_cmd(
         raise InputError(f"--model: {model}: no such file")
     if out.exists() and not force:
         raise InputError(f"--out: {out}: exists (use --force to overwrite)")
+    from legs.env import OBSERVATIONS
+
     obs = observation or cfg.train.observation
-    if obs not in ("paper", "extended"):
-        raise InputError(f"--observation: {obs!r}: must be paper or extended")
+    if obs not in OBSERVATIONS:
+        raise InputError(f"--observation: {obs!r}: must be one of {', '.join(OBSERVATIONS)}")
     try:
         sb3 = PPO.load(model, device="cpu")
     except Exception as exc:
@@ -257,4 +407,33 @@ def bench_cmd(
     run.write_config(cfg.model_dump())
     summary = bench_legs(cfg, seconds=seconds, seed=seed)
     table = "\n".join(f"{k:>24}: {v}" for k, v in summary.items())
+    finish(run, summary, json_, table)
+
+
+def bench_train_cmd(
+    config: ConfigOpt = None,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+    seconds: Annotated[float, typer.Option(help="Wall time per env measurement.")] = 5.0,
+    n_steps: Annotated[
+        int | None, typer.Option(help="PPO steps per env per rollout (default: train.n_steps).")
+    ] = None,
+    n_envs: Annotated[int | None, typer.Option(help="PPO's envs (default: train.n_envs).")] = None,
+) -> None:
+    """The coupled env's steps/s and PPO's samples/s on it, with the paper env's as the
+    baseline, in one run (--config train_coupled.yaml)."""
+    from twin.envs.training import load_training
+    from twin.flights.bench import bench_train
+
+    if seconds <= 0:
+        raise InputError("--seconds: must be > 0")
+    upd = {k: v for k, v in {"n_steps": n_steps, "n_envs": n_envs}.items() if v is not None}
+    tr = load_training(config, upd)
+    run = RunDir.create("bench-train", out)
+    run.write_config({"coupled": tr.coupled.model_dump(), "legs": tr.legs.model_dump()})
+    log(f"measuring, {seconds:g} s per env and one PPO rollout each ...")
+    summary = bench_train(tr, seconds=seconds, seed=seed)
+    summary = {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
+    table = "\n".join(f"{k:>32}: {v}" for k, v in summary.items())
     finish(run, summary, json_, table)
