@@ -355,8 +355,9 @@ class VelocityEstimator:
     time), ``reinitialised``, and ``last_nis`` (of the latest valid frame). ``yaw_rad`` is the
     last valid measured yaw. ``nis_log`` holds ``(capture time us, NIS, accepted)`` of every
     valid frame after the first, for consistency checks (a Python tuple a frame, about 100
-    bytes: 36 MB an hour at 100 Hz; set it to None to keep none); ``log_likelihood`` sums filterpy's log-likelihood of the
-    accepted ones, ``log_likelihood_all`` that of all of them (``processed``), rejected or not.
+    bytes: 36 MB an hour at 100 Hz; set it to None to keep none); ``log_likelihood`` sums
+    filterpy's log-likelihood of the accepted ones, ``log_likelihood_all`` that of all of them
+    (``processed``), rejected or not.
     """
 
     def __init__(self, cfg: EstimatorConfig) -> None:
