@@ -22,6 +22,7 @@ SEEDED = [
     ["bench", "legs"],
     ["bench", "aero"],
     ["bench", "sitl"],
+    ["bench", "train"],
     ["sitl"],
 ]
 

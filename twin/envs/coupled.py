@@ -26,6 +26,7 @@ from twin.cosim.plant import Plant
 from twin.envs.config import CoupledFile, RandomisationConfig, load_coupled
 from twin.envs.randomise import Randomiser
 from twin.onboard.estimator import VelocityEstimator
+from twin.onboard.imu import IMU_STREAM, ImuModel
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup, load_setup
 
@@ -293,7 +294,17 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self.sp.ground_contact = False
         fc.arm(plant.readings())
         self.mocap = MocapModel(mocap_cfg, np.random.default_rng(rng.integers(2**32)))
-        self.estimator = VelocityEstimator(self.setup.estimation.estimator)
+        est_cfg = self.setup.estimation
+        self.estimator = VelocityEstimator(est_cfg.estimator)
+        # the IMU-aided estimator reads the accelerometer as the twin's onboard loop does
+        # (twin/flights/robot.py): the last step's specific force, with the IMU model's noise
+        aided = est_cfg.estimator.aiding == "imu" and est_cfg.imu is not None
+        self.imu = (
+            ImuModel(est_cfg.imu, np.random.default_rng((int(rng.integers(2**31)), IMU_STREAM)))
+            if aided
+            else None
+        )
+        self._last_state = None
         self._reset_state()
         self._targets = self.obs.action_to_targets(self.obs.targets_to_action(q0))
         self._prev_action = self.obs.targets_to_action(q0)
@@ -333,9 +344,15 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
             self.mocap.capture(t, pos, yaw)
+        prev = self._last_state  # valid until this step: the reading that held until now
+        if self.imu is not None and prev is not None:
+            self.estimator.add_imu(
+                self.imu.read(prev.time_us, prev.specific_force_flu_mps2, prev.quat)
+            )
         for frame in self.mocap.poll(t):
             self.estimator.update(frame)
         state = plant.step(duties, self._targets)
+        self._last_state = state
         if row is not None:
             s = state.raw_sensors
             self._touch_buf[row] = s[self._s_touch]
