@@ -6,14 +6,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from flights import SHORT, run_twin
 
 from aero.frames import euler_to_quat
 from twin.errors import InputError
@@ -28,25 +26,6 @@ from twin.onboard.mocap import MocapFrame, simulate
 
 REPO = Path(__file__).resolve().parents[2]
 SAMPLE = REPO / "tests" / "data" / "motive_sample_take.csv"
-SHORT = {
-    "name": "short",
-    "description": "take off, walk 2.5 s at 0.5 m/s, stop",
-    "accel_mps2": 0.5,
-    "climb_mps": 0.05,
-    "settle_s": 0.5,
-    "segments": [
-        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
-        {"name": "walk", "duration_s": 2.5, "speed_mps": 0.5},
-        {"name": "stop", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
-    ],
-}
-
-
-def _twin(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = os.environ | {"PYTHONPATH": str(REPO)}
-    return subprocess.run(
-        [sys.executable, "-m", "twin", *args], capture_output=True, text=True, cwd=cwd, env=env
-    )
 
 
 @pytest.fixture(scope="module")
@@ -255,7 +234,7 @@ def short_run(tmp_path_factory):
     scen = tmp / "short.yaml"
     scen.write_text(yaml.safe_dump(SHORT))
     out = tmp / "fly"
-    res = _twin("fly", "--scenario", str(scen), "--out", str(out), "--json", "--no-compare",
+    res = run_twin("fly", "--scenario", str(scen), "--out", str(out), "--json", "--no-compare",
                 cwd=tmp)  # fmt: skip
     assert res.returncode == 0, res.stderr
     return tmp, out, json.loads(res.stdout)
@@ -287,7 +266,7 @@ def test_twin_run_source_is_the_stream_the_flight_saw(short_run, files):
 def test_tune_cli_writes_a_usable_config(short_run):
     tmp, run, _ = short_run
     out = tmp / "tuned"
-    res = _twin("estimator", "tune", str(run), "--trials", "3", "--json", "--out", str(out),
+    res = run_twin("estimator", "tune", str(run), "--trials", "3", "--json", "--out", str(out),
                 cwd=tmp)  # fmt: skip
     assert res.returncode == 0, res.stderr
     summary = json.loads(res.stdout)
@@ -307,9 +286,9 @@ def test_tune_cli_writes_a_usable_config(short_run):
 
 
 def test_tune_cli_bad_input_is_one_line_and_exit_2(tmp_path):
-    res = _twin("estimator", "tune", str(tmp_path / "nope.csv"), cwd=tmp_path)
+    res = run_twin("estimator", "tune", str(tmp_path / "nope.csv"), cwd=tmp_path)
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "not found" in res.stderr
-    res = _twin("estimator", "tune", str(SAMPLE), "--trials", "1", "--storage", "nosuch://x",
+    res = run_twin("estimator", "tune", str(SAMPLE), "--trials", "1", "--storage", "nosuch://x",
                 "--out", str(tmp_path / "o"), cwd=tmp_path)  # fmt: skip
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "--storage" in res.stderr
     for args, msg in [
@@ -317,7 +296,7 @@ def test_tune_cli_bad_input_is_one_line_and_exit_2(tmp_path):
         (["--objective", "rmse"], "--objective rmse: the data has no truth"),
         (["--imu"], "--imu: the data has no accelerometer"),
     ]:
-        res = _twin("estimator", "tune", str(SAMPLE), *args, cwd=tmp_path)
+        res = run_twin("estimator", "tune", str(SAMPLE), *args, cwd=tmp_path)
         assert res.returncode == 2 and res.stderr.count("\n") == 1 and msg in res.stderr
 
 

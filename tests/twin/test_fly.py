@@ -5,38 +5,16 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from flights import SHORT, run_twin
 
 from legs.metrics import gait_metrics
 
 REPO = Path(__file__).resolve().parents[2]
-
-SHORT = {
-    "name": "short",
-    "description": "take off, walk 2 s at 0.5 m/s, stop",
-    "accel_mps2": 0.5,
-    "climb_mps": 0.05,
-    "settle_s": 0.5,
-    "segments": [
-        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
-        {"name": "walk", "duration_s": 2.5, "speed_mps": 0.5},
-        {"name": "stop", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
-    ],
-}
-
-
-def _twin(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = os.environ | {"PYTHONPATH": str(REPO)}
-    return subprocess.run(
-        [sys.executable, "-m", "twin", *args], capture_output=True, text=True, cwd=cwd, env=env
-    )
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +23,7 @@ def flown(tmp_path_factory):
     scen = tmp / "short.yaml"
     scen.write_text(yaml.safe_dump(SHORT))
     out = tmp / "run"
-    res = _twin("fly", "--scenario", str(scen), "--out", str(out), "--json", "--video",
+    res = run_twin("fly", "--scenario", str(scen), "--out", str(out), "--json", "--video",
                 "--no-compare", cwd=tmp)  # fmt: skip
     return res, out
 
@@ -149,11 +127,11 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path) -> None:
     bad = dict(SHORT, segments=[dict(SHORT["segments"][0], sped_mps=1.0)])
     scen = tmp_path / "bad.yaml"
     scen.write_text(yaml.safe_dump(bad))
-    res = _twin("fly", "--scenario", str(scen), "--out", str(tmp_path / "r"), cwd=tmp_path)
+    res = run_twin("fly", "--scenario", str(scen), "--out", str(tmp_path / "r"), cwd=tmp_path)
     assert res.returncode == 2
     assert res.stderr.strip().count("\n") == 0
     assert "bad.yaml: segments.0.sped_mps: unknown key" in res.stderr
     (tmp_path / "full").mkdir()
     (tmp_path / "full" / "keep.txt").write_text("earlier run")
-    res = _twin("fly", "--out", str(tmp_path / "full"), cwd=tmp_path)
+    res = run_twin("fly", "--out", str(tmp_path / "full"), cwd=tmp_path)
     assert res.returncode == 2 and (tmp_path / "full" / "keep.txt").read_text() == "earlier run"

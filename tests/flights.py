@@ -1,0 +1,32 @@
+"""What the flight tests share (``tests`` is on pytest's ``pythonpath``): a short scenario and
+the ``twin`` command run from this checkout."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+SHORT = {
+    "name": "short",
+    "description": "take off, walk 2.5 s at 0.5 m/s, stop",
+    "accel_mps2": 0.5,
+    "climb_mps": 0.05,
+    "settle_s": 0.5,
+    "segments": [
+        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
+        {"name": "walk", "duration_s": 2.5, "speed_mps": 0.5},
+        {"name": "stop", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
+    ],
+}
+
+
+def run_twin(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """``python -m twin ARGS`` with this checkout first on the path."""
+    env = os.environ | {"PYTHONPATH": str(REPO)}
+    return subprocess.run(
+        [sys.executable, "-m", "twin", *args], capture_output=True, text=True, cwd=cwd, env=env
+    )
