@@ -134,18 +134,24 @@ def evaluate(
         on_progress(f"{v} m/s done")
     returns = episode_returns(policy, cfg, episodes, seed)
     on_progress(f"{episodes} Algorithm-2 episodes done")
-    max_return = theoretical_max_return(cfg)
-    summary = {
+    return returns_summary(returns, theoretical_max_return(cfg), policy, rows), recs
+
+
+def returns_summary(
+    returns: np.ndarray, max_return: float, policy: NumpyPolicy, speeds: list[dict]
+) -> dict:
+    """The episodes' Algorithm-1 returns against the maximum, and the per-speed rows: what
+    ``twin legs eval`` reports, on the paper's body or the coupled plant."""
+    return {
         "return_mean": float(returns.mean()),
         "return_std": float(returns.std()),
         "return_pct": float(100 * returns.mean() / max_return),
         "return_min": float(returns.min()),
-        "episodes": episodes,
+        "episodes": len(returns),
         "theoretical_max_return": max_return,
         "observation": policy.observation,
-        "speeds": rows,
+        "speeds": speeds,
     }
-    return summary, recs
 
 
 def check_bars(summary: dict, cfg: LegsConfig) -> dict[str, bool]:

@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from legs.evaluate import returns_summary
 from legs.export import NumpyPolicy
 from legs.metrics import gait_metrics
 from legs.motion import ConstantMotion
@@ -124,14 +125,4 @@ def evaluate_coupled(
     scores = episode_scores(policy, training, episodes, seed)
     on_progress(f"{episodes} Algorithm-2 episodes done")
     max_return = training.legs.env.reward.alpha * training.legs.env.episode_steps
-    return {
-        "env": "coupled",
-        "return_mean": float(scores.mean()),
-        "return_std": float(scores.std()),
-        "return_pct": float(100 * scores.mean() / max_return),
-        "return_min": float(scores.min()),
-        "episodes": episodes,
-        "theoretical_max_return": max_return,
-        "observation": policy.observation,
-        "speeds": rows,
-    }
+    return {"env": "coupled"} | returns_summary(scores, max_return, policy, rows)
