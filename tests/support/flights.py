@@ -1,5 +1,5 @@
-"""What the flight tests share (``tests`` is on pytest's ``pythonpath``): a short scenario and
-the ``twin`` command run from this checkout."""
+"""What the flight tests share (``tests/support`` is on pytest's ``pythonpath``): a short
+scenario and the ``twin`` command run from this checkout."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 SHORT = {
     "name": "short",
