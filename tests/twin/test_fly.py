@@ -135,3 +135,22 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path) -> None:
     (tmp_path / "full" / "keep.txt").write_text("earlier run")
     res = run_twin("fly", "--out", str(tmp_path / "full"), cwd=tmp_path)
     assert res.returncode == 2 and (tmp_path / "full" / "keep.txt").read_text() == "earlier run"
+
+
+def test_a_body_state_policy_is_one_line_exit_2(tmp_path) -> None:
+    """A coupled-env policy that reads the body state (``extended+body``) cannot fly in the
+    twin's onboard loop yet: bad input, not a traceback."""
+    from legs.export import NumpyPolicy
+
+    pol = NumpyPolicy([np.zeros((4, 17))], [np.zeros(4)], "tanh", {"observation": "extended+body"})
+    pol.save(tmp_path / "body.npz")
+    cfg = yaml.safe_load((REPO / "configs" / "twin.yaml").read_text())
+    base = REPO / "configs"
+    cfg["files"] = {k: str(base / v) for k, v in cfg["files"].items() if k != "policy"}
+    cfg["files"]["policy"] = str(tmp_path / "body.npz")
+    (tmp_path / "twin.yaml").write_text(yaml.safe_dump(cfg))
+    res = run_twin("fly", "--config", str(tmp_path / "twin.yaml"), "--out", str(tmp_path / "r"),
+                   cwd=tmp_path)  # fmt: skip
+    assert res.returncode == 2, res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "extended+body" in lines[0] and "body.npz" in lines[0]

@@ -25,6 +25,7 @@ from aero.controller import FlightController, Mode, Setpoint
 from aero.frames import ned_to_world, world_to_ned, yaw_world_to_ned
 from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
+from twin.errors import InputError
 from twin.flights.scenario import Reference
 from twin.onboard.imu import IMU_STREAM, ImuModel
 from twin.onboard.loop import Onboard
@@ -72,6 +73,13 @@ class Twin:
         self.mocap = MocapModel(est_cfg.mocap, np.random.default_rng(seed))
         self.imu = self._imu_model(seed)
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
+        if self.policy.observation.endswith("+body"):
+            where = setup.policy_path if policy is None else "the policy"
+            raise InputError(
+                f"{where}: its observation {self.policy.observation!r} needs the body state "
+                "(height error, vertical speed, pitch, pitch rate), which the twin's onboard "
+                "loop does not give yet: evaluate it with `twin legs eval --env coupled`"
+            )
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
         self.onboard = Onboard(
