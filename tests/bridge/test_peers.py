@@ -13,20 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twin.flights.groundstation import Served, free_udp_port
+from twin.flights.groundstation import Served, free_udp_port, loopback_sitl
 
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
-
-
-def _sitl(personality: str, port: int, key: bytes | None = None):
-    from twin.flights.robot import Twin
-    from twin.flights.sitl import Sitl, load_sitl
-    from twin.settings import load_setup
-
-    cfg = load_sitl()
-    links = cfg.links.model_copy(update={"urls": [f"udpout:127.0.0.1:{port}"]})
-    cfg = cfg.model_copy(update={"personality": personality, "links": links})
-    return Sitl(Twin(load_setup(), seed=0), cfg, tlog=None, key=key)
 
 
 def _wait(cond, timeout_s: float, poll_s: float = 0.1) -> bool:
@@ -74,7 +63,7 @@ class MavProxy:
 
 def test_mavproxy_flies_guided_takeoff_walk_land(tmp_path):
     port = free_udp_port()
-    sitl = _sitl("arducopter", port)
+    sitl = loopback_sitl(port, "arducopter")
     with Served(sitl):
         mp = MavProxy(port, tmp_path)
         try:
@@ -110,7 +99,7 @@ def test_mavproxy_signing(tmp_path):
     from bridge.mavlink.link import passphrase_key
 
     port = free_udp_port()
-    sitl = _sitl("arducopter", port, key=passphrase_key("twin-secret"))
+    sitl = loopback_sitl(port, "arducopter", key=passphrase_key("twin-secret"))
     with Served(sitl):
         mp = MavProxy(port, tmp_path)
         try:
@@ -134,7 +123,7 @@ def test_mavsdk_flies_arm_takeoff_mission_offboard_hold_land():
     from mavsdk.plugins.telemetry import Telemetry
 
     port = free_udp_port()
-    sitl = _sitl("px4", port)
+    sitl = loopback_sitl(port, "px4")
     with Served(sitl):
         sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         try:

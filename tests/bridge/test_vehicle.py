@@ -11,7 +11,15 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-from twin.flights.groundstation import GCS_COMPID, GCS_SYSID, acks, free_udp_port, make_rig, of
+from twin.flights.groundstation import (
+    GCS_COMPID,
+    GCS_SYSID,
+    acks,
+    free_udp_port,
+    loopback_sitl,
+    make_rig,
+    of,
+)
 
 mav = mavutil.mavlink
 ACCEPTED, DENIED = mav.MAV_RESULT_ACCEPTED, mav.MAV_RESULT_DENIED
@@ -312,17 +320,10 @@ def test_garbage_frames_execute_nothing_and_keep_telemetry(rig):
 
 
 def test_tlog_has_both_directions(tmp_path):
-    from twin.flights.robot import Twin
-    from twin.flights.sitl import Sitl, load_sitl
-    from twin.settings import load_setup
 
     port = free_udp_port()
-    cfg = load_sitl()
-    cfg = cfg.model_copy(
-        update={"links": cfg.links.model_copy(update={"urls": [f"udpout:127.0.0.1:{port}"]})}
-    )
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255)
-    sitl = Sitl(Twin(load_setup()), cfg, tlog=tmp_path / "flight.tlog")
+    sitl = loopback_sitl(port, tlog=tmp_path / "flight.tlog")
     for _ in range(300):
         sitl.step()
     gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=5)

@@ -30,3 +30,14 @@ def run_twin(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "twin", *args], capture_output=True, text=True, cwd=cwd, env=env
     )
+
+
+def fly_short(tmp: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
+    """``twin fly`` of :data:`SHORT` (written to ``tmp``) into ``out``, with ``--json`` and
+    without the legs-eval comparison."""
+    import yaml
+
+    scen = tmp / "short.yaml"
+    scen.write_text(yaml.safe_dump(SHORT))
+    args = ("fly", "--scenario", str(scen), "--out", str(out), "--json", *extra, "--no-compare")
+    return run_twin(*args, cwd=tmp)

@@ -10,8 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
-from flights import SHORT, run_twin
+from flights import fly_short, run_twin
 
 from aero.frames import euler_to_quat
 from twin.errors import InputError
@@ -231,11 +230,8 @@ def test_the_search_is_seeded_and_its_storage_resumes(tmp_path, files):
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("tune")
-    scen = tmp / "short.yaml"
-    scen.write_text(yaml.safe_dump(SHORT))
     out = tmp / "fly"
-    res = run_twin("fly", "--scenario", str(scen), "--out", str(out), "--json", "--no-compare",
-                cwd=tmp)  # fmt: skip
+    res = fly_short(tmp, out)
     assert res.returncode == 0, res.stderr
     return tmp, out, json.loads(res.stdout)
 

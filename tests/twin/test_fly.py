@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from flights import SHORT, run_twin
+from flights import SHORT, fly_short, run_twin
 
 from legs.metrics import gait_metrics
 
@@ -20,12 +20,8 @@ REPO = Path(__file__).resolve().parents[2]
 @pytest.fixture(scope="module")
 def flown(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("fly")
-    scen = tmp / "short.yaml"
-    scen.write_text(yaml.safe_dump(SHORT))
     out = tmp / "run"
-    res = run_twin("fly", "--scenario", str(scen), "--out", str(out), "--json", "--video",
-                "--no-compare", cwd=tmp)  # fmt: skip
-    return res, out
+    return fly_short(tmp, out, "--video"), out
 
 
 def test_fly_writes_the_run_folder(flown) -> None:

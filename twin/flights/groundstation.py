@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import socket
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from bridge.mavlink.link import mavutil
@@ -68,21 +69,32 @@ class Rig:
         self.gcs.close()
 
 
-def make_rig(personality: str = "arducopter", key: bytes | None = None, seed: int = 0) -> Rig:
-    """The default twin served on a free loopback port, and a ground station listening there."""
+def loopback_sitl(
+    port: int,
+    personality: str = "arducopter",
+    *,
+    key: bytes | None = None,
+    seed: int = 0,
+    tlog: Path | None = None,
+):
+    """The default twin served on ``udpout:127.0.0.1:PORT`` (a :class:`twin.flights.sitl.Sitl`)."""
     from twin.flights.robot import Twin
     from twin.flights.sitl import Sitl, load_sitl
     from twin.settings import load_setup
 
-    port = free_udp_port()
     cfg = load_sitl()
     links = cfg.links.model_copy(update={"urls": [f"udpout:127.0.0.1:{port}"]})
     cfg = cfg.model_copy(update={"personality": personality, "links": links})
+    return Sitl(Twin(load_setup(), seed=seed), cfg, tlog=tlog, key=key)
+
+
+def make_rig(personality: str = "arducopter", key: bytes | None = None, seed: int = 0) -> Rig:
+    """The default twin served on a free loopback port, and a ground station listening there."""
+    port = free_udp_port()
     gcs = mavutil.mavlink_connection(
         f"udpin:127.0.0.1:{port}", source_system=GCS_SYSID, source_component=GCS_COMPID
     )
-    sitl = Sitl(Twin(load_setup(), seed=seed), cfg, tlog=None, key=key)
-    return Rig(sitl, gcs, port)
+    return Rig(loopback_sitl(port, personality, key=key, seed=seed), gcs, port)
 
 
 def acks(msgs, command: int) -> list[int]:
