@@ -17,7 +17,7 @@ from twin.onboard.estimator import (
     run_series,
     transition,
 )
-from twin.onboard.imu import ImuModel, ImuSample
+from twin.onboard.imu import ImuBlock, ImuModel, ImuSample
 from twin.onboard.mocap import MocapFrame, simulate
 
 DT_US = 1000  # the twin's 1 kHz physics and IMU
@@ -303,6 +303,52 @@ def test_the_imu_model_adds_its_noise_and_a_walking_bias(files):
     noise = np.diff(np.array(got)[1:3000], axis=0)  # the bias's step is 60x smaller
     expected = cfg.accel_noise_density_mps2_rthz * math.sqrt(1000.0) * math.sqrt(2.0)
     assert noise.std() == pytest.approx(expected, rel=0.05)
+
+
+def test_blocks_of_readings_are_the_same_stream_as_one_reading_at_a_time(files):
+    """The twin collects the accelerometer a physics step at a time and gives it to the
+    estimator in blocks (at a frame or a policy step): the noise, the bias walk and the filter
+    come out as reading by reading, across the model's blocks of draws (1024), a gap in the
+    readings (a new interval) and an estimator buffer that folds (4096 readings)."""
+    cfg = _imu_cfg(files)
+    times, pos, vel, yaw, quat, f = _jolty_flight(seconds=6.0)
+    keep = np.ones(len(times), bool)
+    keep[2500:2503] = False  # a gap: the interval after it is 4 ms, then 1 ms again
+    one, blocks = (
+        ImuModel(files.imu, np.random.default_rng(5)),
+        ImuModel(files.imu, np.random.default_rng(5)),
+    )
+    est_one, est_blocks = VelocityEstimator(cfg), VelocityEstimator(cfg)
+    rows = np.concatenate([quat, np.zeros((len(times), 2)), f], axis=1)  # force at column 6
+    block = ImuBlock(7, rows.shape[1], 6, DT_US)
+    frames_at = set(range(0, 1500, 10)) | set(range(5000, len(times), 10))  # a long dropout
+
+    def flush():
+        blocks.read_block(block)
+        est_blocks.add_imu_block(block)
+        block.clear()
+
+    got, want = [], []
+    for k in np.flatnonzero(keep):
+        est_one.add_imu(one.read(int(times[k]), f[k], quat[k]))
+        if len(block) and int(times[k]) != block.time0_us + len(block) * DT_US:
+            flush()  # off the block's grid: the gap
+        block.add(int(times[k]), rows[k])
+        if block.full or k in frames_at:
+            flush()
+        if k in frames_at:
+            frame = MocapFrame(int(times[k]), int(times[k]), pos[k], yaw[k], True, False)
+            est_one.update(frame)
+            est_blocks.update(frame)
+            got.append(est_blocks.estimate(int(times[k])).velocity_mps.copy())
+            want.append(est_one.estimate(int(times[k])).velocity_mps.copy())
+    assert len(got) > 200
+    np.testing.assert_array_equal(got, want)
+    flush()
+    assert blocks.bias_mps2.tolist() == one.bias_mps2.tolist()
+    with pytest.raises(ValueError, match="grid"):
+        block.add(0, rows[0])
+        block.add(5 * DT_US, rows[0])
 
 
 def test_the_vertical_noise_density_is_the_world_z_axis():

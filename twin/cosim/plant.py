@@ -409,6 +409,13 @@ class Plant:
             np.array(m.opt.gravity),
         )
         self._fill_readings = compiled_readings_from_sensors()
+        # the IMU's instant, one slice of sensordata: the attitude, then (FORCE_AT on) the
+        # accelerometer, as twin.onboard.imu.ImuBlock lays out a reading
+        q, a = self.idx.cg_quat, self.idx.accelerometer
+        if q.stop - q.start != 4 or a.start < q.stop:
+            raise ValueError("the scene's sensors must list cg_quat before the accelerometer")
+        self.imu_row = self.data.sensordata[q.start : a.stop]
+        self.imu_row_force_at = a.start - q.start
         # the CG now: position, quaternion, velocity (world), velocity and rates (body FLU)
         self._cg_now = np.zeros(16)
         self._cg_flu = np.asarray(cg_flu, dtype=float)

@@ -26,7 +26,7 @@ from twin.cosim.plant import Plant
 from twin.envs.config import CoupledFile, RandomisationConfig, load_coupled
 from twin.envs.randomise import Randomiser
 from twin.onboard.estimator import VelocityEstimator
-from twin.onboard.imu import IMU_STREAM, ImuModel
+from twin.onboard.imu import IMU_STREAM, ImuBlock, ImuModel
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup, load_setup
 
@@ -176,6 +176,11 @@ class PseudoLocomotionCoupledEnv(gym.Env):
                 f"{legs_cfg.sim.policy_dt_s} s"
             )
         self.mocap_ticks = setup.ticks(setup.estimation.mocap.rate_hz, "mocap.rate_hz")
+        # the accelerometer's readings since the estimator last needed them, as the twin's
+        # onboard loop collects them (twin/flights/robot.py)
+        self._imu_block = ImuBlock(
+            self.frame_skip, len(plant.imu_row), plant.imu_row_force_at, plant.dt_us
+        )
         self.ride_height_m = setup.twin.coupling.ride_height_m
         # the setpoint walks along world x at the ride height: in NED, an origin (the CG the
         # lever above the hip) and a direction, converted once
@@ -273,6 +278,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     def _v_observed(self, r: np.ndarray) -> float:
         if self.velocity_source == "truth":
             return self.forward_velocity_true(r)
+        self._flush_imu()
         e = self.estimator.estimate(self.time_us)
         return e.forward_velocity(self.estimator.yaw_rad) if e.initialised else 0.0
 
@@ -305,6 +311,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             else None
         )
         self._last_state = None
+        self._imu_block.clear()
         self._reset_state()
         self._targets = self.obs.action_to_targets(self.obs.targets_to_action(q0))
         self._prev_action = self.obs.targets_to_action(q0)
@@ -312,6 +319,15 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             self._physics_tick(None)
         self._v_cmd = self._next_command()
         return self._get_obs(), self._info_now(self._readings(), {}, 1.0)
+
+    def _flush_imu(self) -> None:
+        """The accelerometer's readings since the last flush, with their noise, to the
+        estimator (before a frame or an estimate)."""
+        block = self._imu_block
+        if self.imu is not None and len(block):
+            self.imu.read_block(block)
+            self.estimator.add_imu_block(block)
+            block.clear()
 
     def _physics_tick(self, row: int | None) -> None:
         """One physics step at the setpoint; ``row``: where its sensors go in the buffers."""
@@ -346,10 +362,11 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             self.mocap.capture(t, pos, yaw)
         prev = self._last_state  # valid until this step: the reading that held until now
         if self.imu is not None and prev is not None:
-            self.estimator.add_imu(
-                self.imu.read(prev.time_us, prev.specific_force_flu_mps2, prev.quat)
-            )
-        for frame in self.mocap.poll(t):
+            self._imu_block.add(prev.time_us, plant.imu_row)  # sensordata still holds prev's
+        frames = self.mocap.poll(t)
+        if frames or self._imu_block.full:
+            self._flush_imu()
+        for frame in frames:
             self.estimator.update(frame)
         state = plant.step(duties, self._targets)
         self._last_state = state

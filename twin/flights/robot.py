@@ -27,7 +27,7 @@ from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
 from twin.errors import InputError
 from twin.flights.scenario import Reference
-from twin.onboard.imu import IMU_STREAM, ImuModel
+from twin.onboard.imu import IMU_STREAM, ImuBlock, ImuModel
 from twin.onboard.loop import Onboard
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup
@@ -90,6 +90,11 @@ class Twin:
             loop=setup.twin.policy.joint_angles,
             joint_sensors=plant.legs,
         )
+        # the accelerometer's readings since the estimator last needed them (at a frame or a
+        # policy step), a row per physics step: one copy a step, the noise added per block
+        self._imu_block = ImuBlock(
+            self.policy_ticks, len(plant.imu_row), plant.imu_row_force_at, self.dt_us
+        )
         self.sp = Setpoint(mode=Mode.POSITION)
         # False: the robot's computer gets no mocap frames (a lost link; ``twin sitl`` tests)
         self.mocap_on = True
@@ -109,6 +114,7 @@ class Twin:
         # the mocap's noise from the seed again: a reset twin flies as a new one
         self.mocap = MocapModel(self.setup.estimation.mocap, np.random.default_rng(self.seed))
         self.imu = self._imu_model(self.seed)
+        self._imu_block.clear()
         self.state: PlantState | None = None
 
     def _imu_model(self, seed: int) -> ImuModel | None:
@@ -225,18 +231,24 @@ class Twin:
             self.fc.set_inertia(self._stand_inertia if pinned else self._walk_inertia)
             if contact:
                 self.fc.reset_ground_integrators()
-        prev = self.state  # the last step's accelerometer: it held from then to now
-        imu = None
-        if prev is not None and self._imu_aided and self.imu is not None:
-            imu = self.imu.read(prev.time_us, prev.specific_force_flu_mps2, prev.quat)
         duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
         self.duties = duties
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
             self.mocap.capture(t, pos, yaw)
         frames = self.mocap.poll(t) if self.mocap_on else ()
+        prev = self.state  # the last step's accelerometer: it held from then to now
+        imu = None
+        if prev is not None and self._imu_aided and self.imu is not None:
+            block = self._imu_block
+            block.add(prev.time_us, plant.imu_row)  # sensordata still holds prev's instant
+            if frames or block.full or self.onboard.tick_count % self.policy_ticks == 0:
+                self.imu.read_block(block)
+                imu = block
         if servos is None:
             servos = self.onboard.tick(t, frames, stand=stand, imu=imu)
+        if imu is not None:
+            imu.clear()
         self.servos = servos
         state = plant.step(duties, servos)
         self.tick += 1

@@ -71,7 +71,7 @@ from scipy.stats import chi2
 from aero.frames import quat_yaw
 from aero.quadrotor import G0_MPS2
 from twin.config import default_config, read_yaml, validate
-from twin.onboard.imu import ImuConfig, ImuSample
+from twin.onboard.imu import ImuBlock, ImuConfig, ImuSample
 from twin.onboard.mocap import MocapConfig, MocapFrame
 
 _US_PER_S = 1_000_000
@@ -454,6 +454,28 @@ class VelocityEstimator:
         self._imu_force[n] = sample.specific_force_flu_mps2
         self._imu_n = n + 1
         self._have_imu = True
+
+    def add_imu_block(self, block: ImuBlock) -> None:
+        """:meth:`add_imu` of every reading of ``block`` (readings, in time order, that the
+        autopilot's stream brought since the last; those not newer than the last are dropped)."""
+        if not self._imu_aided or not len(block):
+            return
+        times = block.times_us
+        quat, force = block.quat, block.specific_force_flu_mps2
+        n, m = self._imu_n, len(times)
+        i = int(np.searchsorted(times, self._imu_t[n - 1], side="right")) if n else 0
+        while i < m:
+            if n == _IMU_BUFFER:
+                self._fold_imu()
+                n = self._imu_n
+            k = min(m - i, _IMU_BUFFER - n)
+            self._imu_t[n : n + k] = times[i : i + k]
+            self._imu_quat[n : n + k] = quat[i : i + k]
+            self._imu_force[n : n + k] = force[i : i + k]
+            n += k
+            i += k
+            self._imu_n = n
+            self._have_imu = True
 
     def _fold_imu(self) -> None:
         # The buffer is full: a long dropout (or no frame yet).  Predict the filter through the

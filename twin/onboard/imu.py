@@ -84,9 +84,8 @@ class ImuModel:
         self._offset[self._next :] = bias + std * d[:, :3]
         self._dt_us = dt_us
 
-    def read(self, time_us: int, specific_force_flu_mps2: np.ndarray, quat) -> ImuSample:
-        """The reading of the exact specific force at ``time_us`` (samples must be newer than
-        the last; the noise's std and the bias's step follow from the interval since it)."""
+    def _advance(self, time_us: int) -> np.ndarray:
+        """The noise and bias of the reading at ``time_us`` (the next of the stream)."""
         dt_us = time_us - self._last_us if self._last_us is not None else 0
         self._last_us = time_us
         if self._next == len(self._draws):
@@ -99,6 +98,85 @@ class ImuModel:
             self._dt_us = -1
         if dt_us != self._dt_us:
             self._plan(dt_us)
-        f = specific_force_flu_mps2 + self._offset[self._next]
+        offset = self._offset[self._next]
         self._next += 1
+        return offset
+
+    def read(self, time_us: int, specific_force_flu_mps2: np.ndarray, quat) -> ImuSample:
+        """The reading of the exact specific force at ``time_us`` (samples must be newer than
+        the last; the noise's std and the bias's step follow from the interval since it)."""
+        f = specific_force_flu_mps2 + self._advance(time_us)
         return ImuSample(int(time_us), f, np.array(quat, dtype=float))
+
+    def read_block(self, block: ImuBlock) -> None:
+        """:meth:`read` of every reading of ``block`` at once, its exact specific force turned
+        into the reading in place: the same stream as one reading at a time."""
+        exact, t0, dt = block.specific_force_flu_mps2, block.time0_us, block.dt_us
+        m, i = len(exact), 0
+        while i < m:
+            t = t0 + i * dt
+            if (
+                self._last_us is None
+                or t - self._last_us != self._dt_us
+                or self._next == len(self._draws)
+            ):
+                # what one reading at a time handles: the first, a new interval, new draws
+                exact[i] += self._advance(t)
+                i += 1
+                continue
+            k = min(m - i, len(self._draws) - self._next)
+            exact[i : i + k] += self._offset[self._next : self._next + k]
+            self._next += k
+            i += k
+            self._last_us = t0 + (i - 1) * dt
+
+
+class ImuBlock:
+    """Readings taken every ``dt_us`` from ``time0_us``: ``rows`` holds, per reading, the
+    attitude (w, x, y, z; body FLU to world) and then, ``force_at`` columns on, the specific
+    force (body FLU).  What an autopilot's IMU stream brings in one batch (HIGHRES_IMU with
+    ATTITUDE_QUATERNION over MAVLink), and what the twin collects between two uses of the
+    estimator: filled a row per physics step, given to the estimator when a frame or the
+    policy needs it."""
+
+    __slots__ = ("time0_us", "dt_us", "_rows", "_n", "_force_at")
+
+    def __init__(self, capacity: int, width: int, force_at: int, dt_us: int) -> None:
+        self._rows = np.zeros((capacity, width))
+        self._force_at = force_at
+        self.dt_us = dt_us
+        self.clear()
+
+    def clear(self) -> None:
+        self._n = 0
+        self.time0_us = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    @property
+    def full(self) -> bool:
+        return self._n == len(self._rows)
+
+    def add(self, time_us: int, row: np.ndarray) -> None:
+        """One reading (``row``: the attitude and the specific force, laid out as above)."""
+        n = self._n
+        if n == 0:
+            self.time0_us = time_us
+        elif time_us != self.time0_us + n * self.dt_us:
+            raise ValueError(f"IMU reading at {time_us} us is off the block's {self.dt_us} us grid")
+        self._rows[n] = row
+        self._n = n + 1
+
+    @property
+    def times_us(self) -> np.ndarray:
+        return self.time0_us + self.dt_us * np.arange(self._n, dtype=np.int64)
+
+    @property
+    def quat(self) -> np.ndarray:
+        return self._rows[: self._n, 0:4]
+
+    @property
+    def specific_force_flu_mps2(self) -> np.ndarray:
+        a = self._force_at
+        return self._rows[: self._n, a : a + 3]

@@ -23,7 +23,7 @@ from legs.env import Observation
 from legs.export import NumpyPolicy
 from legs.model import JOINTS, LegModel
 from twin.onboard.estimator import EstimatorConfig, VelocityEstimator
-from twin.onboard.imu import ImuSample
+from twin.onboard.imu import ImuBlock, ImuSample
 from twin.onboard.mocap import MocapFrame
 
 
@@ -82,15 +82,19 @@ class Onboard:
         frames: Sequence[MocapFrame],
         *,
         stand: bool,
-        imu: ImuSample | None = None,
+        imu: ImuSample | ImuBlock | None = None,
     ) -> np.ndarray:
         """One physics tick at ``time_us``: the frames that arrived, whether the legs should
         stand (hold the zero posture) or walk, and the latest accelerometer reading (for the
-        IMU-aided estimator; taken before the frames); returns the four servo targets (rad), a
+        IMU-aided estimator; taken before the frames), or the block of readings since the last
+        tick that brought one; returns the four servo targets (rad), a
         view valid until the next tick."""
         est = self.estimator
         if imu is not None:
-            est.add_imu(imu)
+            if isinstance(imu, ImuBlock):
+                est.add_imu_block(imu)
+            else:
+                est.add_imu(imu)
         if frames:
             for frame in frames:
                 est.update(frame)
