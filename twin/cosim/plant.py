@@ -29,11 +29,8 @@ from aero.config import AeroConfig
 from aero.frames import (
     compiled_readings_from_sensors,
     frd_to_flu,
-    quat_world_to_ned,
     quat_yaw,
     rotate_many,
-    velocity_flu_to_frd,
-    wrench_frd_to_flu,
     yaw_many,
 )
 from aero.quadrotor import G0_MPS2, Quadrotor
@@ -491,8 +488,13 @@ class Plant:
         quad = self.quad
         quad.set_esc(motors)
         _, _, z, qw, qx, qy, qz, _, _, _, u, v, w, _, _, _ = self._cg_now.tolist()
-        quad.step_at(velocity_flu_to_frd((u, v, w)), quat_world_to_ned((qw, qx, qy, qz)), z)
-        self._wrench[:] = wrench_frd_to_flu(quad.loads_frd())
+        # the edge: FLU and world to FRD and NED, as aero.frames.velocity_flu_to_frd and
+        # quat_world_to_ned, written out (this runs every physics step)
+        quad.step_at((u, -v, -w), (qw, qx, -qy, -qz), z)
+        # and back: JSBSim's FRD wrench to FLU (aero.frames.wrench_frd_to_flu), a value at a time
+        fx, fy, fz, mx, my, mz = quad.loads_frd()
+        wr = self._wrench
+        wr[0], wr[1], wr[2], wr[3], wr[4], wr[5] = fx, -fy, -fz, mx, -my, -mz
         self._servos[:] = servos
         # one call: sensors of every stage at t (the state returned), then t -> t + dt
         self._mj_step(self.model, self.data)
