@@ -61,7 +61,8 @@ autopilot:
   # default flight ended with both feet down 0 % of its last second on seeds 0, 2 and 3).
   stand_ground_contact: true
   # The walking mode (issue 9, aero.controller Setpoint.weight_support), flown by the coupled
-  # training env (PseudoLocomotionCoupled-v0), not by `twin fly`: a body-weight-support rig as in
+  # training env (PseudoLocomotionCoupled-v0), and by `twin fly` / `twin sitl` while the legs
+  # walk with walk_mode: weight_support (below): a body-weight-support rig as in
   # gait rehabilitation.  The collective carries vehicle_share of the robot's weight and the legs
   # the rest (choice: 15 % on the legs, from issue 9's toy study, where 0 % did not learn at all
   # and 15-30 % learnt steadily); the height loop is a spring-damper without integrator (an
@@ -70,5 +71,10 @@ autopilot:
   # i.e. 1.87 kg * 98 = 183 N/m and 26 N s/m; PX4's default (MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0)
   # is 7.5 N/m, which let a stance push launch the toy's body 8-11 cm.
   weight_support: {vehicle_share: 0.85, pos_p_z: 7.0, vel_p_z: 14.0}
+  # How the twin's flights carry the robot while the legs walk: hold (the position hold; the body
+  # the shipped policy, trained on the paper's body that cannot move, expects) or weight_support
+  # (the walking mode above; for a policy trained on the coupled env, with policy.joint_angles:
+  # measured, as its +body observation needs).
+  walk_mode: hold
 bars:
   velocity_rmse_mps: 0.03         # issue 4: the estimator's forward-velocity RMSE on the default scenario

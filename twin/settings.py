@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from aero.config import AeroConfig, AeroFile
 from legs.config import LegsConfig
@@ -80,9 +80,19 @@ class AutopilotConfig(_Strict):
     walk_inertia: Literal["bolted", "composite"]
     stand_inertia: Literal["bolted", "composite"]
     stand_ground_contact: bool
-    # the walking mode's share and gains; the coupled training env (twin/envs/) flies with it,
-    # ``twin fly`` does not (yet): the shipped policy was trained on a body the vehicle holds
+    # the walking mode's share and gains; the coupled training env (twin/envs/) flies with it
     weight_support: WeightSupportConfig | None = None
+    # how the twin's own flights (twin fly, twin sitl) carry the robot while the legs walk:
+    # ``hold``, the autopilot's position hold (the body the shipped, paper-trained policy
+    # expects: one the vehicle holds), or ``weight_support``, the walking mode above (the body a
+    # policy trained on the coupled env expects)
+    walk_mode: Literal["hold", "weight_support"] = "hold"
+
+    @model_validator(mode="after")
+    def _walk_mode_needs_its_section(self) -> AutopilotConfig:
+        if self.walk_mode == "weight_support" and self.weight_support is None:
+            raise ValueError("walk_mode weight_support needs the weight_support section")
+        return self
 
 
 class BarsConfig(_Strict):

@@ -69,6 +69,9 @@ def test_the_summary_has_the_keys_other_tools_read(flown) -> None:
     assert 0 < walk["velocity_rmse_mps"] < 0.2
     # the hip stays with its reference (it lags the ramp by about 0.1 m here)
     assert walk["tracking_error_m"] < 0.25
+    # the walking body's figures (issue 9): the shipped policy pitches the airframe by degrees
+    pitch, hip = walk["airframe_pitch_deg"], walk["hip_height_error_m"]
+    assert 0.0 < pitch["std"] < pitch["max_abs"] < 45.0 and 0.0 < hip["p95"] < 0.2
 
 
 def test_the_physics_record_matches_the_summary(flown) -> None:
@@ -133,20 +136,79 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path) -> None:
     assert res.returncode == 2 and (tmp_path / "full" / "keep.txt").read_text() == "earlier run"
 
 
-def test_a_body_state_policy_is_one_line_exit_2(tmp_path) -> None:
-    """A coupled-env policy that reads the body state (``extended+body``) cannot fly in the
-    twin's onboard loop yet: bad input, not a traceback."""
+def _body_policy_config(tmp_path, loop: str):
+    """configs/twin.yaml with a policy that observes the body state (``extended+body``, as the
+    coupled env trains) whose hip targets follow the body's pitch (the observation's 16th
+    value), in the ``loop`` policy loop."""
     from legs.export import NumpyPolicy
 
-    pol = NumpyPolicy([np.zeros((4, 17))], [np.zeros(4)], "tanh", {"observation": "extended+body"})
+    w = np.zeros((4, 17))
+    w[0, 15] = w[2, 15] = 5.0  # both hips: 5 x pitch (rad), in normalised action (clipped)
+    pol = NumpyPolicy([w], [np.zeros(4)], "tanh", {"observation": "extended+body"})
     pol.save(tmp_path / "body.npz")
     cfg = yaml.safe_load((REPO / "configs" / "twin.yaml").read_text())
     base = REPO / "configs"
     cfg["files"] = {k: str(base / v) for k, v in cfg["files"].items() if k != "policy"}
     cfg["files"]["policy"] = str(tmp_path / "body.npz")
+    cfg["policy"]["joint_angles"] = loop
     (tmp_path / "twin.yaml").write_text(yaml.safe_dump(cfg))
-    res = run_twin("fly", "--config", str(tmp_path / "twin.yaml"), "--out", str(tmp_path / "r"),
-                   cwd=tmp_path)  # fmt: skip
+    return tmp_path / "twin.yaml"
+
+
+def test_a_body_state_policy_in_the_shadow_loop_is_one_line_exit_2(tmp_path) -> None:
+    """A coupled-env policy reads the body state, which the shadow's body (the paper's, that
+    cannot move) does not have: bad input in one line, not a traceback."""
+    config = _body_policy_config(tmp_path, "shadow")
+    res = run_twin("fly", "--config", str(config), "--out", str(tmp_path / "r"), cwd=tmp_path)
     assert res.returncode == 2, res.stderr
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "extended+body" in lines[0] and "body.npz" in lines[0]
+    assert len(lines) == 1 and "extended+body" in lines[0] and "measured" in lines[0]
+    assert "twin.yaml: policy.joint_angles" in lines[0]
+
+
+def test_a_body_state_policy_flies_in_the_measured_loop_on_the_autopilots_readings() -> None:
+    """In the measured loop the onboard loop gives a ``+body`` policy the body state from the
+    autopilot's readings (twin.onboard.loop.body_state, as the coupled env): the policy above
+    moves its hips with the airframe's pitch, exactly as that function computes it."""
+    import tempfile
+
+    from twin.flights.robot import Twin
+    from twin.flights.scenario import reference
+    from twin.onboard.loop import body_state
+    from twin.settings import load_setup
+
+    with tempfile.TemporaryDirectory() as tmp:
+        setup = load_setup(_body_policy_config(Path(tmp), "measured"))
+        twin = Twin(setup, seed=0)
+    ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, twin.dt_s)
+    step = twin.follow(ref)
+    start = int(np.flatnonzero(~ref.stand)[0])
+    hips, want = [], []
+    for k in range(start + 2000):
+        if k >= start and k % twin.policy_ticks == 0:
+            r = twin.plant.readings().copy()
+        step(k)
+        if k >= start and k % twin.policy_ticks == 0:
+            body = body_state(r, twin.lever_m, setup.twin.coupling.ride_height_m)
+            want.append(
+                float(
+                    twin.onboard.obs.action_to_targets(
+                        np.clip(5.0 * body[2], -1.0, 1.0) * np.ones(4)
+                    )[0]
+                )
+            )
+            hips.append(float(twin.onboard._targets[0]))
+    np.testing.assert_allclose(hips, want, atol=1e-6)  # the observation is float32
+    assert np.ptp(hips) > 0.01  # the airframe pitched and the hips followed
+
+
+def test_body_state_from_readings() -> None:
+    """Hip height above the ride height (the CG the lever above the hip, tilted by roll and
+    pitch), vertical speed up, pitch and pitch rate, from NED readings."""
+    from twin.onboard.loop import body_state
+
+    r = np.zeros(14)
+    r[2], r[5], r[6], r[7], r[10] = -0.60, -0.2, 0.1, -0.3, 0.5  # down, v_d, roll, pitch, q
+    got = body_state(r, 0.1, 0.47)
+    want = [0.60 - 0.1 * np.cos(0.1) * np.cos(-0.3) - 0.47, 0.2, -0.3, 0.5]
+    np.testing.assert_allclose(got, want, atol=1e-15)

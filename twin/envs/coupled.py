@@ -27,6 +27,7 @@ from twin.envs.config import CoupledFile, RandomisationConfig, load_coupled
 from twin.envs.randomise import Randomiser
 from twin.onboard.estimator import VelocityEstimator
 from twin.onboard.imu import IMU_STREAM, ImuBlock, ImuModel
+from twin.onboard.loop import body_state
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup, load_setup
 
@@ -238,8 +239,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
 
     def hip_height_error_m(self, r: np.ndarray) -> float:
         """The hip's height above the ride height, from the autopilot's readings (NED CG)."""
-        up = -r[2] - self.plant.lever_m * math.cos(r[6]) * math.cos(r[7])
-        return float(up - self.ride_height_m)
+        return float(body_state(r, self.plant.lever_m, self.ride_height_m)[0])
 
     def forward_velocity_true(self, r: np.ndarray) -> float:
         """The CG's velocity along the walking direction (world x), from the NED readings."""
@@ -272,7 +272,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         r = self._readings()
         body = None
         if self.body_state:
-            body = np.array([self.hip_height_error_m(r), -r[5], r[7], r[10]])
+            body = body_state(r, self.plant.lever_m, self.ride_height_m)  # as the onboard loop
         return self.obs.build(self._v_observed(r), self._prev_action, body)
 
     def _v_observed(self, r: np.ndarray) -> float:

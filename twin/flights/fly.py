@@ -277,6 +277,16 @@ def _figures(rec: FlightRecord, mask: np.ndarray, trim_s: float) -> dict[str, An
     track = np.linalg.norm(rec.hip_pos_m[mask] - rec.ref.position_m[mask], axis=1)
     out["tracking_error_m"] = _rms(track)
     out["tracking_error_max_m"] = float(track.max()) if len(track) else float("nan")
+    # the airframe's pitch (nose up, as NED/FRD: from the FLU-to-world quaternion) and the
+    # hip's height off its reference: what issue 9's acceptance holds the walking body to
+    qw, qx, qy, qz = rec.cg_quat[mask].T
+    pitch = np.degrees(np.arcsin(np.clip(-2.0 * (qw * qy - qz * qx), -1.0, 1.0)))
+    out["airframe_pitch_deg"] = {
+        "max_abs": float(np.abs(pitch).max()) if len(pitch) else float("nan"),
+        "std": float(pitch.std()) if len(pitch) else float("nan"),
+    }
+    dz = np.abs(rec.hip_pos_m[mask, 2] - rec.ref.position_m[mask, 2])
+    out["hip_height_error_m"] = {"p95": float(np.percentile(dz, 95)) if len(dz) else float("nan")}
     loads = np.linalg.norm(rec.load_world_n[mask], axis=1)
     out["peak_tether_load_n"] = float(loads.max()) if len(loads) else float("nan")
     out["mean_tether_load_n"] = float(loads.mean()) if len(loads) else float("nan")

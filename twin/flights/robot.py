@@ -59,6 +59,8 @@ class Twin:
             inertia[ap.stand_inertia],
         )
         self._stand_ground_contact = ap.stand_ground_contact
+        # walking, the vehicle holds the body or carries its share of the weight (walk_mode)
+        self._walk_weight_support = ap.walk_mode == "weight_support"
         vehicle = dataclasses.replace(
             plant.quad.params, mass_kg=plant.mass_kg, inertia_kgm2=self._walk_inertia
         )
@@ -67,18 +69,22 @@ class Twin:
         # held from the start instead of learnt by the rate integrators over seconds
         mx, my, mz = plant.hanging_moment_frd_nm()
         self.fc.torque_feedforward_frd_nm = (-mx, -my, -mz)
+        if ap.weight_support is not None:
+            ws = ap.weight_support
+            self.fc.set_weight_support(ws.vehicle_share, ws.pos_p_z, ws.vel_p_z)
         self.seed = seed
         est_cfg = setup.estimation
         self._imu_aided = est_cfg.estimator.aiding == "imu"
         self.mocap = MocapModel(est_cfg.mocap, np.random.default_rng(seed))
         self.imu = self._imu_model(seed)
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
-        if self.policy.observation.endswith("+body"):
+        loop = setup.twin.policy.joint_angles
+        if self.policy.observation.endswith("+body") and loop != "measured":
             where = setup.policy_path if policy is None else "the policy"
             raise InputError(
-                f"{where}: its observation {self.policy.observation!r} needs the body state "
-                "(height error, vertical speed, pitch, pitch rate), which the twin's onboard "
-                "loop does not give yet: evaluate it with `twin legs eval --env coupled`"
+                f"{setup.source}: policy.joint_angles: {loop!r}, but {where} observes the body "
+                f"state ({self.policy.observation!r}): it runs in the measured loop (the "
+                "shadow's body cannot move)"
             )
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
@@ -87,8 +93,10 @@ class Twin:
             est_cfg.estimator,
             self.policy,
             policy_ticks=self.policy_ticks,
-            loop=setup.twin.policy.joint_angles,
+            loop=loop,
             joint_sensors=plant.legs,
+            lever_m=plant.lever_m,
+            ride_height_m=setup.twin.coupling.ride_height_m,
         )
         # the accelerometer's readings since the estimator last needed them (at a frame or a
         # policy step), a row per physics step: one copy a step, the noise added per block
@@ -226,12 +234,14 @@ class Twin:
         pinned = stand if ground is None else ground  # the feet on the ground, the legs still
         contact = pinned and self._stand_ground_contact
         sp.ground_contact = contact
+        sp.weight_support = self._walk_weight_support and not pinned
         if pinned is not self._standing:
             self._standing = pinned
             self.fc.set_inertia(self._stand_inertia if pinned else self._walk_inertia)
             if contact:
                 self.fc.reset_ground_integrators()
-        duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
+        readings = plant.readings()
+        duties = self.fc.update(readings, sp) if self.armed else _MOTORS_OFF
         self.duties = duties
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
@@ -246,7 +256,7 @@ class Twin:
                 self.imu.read_block(block)
                 imu = block
         if servos is None:
-            servos = self.onboard.tick(t, frames, stand=stand, imu=imu)
+            servos = self.onboard.tick(t, frames, stand=stand, imu=imu, readings=readings)
         if imu is not None:
             imu.clear()
         self.servos = servos

@@ -9,10 +9,16 @@ Two ways to close the policy around the legs (``configs/twin.yaml``, ``policy.jo
 paper's loop on hardware (III.B): the policy drives a copy of its training model, whose body
 moves at the estimated forward velocity, and the robot's servos follow that copy's joint angles,
 streamed every tick.
+
+A policy trained on the coupled body (``+body`` observations, ``twin/envs/``) also reads the body
+state, from what the autopilot reports (on hardware its LOCAL_POSITION_NED and ATTITUDE): the
+hip's height above the ride height, the vertical speed, pitch and pitch rate
+(:func:`body_state`).  It runs in the measured loop: the shadow's body cannot move.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import mujoco
@@ -25,6 +31,17 @@ from legs.model import JOINTS, LegModel
 from twin.onboard.estimator import EstimatorConfig, VelocityEstimator
 from twin.onboard.imu import ImuBlock, ImuSample
 from twin.onboard.mocap import MocapFrame
+
+
+def body_state(readings: np.ndarray, lever_m: float, ride_height_m: float) -> np.ndarray:
+    """The body state a ``+body`` policy observes (``legs.env.BODY_STATE``), from an
+    autopilot's readings as ``aero.Quadrotor.fast_readings`` lays them out (NED position of the
+    CG, NED velocity, roll, pitch, yaw, FRD rates): the hip's height above ``ride_height_m``
+    (the CG ``lever_m`` above the hip when level), the vertical speed (up), pitch and pitch rate
+    (FRD: nose up positive)."""
+    r = readings
+    hip_up = -r[2] - lever_m * math.cos(r[6]) * math.cos(r[7])
+    return np.array([hip_up - ride_height_m, -r[5], r[7], r[10]])
 
 
 class Onboard:
@@ -41,11 +58,24 @@ class Onboard:
         policy_ticks: int,
         loop: str,
         joint_sensors: LegModel | None = None,
+        lever_m: float | None = None,
+        ride_height_m: float | None = None,
     ):
+        """``lever_m``, ``ride_height_m``: the CG's height above the hip and the hip's ride
+        height, for a ``+body`` policy's body state."""
         if loop not in ("shadow", "measured"):
             raise ValueError(f"loop must be 'shadow' or 'measured', not {loop!r}")
         if loop == "measured" and joint_sensors is None:
             raise ValueError("the measured loop needs the robot's joint sensors")
+        self.needs_body = policy.observation.endswith("+body")
+        if self.needs_body and loop != "measured":
+            raise ValueError(
+                f"a {policy.observation!r} policy runs in the measured loop (policy.joint_angles:"
+                " measured): the shadow's body cannot move"
+            )
+        if self.needs_body and (lever_m is None or ride_height_m is None):
+            raise ValueError(f"a {policy.observation!r} policy needs lever_m and ride_height_m")
+        self._lever_m, self._ride_height_m = lever_m, ride_height_m
         self.policy = policy
         self.policy_ticks = policy_ticks
         self.estimator = VelocityEstimator(estimator)
@@ -83,11 +113,13 @@ class Onboard:
         *,
         stand: bool,
         imu: ImuSample | ImuBlock | None = None,
+        readings: np.ndarray | None = None,
     ) -> np.ndarray:
         """One physics tick at ``time_us``: the frames that arrived, whether the legs should
         stand (hold the zero posture) or walk, and the latest accelerometer reading (for the
         IMU-aided estimator; taken before the frames), or the block of readings since the last
-        tick that brought one; returns the four servo targets (rad), a
+        tick that brought one; ``readings``: the autopilot's now (a ``+body`` policy's body
+        state, :func:`body_state`); returns the four servo targets (rad), a
         view valid until the next tick."""
         est = self.estimator
         if imu is not None:
@@ -110,7 +142,12 @@ class Onboard:
                 self.prev_action = self.obs.targets_to_action(self.zero_pose)
             else:
                 # the policy's range of body speeds is its training range (clipped in build)
-                obs = self.obs.build(self.v_forward_est, self.prev_action)
+                body = None
+                if self.needs_body:
+                    if readings is None:
+                        raise ValueError("a +body policy needs the autopilot's readings")
+                    body = body_state(readings, self._lever_m, self._ride_height_m)
+                obs = self.obs.build(self.v_forward_est, self.prev_action, body)
                 self.prev_action = self.policy.act(obs)
                 self._targets[:] = self.obs.action_to_targets(self.prev_action)
             if shadow is not None:
