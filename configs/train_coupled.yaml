@@ -4,7 +4,7 @@
 twin: twin.yaml
 env:
   velocity_source: estimator   # the policy sees the Kalman estimate from the mocap model (truth: the plant's own)
-  body_state: true             # issue 9: add hip height error, vertical speed, pitch, pitch rate (mocap and telemetry give them)
+  body_state: true             # issue 9: add hip height error, vertical speed, pitch, pitch rate, heading error, yaw rate (mocap and telemetry give them)
   # The velocity setpoint follows Algorithm 2 at this rate: the rate `twin fly`'s scenario and
   # `twin legs eval` ramp at (configs/scenarios/walk.yaml, legs.yaml eval.ramp_accel_mps2),
   # 0.5 m/s^2, a tilt of 3 deg, well inside the autopilot's 5 m/s^2 (aero.yaml limits).
@@ -22,6 +22,11 @@ env:
   settle_s: 0.5
   fall_tilt_deg: 45.0          # choice: a fall, beyond the autopilot's 35 deg tilt limit (aero.yaml)
   fall_height_error_m: 0.2     # choice: the hip 20 cm off the ride height (the legs reach 66 mm below it)
+  # choice: the body turned 45 deg off the walking direction: the legs swing in its sagittal
+  # plane, half their stride sideways.  The rotors' yaw authority (about 0.28 N m at hover) is
+  # below a careless gait's yaw moment (0.8 N m rms measured for one trained without this), so
+  # the heading is the gait's to keep, as the pitch is
+  fall_heading_deg: 45.0
 # Domain randomisation (legged_gym style), drawn at each reset of a training env, always off in
 # evaluation.  Off by default here: turn `enabled` on to train with it.  Every range is a choice
 # around the nominal figure unless a source is given.

@@ -28,10 +28,22 @@ def default_config() -> LegsConfig:
 
 
 # the body state a policy may observe (``paper+body``, ``extended+body``): hip height minus
-# the ride height (m), vertical speed (m/s, up), pitch (rad, nose up), pitch rate (rad/s);
-# bounds beyond any state a coupled episode survives (twin/envs/coupled.py ends it on a fall)
-BODY_STATE = ("hip_height_error_m", "vertical_speed_mps", "pitch_rad", "pitch_rate_radps")
-BODY_LOW = np.array([-0.3, -2.0, -np.pi / 2, -10.0], dtype=np.float32)
+# the ride height (m), vertical speed (m/s, up), pitch (rad, nose up), pitch rate (rad/s),
+# heading error (rad, the heading less the one the vehicle is asked to hold, clockwise seen
+# from above, as NED's yaw) and yaw rate (rad/s, FRD); bounds beyond any state a coupled
+# episode survives (twin/envs/coupled.py ends it on a fall).  The heading matters as much as the
+# pitch: a stance foot's friction acts 6 cm beside the body's centre line, and a gait's yaw
+# moment (0.8 N m rms measured for one policy trained without it) is beyond the rotors' yaw
+# authority (about 0.28 N m at hover), so the vehicle cannot hold its heading for the legs
+BODY_STATE = (
+    "hip_height_error_m",
+    "vertical_speed_mps",
+    "pitch_rad",
+    "pitch_rate_radps",
+    "heading_error_rad",
+    "yaw_rate_radps",
+)
+BODY_LOW = np.array([-0.3, -2.0, -np.pi / 2, -10.0, -np.pi, -10.0], dtype=np.float32)
 BODY_HIGH = -BODY_LOW
 OBSERVATIONS = ("paper", "extended", "paper+body", "extended+body")
 

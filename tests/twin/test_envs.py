@@ -165,7 +165,7 @@ def test_evaluation_runs_without_randomisation_and_measures_the_window(setup, co
     # a policy that holds the zero posture whatever it sees
     hold = float((0.0 - 0.25) / 1.25)
     pol = NumpyPolicy(
-        [np.zeros((4, 17))], [np.full(4, hold)], "tanh", {"observation": "extended+body"}
+        [np.zeros((4, 19))], [np.full(4, hold)], "tanh", {"observation": "extended+body"}
     )
     row = run_constant_speed(pol, tr, 0.5, seed=0)
     assert row["fell_at_x_m"] is None
@@ -186,7 +186,7 @@ def test_a_body_state_policy_runs_in_the_paper_env_on_its_zero_body_state_only()
     from legs.env import Observation, PseudoLocomotionEnv
 
     env = PseudoLocomotionEnv(observation="extended+body")
-    assert env.observation_space.shape == (17,)
+    assert env.observation_space.shape == (13 + len(BODY_STATE),)
     obs, _ = env.reset(seed=0)
     obs, *_ = env.step(np.zeros(4))
     np.testing.assert_array_equal(obs[-len(BODY_STATE) :], 0.0)  # level, at the ride height
@@ -194,3 +194,20 @@ def test_a_body_state_policy_runs_in_the_paper_env_on_its_zero_body_state_only()
     obs_def = Observation(env.cfg, "extended+body", env.legs)
     with pytest.raises(ValueError, match="body state"):
         obs_def.build(0.5, np.zeros(4))
+
+
+def test_a_heading_off_the_walking_direction_is_a_fall(setup, coupled) -> None:
+    """The rotors cannot hold the heading against a careless gait's yaw moment: past
+    ``fall_heading_deg`` (45 in configs/train_coupled.yaml) of heading error the episode ends,
+    either way round and across +-180 deg; the body state carries the same heading error."""
+    env = _env(setup, coupled)
+    env.reset(seed=0)
+    r = env.plant.readings().copy()
+    limit = np.radians(coupled.env.fall_heading_deg)
+    assert coupled.env.fall_heading_deg == 45.0
+    for yaw, fell in ((0.9 * limit, False), (1.1 * limit, True), (-1.1 * limit, True),
+                      (2 * np.pi - 0.9 * limit, False)):  # fmt: skip
+        r[8] = yaw
+        assert env._fallen(r) is fell
+    obs = env._get_obs()
+    assert obs[-2] == pytest.approx(env.plant.readings()[8], abs=1e-6)  # heading error, NED

@@ -89,7 +89,7 @@ def test_train_coupled_refuses_a_model_of_another_observation(tmp_path) -> None:
     with pytest.raises(InputError) as err:
         _train_coupled(None, out, 0, False, None, {}, None, shipped)
     line = str(err.value)
-    assert "--fine-tune" in line and "(13,)" in line and "(17,)" in line
+    assert "--fine-tune" in line and "(13,)" in line and "(19,)" in line
     assert "\n" not in line
     assert not out.exists()  # checked before the run folder is made
     res = _twin("legs", "train", "--env", "walking", cwd=tmp_path)
@@ -120,7 +120,7 @@ def test_eval_coupled_prints_the_acceptance_figures(tmp_path) -> None:
     # a policy that holds the zero posture, exported as training would export one
     hold = (0.0 - 0.25) / 1.25
     pol = NumpyPolicy(
-        [np.zeros((4, 17))], [np.full(4, hold)], "tanh", {"observation": "extended+body"}
+        [np.zeros((4, 19))], [np.full(4, hold)], "tanh", {"observation": "extended+body"}
     )
     pol.save(tmp_path / "hold.npz")
     out = tmp_path / "e"

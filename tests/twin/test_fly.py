@@ -142,7 +142,7 @@ def _body_policy_config(tmp_path, loop: str):
     value), in the ``loop`` policy loop."""
     from legs.export import NumpyPolicy
 
-    w = np.zeros((4, 17))
+    w = np.zeros((4, 19))
     w[0, 15] = w[2, 15] = 5.0  # both hips: 5 x pitch (rad), in normalised action (clipped)
     pol = NumpyPolicy([w], [np.zeros(4)], "tanh", {"observation": "extended+body"})
     pol.save(tmp_path / "body.npz")
@@ -189,7 +189,7 @@ def test_a_body_state_policy_flies_in_the_measured_loop_on_the_autopilots_readin
             r = twin.plant.readings().copy()
         step(k)
         if k >= start and k % twin.policy_ticks == 0:
-            body = body_state(r, twin.lever_m, setup.twin.coupling.ride_height_m)
+            body = body_state(r, twin.lever_m, setup.twin.coupling.ride_height_m, twin.fc.yaw_hold)
             want.append(
                 float(
                     twin.onboard.obs.action_to_targets(
@@ -209,6 +209,7 @@ def test_body_state_from_readings() -> None:
 
     r = np.zeros(14)
     r[2], r[5], r[6], r[7], r[10] = -0.60, -0.2, 0.1, -0.3, 0.5  # down, v_d, roll, pitch, q
-    got = body_state(r, 0.1, 0.47)
-    want = [0.60 - 0.1 * np.cos(0.1) * np.cos(-0.3) - 0.47, 0.2, -0.3, 0.5]
+    r[8], r[11] = 3.0, -0.7  # yaw (NED), r
+    got = body_state(r, 0.1, 0.47, -3.0)  # 6 rad apart: 6 - 2 pi the heading error
+    want = [0.60 - 0.1 * np.cos(0.1) * np.cos(-0.3) - 0.47, 0.2, -0.3, 0.5, 6.0 - 2 * np.pi, -0.7]
     np.testing.assert_allclose(got, want, atol=1e-15)

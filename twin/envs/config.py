@@ -82,6 +82,8 @@ class CoupledTaskConfig(_Strict):
     # this distance from the ride height
     fall_tilt_deg: Annotated[float, Field(gt=0.0, le=90.0)]
     fall_height_error_m: Annotated[float, Field(gt=0.0)]
+    # or the heading this far from the one the vehicle is asked to hold
+    fall_heading_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 180.0
 
 
 class CoupledFile(_Strict):

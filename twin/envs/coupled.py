@@ -82,11 +82,12 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     ``reset_noise_rad``), the autopilot armed in walking mode and given ``settle_s`` to carry
     its share before the first step; randomised figures drawn afresh (when enabled).
 
-    **Episode end.** Terminates when the robot falls (tilt beyond ``fall_tilt_deg`` or hip
-    beyond ``fall_height_error_m`` from the ride height), the episode's remaining steps scored
-    as ``no_support`` in that last step (-beta each, so that a fall never pays: without it,
-    ending a run of -1 steps early would be the best a poor policy could do); truncated by
-    ``TimeLimit`` after ``env.episode_steps`` (500).
+    **Episode end.** Terminates when the robot falls (tilt beyond ``fall_tilt_deg``, hip beyond
+    ``fall_height_error_m`` from the ride height, or the heading beyond ``fall_heading_deg``
+    from the one the vehicle holds: walking sideways is not walking), the episode's remaining
+    steps scored as ``no_support`` in that last step (-beta each, so that a fall never pays:
+    without it, ending a run of -1 steps early would be the best a poor policy could do);
+    truncated by ``TimeLimit`` after ``env.episode_steps`` (500).
 
     **Info.** The seven terms, ``score``, ``episode_score``, ``v_setpoint_mps``,
     ``v_observed_mps``, ``v_true_mps``, ``contact``, ``foot_speed_mps``, ``pitch_deg``,
@@ -199,6 +200,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._settle_ticks = round(task.settle_s / plant.dt_s)
         self._fall_cos = math.cos(math.radians(task.fall_tilt_deg))
         self._fall_dz = task.fall_height_error_m
+        self._fall_heading = math.radians(task.fall_heading_deg)
         self._rcfg = legs_cfg.env.reward
         self._episode_steps = legs_cfg.env.episode_steps
         self._terms_w = cfg.reward_terms
@@ -239,12 +241,13 @@ class PseudoLocomotionCoupledEnv(gym.Env):
 
     def hip_height_error_m(self, r: np.ndarray) -> float:
         """The hip's height above the ride height, from the autopilot's readings (NED CG)."""
-        return float(body_state(r, self.plant.lever_m, self.ride_height_m)[0])
+        return float(body_state(r, self.plant.lever_m, self.ride_height_m, self.sp.yaw_rad)[0])
 
     def forward_velocity_true(self, r: np.ndarray) -> float:
-        """The CG's velocity along the walking direction (world x), from the NED readings."""
-        fn, fe, fd = self._forward_ned
-        return float(r[3] * fn + r[4] * fe + r[5] * fd)
+        """The CG's velocity along the heading, from the NED readings: what the estimate is
+        taken along (``twin.flights.fly.forward_speed``; the walking direction, world x, when
+        the vehicle holds its heading)."""
+        return float(r[3] * math.cos(r[8]) + r[4] * math.sin(r[8]))
 
     # --- task ---------------------------------------------------------------------------------
     def _reset_state(self) -> None:
@@ -272,7 +275,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         r = self._readings()
         body = None
         if self.body_state:
-            body = body_state(r, self.plant.lever_m, self.ride_height_m)  # as the onboard loop
+            # as the onboard loop; the vehicle holds its heading along world x
+            body = body_state(r, self.plant.lever_m, self.ride_height_m, self.sp.yaw_rad)
         return self.obs.build(self._v_observed(r), self._prev_action, body)
 
     def _v_observed(self, r: np.ndarray) -> float:
@@ -420,7 +424,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
 
     def _fallen(self, r: np.ndarray) -> bool:
         tilt_cos = math.cos(r[6]) * math.cos(r[7])
-        return tilt_cos < self._fall_cos or abs(self.hip_height_error_m(r)) > self._fall_dz
+        if tilt_cos < self._fall_cos or abs(self.hip_height_error_m(r)) > self._fall_dz:
+            return True
+        heading = (r[8] - self.sp.yaw_rad + math.pi) % (2.0 * math.pi) - math.pi
+        return bool(abs(heading) > self._fall_heading)
 
     def _get_rew(self, v_body: float, action: np.ndarray) -> dict[str, float]:
         rc = self._rcfg

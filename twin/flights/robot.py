@@ -256,7 +256,11 @@ class Twin:
                 self.imu.read_block(block)
                 imu = block
         if servos is None:
-            servos = self.onboard.tick(t, frames, stand=stand, imu=imu, readings=readings)
+            # the heading the autopilot holds (a +body policy's heading error)
+            yaw_ref = self.fc.yaw_hold if self.onboard.needs_body else 0.0
+            servos = self.onboard.tick(
+                t, frames, stand=stand, imu=imu, readings=readings, yaw_ref_rad=yaw_ref
+            )
         if imu is not None:
             imu.clear()
         self.servos = servos

@@ -33,15 +33,19 @@ from twin.onboard.imu import ImuBlock, ImuSample
 from twin.onboard.mocap import MocapFrame
 
 
-def body_state(readings: np.ndarray, lever_m: float, ride_height_m: float) -> np.ndarray:
+def body_state(
+    readings: np.ndarray, lever_m: float, ride_height_m: float, yaw_ref_rad: float
+) -> np.ndarray:
     """The body state a ``+body`` policy observes (``legs.env.BODY_STATE``), from an
     autopilot's readings as ``aero.Quadrotor.fast_readings`` lays them out (NED position of the
     CG, NED velocity, roll, pitch, yaw, FRD rates): the hip's height above ``ride_height_m``
     (the CG ``lever_m`` above the hip when level), the vertical speed (up), pitch and pitch rate
-    (FRD: nose up positive)."""
+    (FRD: nose up positive), the heading error from ``yaw_ref_rad`` (NED yaw, the heading the
+    autopilot is asked to hold; wrapped to [-pi, pi)) and the yaw rate (FRD)."""
     r = readings
     hip_up = -r[2] - lever_m * math.cos(r[6]) * math.cos(r[7])
-    return np.array([hip_up - ride_height_m, -r[5], r[7], r[10]])
+    heading = (r[8] - yaw_ref_rad + math.pi) % (2.0 * math.pi) - math.pi
+    return np.array([hip_up - ride_height_m, -r[5], r[7], r[10], heading, r[11]])
 
 
 class Onboard:
@@ -84,6 +88,12 @@ class Onboard:
         policy_legs = self.shadow if self.shadow is not None else joint_sensors
         assert policy_legs is not None
         self.obs = Observation(legs, policy.observation, policy_legs)
+        n_in = policy.weights[0].shape[1]
+        if n_in != len(self.obs.low):
+            raise ValueError(
+                f"the policy takes {n_in} inputs, its {policy.observation!r} observation has "
+                f"{len(self.obs.low)} (exported for another observation layout)"
+            )
         self.zero_pose = np.zeros(len(JOINTS))
         self._targets = np.zeros(len(JOINTS))
         self._shadow_step = mujoco.mj_step
@@ -114,13 +124,14 @@ class Onboard:
         stand: bool,
         imu: ImuSample | ImuBlock | None = None,
         readings: np.ndarray | None = None,
+        yaw_ref_rad: float = 0.0,
     ) -> np.ndarray:
         """One physics tick at ``time_us``: the frames that arrived, whether the legs should
         stand (hold the zero posture) or walk, and the latest accelerometer reading (for the
         IMU-aided estimator; taken before the frames), or the block of readings since the last
-        tick that brought one; ``readings``: the autopilot's now (a ``+body`` policy's body
-        state, :func:`body_state`); returns the four servo targets (rad), a
-        view valid until the next tick."""
+        tick that brought one; ``readings``: the autopilot's now and ``yaw_ref_rad`` the heading
+        it holds (NED), for a ``+body`` policy's body state (:func:`body_state`); returns the
+        four servo targets (rad), a view valid until the next tick."""
         est = self.estimator
         if imu is not None:
             if isinstance(imu, ImuBlock):
@@ -146,7 +157,7 @@ class Onboard:
                 if self.needs_body:
                     if readings is None:
                         raise ValueError("a +body policy needs the autopilot's readings")
-                    body = body_state(readings, self._lever_m, self._ride_height_m)
+                    body = body_state(readings, self._lever_m, self._ride_height_m, yaw_ref_rad)
                 obs = self.obs.build(self.v_forward_est, self.prev_action, body)
                 self.prev_action = self.policy.act(obs)
                 self._targets[:] = self.obs.action_to_targets(self.prev_action)
