@@ -75,3 +75,55 @@ class SitlConfig(_Strict):
     signing: SigningConfig
     servo_pwm_range_us: tuple[int, int]  # the legs' servo targets as PWM (SERVO_OUTPUT_RAW)
     servo_range_rad: PosFloat  # the angle at either end of that range
+
+
+# --- ArduPilot's JSON physics back end (configs/ardupilot.yaml) ---------------------------------
+
+
+class JsonListenConfig(_Strict):
+    host: str  # the interface the physics server binds (SIM_JSON sends to it)
+    port: Annotated[int, Field(ge=0, le=65535)]  # 0: any free port (tests)
+
+
+class ArduPilotMotor(_Strict):
+    """One motor of ArduPilot's frame: where AP_MotorsMatrix puts it and which plant rotor it
+    drives."""
+
+    motor: Annotated[int, Field(ge=1, le=12)]  # ArduPilot's motor number (Motor1 = 1)
+    channel: Annotated[int, Field(ge=1, le=32)]  # SERVOn that outputs it (pwm[n - 1])
+    bearing_deg: Annotated[float, Field(ge=-180.0, le=180.0)]  # from the nose, clockwise
+    spin: Literal["cw", "ccw"]  # seen from above
+    rotor: Annotated[int, Field(ge=0, le=3)]  # the plant's rotor (aero.Quadrotor.set_esc order)
+
+
+class ArduPilotMotorsConfig(_Strict):
+    pwm_min_us: Annotated[int, Field(ge=0, le=3000)]  # MOT_PWM_MIN: duty 0
+    pwm_max_us: Annotated[int, Field(ge=0, le=3000)]  # MOT_PWM_MAX: duty 1
+    bearing_tolerance_deg: PosFloat  # a plant rotor this close to the motor's bearing is it
+    frame: Annotated[list[ArduPilotMotor], Field(min_length=4, max_length=4)]
+
+
+class ArduPilotRigConfig(_Strict):
+    # the ground rig (twin.cosim.scene) holds the airframe until the rotors lift this fraction
+    # of the robot's weight, and takes it again when ArduPilot's motors are all at pwm_min
+    release_thrust_fraction: Annotated[float, Field(gt=0.0, le=2.0)]
+
+
+class ArduPilotLegsConfig(_Strict):
+    walk_band_m: PosFloat  # the hip this close to the ride height: the feet are down
+    walk_speed_mps: PosFloat  # the onboard estimate of the forward speed above this: walk
+
+
+class RangefinderConfig(_Strict):
+    enabled: bool
+    max_m: PosFloat  # out of range (or tilted past the horizon) reads this (RNGFND1_MAX)
+
+
+class ArduPilotJsonConfig(_Strict):
+    listen: JsonListenConfig
+    poll_s: PosFloat  # how long one wait for a packet lasts before Ctrl-C is looked at
+    motors: ArduPilotMotorsConfig
+    rig: ArduPilotRigConfig
+    legs: ArduPilotLegsConfig
+    rangefinder: RangefinderConfig
+    param_file: Path  # the ArduPilot parameters for this frame, relative to this file

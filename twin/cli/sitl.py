@@ -68,12 +68,56 @@ def sitl_cmd(
     speedup: Annotated[
         float, typer.Option(help="Paced this many times faster than the wall clock.")
     ] = 1.0,
+    physics_for: Annotated[
+        str | None,
+        typer.Option(
+            "--physics-for",
+            help="ardupilot: be ArduPilot SITL's physics (its JSON interface, "
+            "sim_vehicle.py -f JSON) instead of a MAVLink vehicle; --config is then "
+            "configs/ardupilot.yaml.",
+        ),
+    ] = None,
+    json_port: Annotated[
+        int | None,
+        typer.Option(
+            "--json-port", help="With --physics-for: the UDP port to listen on (default 9002)."
+        ),
+    ] = None,
+    json_host: Annotated[
+        str | None,
+        typer.Option(
+            "--json-host",
+            help="With --physics-for: the address to listen on (default 0.0.0.0, every one).",
+        ),
+    ] = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
 ) -> None:
     """Serve the twin as MAVLink vehicle sysid 1 (ArduCopter or PX4 personality), paced to the
-    wall clock, the legs walking whenever it moves at ride height; stop with Ctrl-C."""
+    wall clock, the legs walking whenever it moves at ride height; stop with Ctrl-C.  With
+    --physics-for ardupilot, ArduPilot's SITL flies the twin as its physics instead."""
+    if physics_for is not None:
+        if physics_for != "ardupilot":
+            raise InputError(f"--physics-for: {physics_for!r} is not ardupilot")
+        given = {
+            "--mavlink": bool(mavlink),
+            "--personality": personality is not None,
+            "--signing-key": signing_key is not None,
+            "--speedup": speedup != 1.0,
+        }
+        for name, on in given.items():
+            if on:
+                raise InputError(
+                    f"{name}: not used with --physics-for ardupilot (ArduPilot is the "
+                    "vehicle: its MAVLink, its modes, its --speedup)"
+                )
+        _physics_for_ardupilot(
+            config, twin_config, json_host, json_port, duration, out, seed, json_
+        )
+        return
+    if json_port is not None or json_host is not None:
+        raise InputError("--json-port/--json-host: only with --physics-for ardupilot")
     from twin.flights.robot import Twin
     from twin.flights.sitl import Sitl, load_sitl
     from twin.flights.sitl import signing_key as load_key
@@ -169,6 +213,140 @@ def sitl_cmd(
         "tlog": str(run.path / "flight.tlog"),
     }
     finish(run, summary, json_, _table(summary))
+
+
+AP_COLUMNS = [
+    "t_s", "frame_count", "pwm1_us", "pwm2_us", "pwm3_us", "pwm4_us",
+    "duty0", "duty1", "duty2", "duty3", "held", "stand",
+    "n_m", "e_m", "d_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad", "pitch_rad", "yaw_rad",
+    "hip_z_m", "foot_L_contact", "foot_R_contact", "v_forward_est_mps", "battery_v",
+]  # fmt: skip
+
+
+def _ap_table(s: dict[str, Any]) -> str:
+    bad = s["bad_packets"]
+    return "\n".join(
+        [
+            f"ardupilot physics: {s['sim_s']:.2f} s stepped in {s['wall_s']:.1f} s "
+            f"(real-time factor {s['realtime_factor']:.2f} since the first packet), frame "
+            f"rate {s['frame_rate_hz']} Hz, peer {s['peer']}",
+            f"packets: {s['packets']} answered ({s['packets_16ch']} of 16, "
+            f"{s['packets_32ch']} of 32 channels), {s['frames']} frames stepped, "
+            f"{s['repeated_frames']} repeated, {s['lost_frames']} lost, {s['restarts']} "
+            f"restarts; bad: {bad['short']} short, {bad['bad_magic']} bad magic, "
+            f"{bad['bad_length']} too long",
+            f"walking {s['walking_s']:.1f} s, off the rig {s['off_rig_s']:.1f} s, highest CG "
+            f"{s['max_height_m']:.2f} m",
+        ]
+    )
+
+
+def _physics_for_ardupilot(
+    config: Path | None,
+    twin_config: Path | None,
+    host: str | None,
+    port: int | None,
+    duration: float | None,
+    out: Path | None,
+    seed: int,
+    json_: bool,
+) -> None:
+    """``twin sitl --physics-for ardupilot``: twin/flights/ardupilot.py on ArduPilot's JSON
+    interface, lockstep; the run folder gets ``ardupilot.csv`` as it goes."""
+    from bridge.ardupilot_json import JsonPhysicsServer
+    from twin.flights.ardupilot import ArduPilotPhysics, load_ardupilot, param_file, serve
+    from twin.flights.robot import Twin
+    from twin.settings import load_setup
+
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"--duration: {duration:g} s must be > 0")
+    if port is not None and not 0 <= port <= 65535:
+        raise InputError(f"--json-port: {port} is not a UDP port (0-65535)")
+    cfg, source = load_ardupilot(config)
+    parm = param_file(cfg, source)
+    listen = cfg.listen.model_copy(
+        update={k: v for k, v in (("host", host), ("port", port)) if v is not None}
+    )
+    cfg = cfg.model_copy(update={"listen": listen})
+    setup = load_setup(twin_config)
+    twin = Twin(setup, seed=seed)
+    physics = ArduPilotPhysics(twin, cfg, source)
+    run = RunDir.create("sitl-ardupilot", out)
+    frame: dict[str, Any] = {"count": -1, "pwm": (0, 0, 0, 0)}
+
+    def step(pkt):
+        frame["count"], frame["pwm"] = pkt.frame_count, pkt.pwm_us[:4]
+        return physics.step(pkt)
+
+    try:
+        server = JsonPhysicsServer(listen.host, listen.port, step=step, reset=physics.reset)
+    except OSError as exc:
+        raise InputError(
+            f"--json-port: cannot listen on udp {listen.host}:{listen.port}: {exc.strerror}"
+        ) from None
+    run.write_config({"twin": twin.resolved_config(), "ardupilot": cfg.model_dump(mode="json")})
+    host_, port_ = server.address
+    log(
+        f"twin sitl --physics-for ardupilot: waiting for ArduPilot's servo packets on udp "
+        f"{host_}:{port_}; start it with\n  sim_vehicle.py -v ArduCopter -f JSON "
+        f"--add-param-file={parm} --console --map\nrun folder {run.path}"
+    )
+    log_every = setup.ticks(setup.twin.rates.log_hz, "rates.log_hz")
+    status_every = setup.ticks(0.1, "status every 10 s")
+    stop = {"now": False, "logged": 0, "status": 0, "connected": False}
+
+    def on_signal(_sig, _frame) -> None:
+        stop["now"] = True
+
+    old = signal.signal(signal.SIGINT, on_signal)
+    old_term = signal.signal(signal.SIGTERM, on_signal)
+    with run.series("ardupilot", AP_COLUMNS) as series:
+        plant = twin.plant
+
+        def on_poll() -> None:
+            if server.peer is not None and not stop["connected"]:
+                stop["connected"] = True
+                log(f"  ArduPilot at {server.peer[0]}:{server.peer[1]}")
+            k = physics.physics_steps
+            if k // status_every > stop["status"]:
+                stop["status"] = k // status_every
+                r = plant.readings()
+                log(
+                    f"  t {k * twin.dt_s:7.1f} s  height {-r[2]:.2f} m  "
+                    f"{'on the rig' if physics.held else 'free'}  "
+                    f"{'standing' if physics.stand else 'walking'}"
+                )
+            if k // log_every > stop["logged"] and twin.state is not None:
+                stop["logged"] = k // log_every
+                r, st = plant.readings(), twin.state
+                series.write(
+                    [twin.time_us * 1e-6, frame["count"], *frame["pwm"], *twin.duties,
+                     int(physics.held), int(physics.stand), *r[0:9].tolist(),
+                     float(st.hip_position_m[2]), int(st.foot_contacts[0]),
+                     int(st.foot_contacts[1]), twin.v_forward_est, float(r[12])]
+                )  # fmt: skip
+
+        try:
+            figures = serve(
+                physics,
+                server,
+                duration_s=duration,
+                poll_s=cfg.poll_s,
+                should_stop=lambda: stop["now"],
+                on_poll=on_poll,
+            )
+        finally:
+            signal.signal(signal.SIGINT, old)
+            signal.signal(signal.SIGTERM, old_term)
+            server.close()
+    summary = {
+        "physics_for": "ardupilot",
+        "listen": f"{host_}:{port_}",
+        "param_file": str(parm),
+        "seed": seed,
+        **figures,
+    }
+    finish(run, summary, json_, _ap_table(summary))
 
 
 def bench_cmd(

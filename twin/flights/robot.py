@@ -216,7 +216,7 @@ class Twin:
         replace the onboard loop's (tests, hardware-in-the-loop), the mocap still running.
         ``ground``: whether the feet are on the ground, when it is not ``stand`` (a vehicle
         that holds the legs still in the air).  Disarmed, the motors are off."""
-        plant, t = self.plant, self.time_us
+        plant = self.plant
         pinned = stand if ground is None else ground  # the feet on the ground, the legs still
         contact = pinned and self._stand_ground_contact
         sp.ground_contact = contact
@@ -225,11 +225,18 @@ class Twin:
             self.fc.set_inertia(self._stand_inertia if pinned else self._walk_inertia)
             if contact:
                 self.fc.reset_ground_integrators()
+        duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
+        return self.step_duties(duties, stand=stand, servos=servos)
+
+    def step_duties(self, duties, *, stand: bool, servos: np.ndarray | None = None) -> PlantState:
+        """One physics step on four ESC duties from an autopilot outside the twin (ArduPilot
+        through its JSON back end, a flight controller in the loop): the mocap model and the
+        onboard loop run as in :meth:`step_setpoint`, the built-in autopilot does not."""
+        plant, t = self.plant, self.time_us
         prev = self.state  # the last step's accelerometer: it held from then to now
         imu = None
         if prev is not None and self._imu_aided and self.imu is not None:
             imu = self.imu.read(prev.time_us, prev.specific_force_flu_mps2, prev.quat)
-        duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
         self.duties = duties
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
