@@ -182,20 +182,21 @@ class JsonPhysicsServer:
         return str(host), int(port)
 
     def serve_once(self, timeout_s: float) -> bool:
-        """Wait up to ``timeout_s`` for datagrams and handle every one that has arrived;
-        returns whether any valid packet was answered."""
+        """Wait up to ``timeout_s`` for a datagram; handle those that have arrived up to the
+        first servo packet, which is answered (one frame a call, so that the caller's clock
+        and stop checks run between frames); returns whether one was."""
         ready, _, _ = select.select([self.sock], [], [], timeout_s)
         if not ready:
             return False
-        answered = False
         while True:
             try:
                 data, addr = self.sock.recvfrom(_RECV_BYTES)
             except (BlockingIOError, InterruptedError):
-                return answered
+                return False
             except ConnectionResetError:  # an ICMP port-unreachable for an earlier reply
                 continue
-            answered |= self.handle(data, addr)
+            if self.handle(data, addr):
+                return True
 
     def handle(self, data: bytes, addr: tuple[str, int]) -> bool:
         """One datagram: answer it if it is a servo packet (stepping on a new frame)."""

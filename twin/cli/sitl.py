@@ -269,21 +269,29 @@ def _physics_for_ardupilot(
     )
     cfg = cfg.model_copy(update={"listen": listen})
     setup = load_setup(twin_config)
-    twin = Twin(setup, seed=seed)
-    physics = ArduPilotPhysics(twin, cfg, source)
-    run = RunDir.create("sitl-ardupilot", out)
     frame: dict[str, Any] = {"count": -1, "pwm": (0, 0, 0, 0)}
+    built: dict[str, ArduPilotPhysics] = {}
 
     def step(pkt):
         frame["count"], frame["pwm"] = pkt.frame_count, pkt.pwm_us[:4]
-        return physics.step(pkt)
+        return built["physics"].step(pkt)
 
+    # the port first: one in use is bad input before the twin is built
     try:
-        server = JsonPhysicsServer(listen.host, listen.port, step=step, reset=physics.reset)
+        server = JsonPhysicsServer(
+            listen.host, listen.port, step=step, reset=lambda: built["physics"].reset()
+        )
     except OSError as exc:
         raise InputError(
             f"--json-port: cannot listen on udp {listen.host}:{listen.port}: {exc.strerror}"
         ) from None
+    try:
+        twin = Twin(setup, seed=seed)
+        physics = built["physics"] = ArduPilotPhysics(twin, cfg, source)
+        run = RunDir.create("sitl-ardupilot", out)
+    except BaseException:
+        server.close()
+        raise
     run.write_config({"twin": twin.resolved_config(), "ardupilot": cfg.model_dump(mode="json")})
     host_, port_ = server.address
     log(
