@@ -112,6 +112,7 @@ class ArduPilotRigConfig(_Strict):
 class ArduPilotLegsConfig(_Strict):
     walk_band_m: PosFloat  # the hip this close to the ride height: the feet are down
     walk_speed_mps: PosFloat  # the onboard estimate of the forward speed above this: walk
+    walk_max_tilt_deg: Annotated[float, Field(gt=0.0, lt=90.0)]  # tilted more: fallen, stand
 
 
 class RangefinderConfig(_Strict):

@@ -23,6 +23,7 @@ rig:
 legs:
   walk_band_m: 0.03              # as configs/sitl.yaml guidance.walk_band_m: the hip within 3 cm of the ride height has its feet down
   walk_speed_mps: 0.1            # choice: the legs walk when the onboard estimate of the forward speed is above 0.1 m/s at the floor (the policy's slowest trained speeds are near 0, configs/legs.yaml); otherwise they stand
+  walk_max_tilt_deg: 35.0        # and the body tilted less than the Phantom 3's max tilt (DJI spec 35 deg, as configs/aero.yaml max_tilt_deg): tilted more it has fallen over, and the legs stand
 rangefinder:
   enabled: true                  # rng_1: the CG's height along the body's down axis, for RNGFND1_TYPE 100 (SITL)
   max_m: 5.0                     # = RNGFND1_MAX in ardupilot/twin-quadx.parm; beyond it (or tilted past level) it reads this

@@ -11,6 +11,7 @@ import struct
 
 import pytest
 
+from aero.controller import Mode, Setpoint
 from bridge.ardupilot_json import (
     MAGIC_16,
     MAGIC_32,
@@ -301,3 +302,42 @@ def test_a_state_that_sim_json_would_reject_is_not_sent():
         encode_state(s)
     with pytest.raises(PacketError):
         parse_servo_packet(b"\x00" * 40)
+
+
+def test_an_autopilot_on_the_replies_alone_hovers_it_and_the_legs_walk(client, physics):
+    """The far side as ArduPilot is: an autopilot that knows only the replies (here the twin's
+    PX4-style controller, which the JSON path does not use otherwise) sends PWMs by ArduPilot's
+    motor numbers.  A wrong frame, unit or motor order would flip it; it climbs level, and moved
+    forward at the floor the onboard loop walks the legs."""
+    fc = physics.twin.fc
+    channel_of_rotor = {m.rotor: m.channel - 1 for m in physics.cfg.motors.frame}
+
+    def pwm(duties) -> list[int]:
+        out = [1000] * 16
+        for rotor, d in enumerate(duties):
+            out[channel_of_rotor[rotor]] = round(1000 + 1000 * d)  # MOT_PWM_MIN/MAX
+        return out
+
+    def readings(r) -> tuple[float, ...]:
+        return (*r["position"], *r["velocity"], *r["attitude"], *r["imu"]["gyro"], 15.0, 0.0)
+
+    r = client.fly(0, 1, PWM_MIN)
+    fc.arm(readings(r))
+    n0, e0, d0 = r["position"]
+    sp = Setpoint(mode=Mode.POSITION, position_ned_m=(n0, e0, d0 - 0.3))
+    k = 1
+    for _ in range(3000):  # 3 s: take off towards 0.3 m above the start
+        r = json.loads(client.exchange(_packet16(k, pwm(fc.update(readings(r), sp)))))
+        k += 1
+    assert not physics.held and physics.stand  # in the air the legs stand
+    assert r["position"][2] < d0 - 0.1
+    assert max(abs(a) for a in r["attitude"][:2]) < 0.02
+    assert physics.walking_steps == 0
+    for i in range(2000):  # back to the floor, then forward at 0.5 m/s
+        t = i / 1000
+        sp.position_ned_m = (n0 + 0.5 * max(0.0, t - 1.0), e0, d0)
+        sp.velocity_ned_mps = (0.5 if t > 1.0 else 0.0, 0.0, 0.0)
+        r = json.loads(client.exchange(_packet16(k, pwm(fc.update(readings(r), sp)))))
+        k += 1
+    assert physics.walking_steps > 0
+    assert r["position"][0] > n0 + 0.1

@@ -9,9 +9,10 @@ frame's time (1 / frame_rate, a whole number of physics steps) with the onboard 
 every step; the reply is the state after it.
 
 What the legs do: the onboard loop walks them (mocap -> estimator -> policy -> servo targets)
-when the robot moves forward at the floor: the ground rig has let go, the hip is within
-``legs.walk_band_m`` of the ride height (the feet down) and the onboard estimate of the
-forward speed is above ``legs.walk_speed_mps``.  Otherwise they stand in the zero posture
+when the robot moves forward at the floor: the ground rig has let go, the hip is less than
+``legs.walk_band_m`` above the ride height (the feet down), the onboard estimate of the
+forward speed is above ``legs.walk_speed_mps`` and the body is tilted less than
+``legs.walk_max_tilt_deg`` (not fallen over).  Otherwise they stand in the zero posture
 (on the rig, hovering, flying).  A biped cannot stand with its rotors off, so the ground rig
 (``twin.cosim.scene``) holds the airframe from the start until the rotors lift
 ``rig.release_thrust_fraction`` of the robot's weight, and again whenever ArduPilot's motors
@@ -32,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from aero.frames import flu_to_frd
+from aero.frames import flu_to_frd, quat_body_z
 from bridge.ardupilot_json import FdmState, JsonPhysicsServer, ServoPacket
 from bridge.config import ArduPilotJsonConfig
 from twin.clock import divider
@@ -109,6 +110,7 @@ class ArduPilotPhysics:
         self._pwm_span = float(cfg.motors.pwm_max_us - cfg.motors.pwm_min_us)
         self._release_n = cfg.rig.release_thrust_fraction * twin.weight_n()
         self._ride_m = twin.setup.twin.coupling.ride_height_m
+        self._cos_max_tilt = math.cos(math.radians(cfg.legs.walk_max_tilt_deg))
         self._duties = [0.0, 0.0, 0.0, 0.0]
         self._rates: dict[int, int] = {}
         self.frame_rate_hz: int | None = None
@@ -173,6 +175,7 @@ class ArduPilotPhysics:
                 and st is not None
                 and st.hip_position_m[2] - self._ride_m < self.cfg.legs.walk_band_m
                 and twin.v_forward_est > self.cfg.legs.walk_speed_mps
+                and quat_body_z(st.quat)[2] > self._cos_max_tilt  # cos(tilt)
             )
             self.stand = not walk
             st = twin.step_duties(duties, stand=self.stand)
