@@ -177,3 +177,16 @@ def test_physics_for_ardupilot_at_sitl_default_rate_is_one_line_exit_2(tmp_path)
     assert "1200 Hz" in lines[0] and "SIM_RATE_HZ" in lines[0]
     # what the run had written stays: its resolved config and the series' header
     assert (out / "config.yaml").is_file() and (out / "ardupilot.csv").is_file()
+
+
+def test_bench_ardupilot_smoke(tmp_path):
+    out = tmp_path / "run"
+    r = _twin("bench", "ardupilot", "--frames", "300", "--out", str(out), "--json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s == json.loads((out / "summary.json").read_text())
+    assert s["frames"] == 300 and s["sim_s"] == pytest.approx(0.3)
+    assert s["off_rig"] and 0.0 < s["climbed_m"] < 0.3  # lifting off towards 0.3 m
+    assert {"physics_us_per_frame", "served_us_per_frame", "protocol_ratio"} <= set(s)
+    r = _twin("bench", "ardupilot", "--frames", "1", cwd=tmp_path)
+    assert r.returncode == 2 and "--frames" in r.stderr

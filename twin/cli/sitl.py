@@ -387,3 +387,31 @@ def bench_cmd(
            f"real-time headroom {s['headroom']:.1f}x, fell behind {s['fell_behind']} times"]
     )  # fmt: skip
     finish(run, s, json_, table)
+
+
+def bench_ardupilot_cmd(
+    frames: Annotated[int, typer.Option(help="Frames served (at 1000 Hz: 1 ms each).")] = 5000,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+) -> None:
+    """ArduPilot's JSON interface served on loopback to a lockstep client that flies the twin:
+    the server's time per frame against the physics' alone, in the same run."""
+    from twin.flights.ardupilot_bench import bench_ardupilot
+
+    if frames < 2:
+        raise InputError(f"--frames: {frames} must be >= 2")
+    run = RunDir.create("bench-ardupilot", out)
+    s = bench_ardupilot(frames, seed=seed, log=log)
+    table = "\n".join(
+        [
+            f"{s['frames']} frames at {s['frame_rate_hz']} Hz ({s['sim_s']:.1f} s simulated, "
+            f"climbed {s['climbed_m']:.2f} m, {'off' if s['off_rig'] else 'on'} the rig)",
+            f"  physics alone     {s['physics_us_per_frame']:7.1f} us a frame",
+            f"  served (UDP+JSON) {s['served_us_per_frame']:7.1f} us a frame (p95 "
+            f"{s['served_p95_us']:.1f}), {s['protocol_ratio']:.2f}x the physics",
+            f"  headroom at {s['frame_rate_hz']} Hz: {s['headroom_at_frame_rate']:.1f}x; the "
+            f"whole loop with its client {s['loop_frames_per_s']:.0f} frames/s",
+        ]
+    )
+    finish(run, s, json_, table)
