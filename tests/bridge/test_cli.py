@@ -165,7 +165,7 @@ def test_physics_for_ardupilot_serves_a_run_and_leaves_its_folder(tmp_path):
     assert summary["frame_rate_hz"] == 1000 and summary["held_at_end"]
     assert json.loads(replies[-1])["timestamp"] == pytest.approx(0.2)
     rows = (out / "ardupilot.csv").read_text().splitlines()
-    assert rows[0].startswith("t_s,frame_count,pwm1_us") and len(rows) == 1 + 20  # 100 Hz
+    assert rows[0].startswith("t_s,frame_count,motor1_pwm_us") and len(rows) == 1 + 20  # 100 Hz
     assert "ardupilot" in (out / "config.yaml").read_text()
     assert "sim_vehicle.py -v ArduCopter -f JSON --add-param-file=" in stderr
 

@@ -216,7 +216,7 @@ def sitl_cmd(
 
 
 AP_COLUMNS = [
-    "t_s", "frame_count", "pwm1_us", "pwm2_us", "pwm3_us", "pwm4_us",
+    "t_s", "frame_count", "motor1_pwm_us", "motor2_pwm_us", "motor3_pwm_us", "motor4_pwm_us",
     "duty0", "duty1", "duty2", "duty3", "held", "stand",
     "n_m", "e_m", "d_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad", "pitch_rad", "yaw_rad",
     "hip_z_m", "foot_L_contact", "foot_R_contact", "v_forward_est_mps", "battery_v",
@@ -272,8 +272,10 @@ def _physics_for_ardupilot(
     frame: dict[str, Any] = {"count": -1, "pwm": (0, 0, 0, 0)}
     built: dict[str, ArduPilotPhysics] = {}
 
+    channels = [m.channel - 1 for m in sorted(cfg.motors.frame, key=lambda m: m.motor)]
+
     def step(pkt):
-        frame["count"], frame["pwm"] = pkt.frame_count, pkt.pwm_us[:4]
+        frame["count"], frame["pwm"] = pkt.frame_count, [pkt.pwm_us[c] for c in channels]
         return built["physics"].step(pkt)
 
     # the port first: one in use is bad input before the twin is built

@@ -16,7 +16,7 @@ controller replaces the autopilot, ``twin sitl`` the setpoints, hardware the pla
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -228,7 +228,9 @@ class Twin:
         duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
         return self.step_duties(duties, stand=stand, servos=servos)
 
-    def step_duties(self, duties, *, stand: bool, servos: np.ndarray | None = None) -> PlantState:
+    def step_duties(
+        self, duties: Sequence[float], *, stand: bool, servos: np.ndarray | None = None
+    ) -> PlantState:
         """One physics step on four ESC duties from an autopilot outside the twin (ArduPilot
         through its JSON back end, a flight controller in the loop): the mocap model and the
         onboard loop run as in :meth:`step_setpoint`, the built-in autopilot does not."""
