@@ -105,7 +105,8 @@ class ArduPilotMotorsConfig(_Strict):
 
 class ArduPilotRigConfig(_Strict):
     # the ground rig (twin.cosim.scene) holds the airframe until the rotors lift this fraction
-    # of the robot's weight, and takes it again when ArduPilot's motors are all at pwm_min
+    # of the robot's weight, and takes it again when ArduPilot's motors are all at pwm_min and
+    # a foot is on the ground
     release_thrust_fraction: Annotated[float, Field(gt=0.0, le=2.0)]
 
 

@@ -19,7 +19,7 @@ motors:
     - {motor: 3, channel: 3, bearing_deg: -45.0, spin: cw, rotor: 2}     # front left
     - {motor: 4, channel: 4, bearing_deg: 135.0, spin: cw, rotor: 3}     # rear right
 rig:
-  release_thrust_fraction: 0.8   # choice: the stand lets go when the rotors lift 80 % of the robot (about to take off), so ArduPilot's spool-up (MOT_SPIN_ARM) does not topple it; disarmed (every motor at pwm_min) it holds again
+  release_thrust_fraction: 0.8   # choice: the stand lets go when the rotors lift 80 % of the robot (about to take off), so ArduPilot's spool-up (MOT_SPIN_ARM) does not topple it; disarmed (every motor at pwm_min) with a foot on the ground it holds again
 legs:
   walk_band_m: 0.03              # as configs/sitl.yaml guidance.walk_band_m: the hip within 3 cm of the ride height has its feet down
   walk_speed_mps: 0.1            # choice: the legs walk when the onboard estimate of the forward speed is above 0.1 m/s at the floor (the policy's slowest trained speeds are near 0, configs/legs.yaml); otherwise they stand

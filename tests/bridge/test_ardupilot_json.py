@@ -341,3 +341,19 @@ def test_an_autopilot_on_the_replies_alone_hovers_it_and_the_legs_walk(client, p
         k += 1
     assert physics.walking_steps > 0
     assert r["position"][0] > n0 + 0.1
+
+
+def test_motors_off_the_rig_takes_the_robot_only_once_a_foot_is_down(client, physics):
+    client.fly(0, 500, [1800] * 4 + [1000] * 12)  # lifted off, feet clear
+    st = physics.twin.state
+    assert not physics.held and not st.foot_contacts.any()
+    climbing = client.fly(500, 1, PWM_MIN)["velocity"][2]  # motors off in the air
+    r = client.fly(501, 200, PWM_MIN)  # the rotors spin down (0.17 s): it falls
+    assert not physics.held and r["velocity"][2] > climbing + 0.5  # not held in the air
+    k = 701
+    while not physics.twin.state.foot_contacts.any() and k < 2000:
+        client.fly(k, 1, PWM_MIN)
+        k += 1
+    assert k < 2000
+    client.fly(k, 1, PWM_MIN)
+    assert physics.held  # a foot down, disarmed: held where it stands

@@ -15,8 +15,9 @@ forward speed is above ``legs.walk_speed_mps`` and the body is tilted less than
 ``legs.walk_max_tilt_deg`` (not fallen over).  Otherwise they stand in the zero posture
 (on the rig, hovering, flying).  A biped cannot stand with its rotors off, so the ground rig
 (``twin.cosim.scene``) holds the airframe from the start until the rotors lift
-``rig.release_thrust_fraction`` of the robot's weight, and again whenever ArduPilot's motors
-are all at pwm_min (disarmed), as ``twin sitl``'s vehicle holds a disarmed robot.
+``rig.release_thrust_fraction`` of the robot's weight, and again when ArduPilot's motors are
+all at pwm_min (disarmed) with a foot on the ground, as ``twin sitl``'s vehicle holds a
+disarmed robot (motors off in the air, it falls until a foot touches).
 
 The reply's timestamp, pose, velocity and gyro are the plant's at the end of the frame; the
 accelerometer is MuJoCo's of the frame's last physics step (the plant solves it with the step,
@@ -163,8 +164,8 @@ class ArduPilotPhysics:
         off = not any(duties)
         for _ in range(n):
             st = twin.state
-            if off and not self.held:
-                plant.hold(True)  # disarmed: the rig takes the robot where it is
+            if off and not self.held and (st is None or st.foot_contacts.any()):
+                plant.hold(True)  # disarmed on its feet: the rig takes it where it stands
                 self.held = True
             elif self.held and not off and st is not None:
                 if st.airframe_wrench_flu[2] >= self._release_n:
