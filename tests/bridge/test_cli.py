@@ -88,6 +88,7 @@ def _free_udp_port() -> int:
         (["--physics-for", "px4"], "--physics-for"),
         (["--physics-for", "ardupilot", "--mavlink", "udpout:127.0.0.1:9"], "--mavlink"),
         (["--physics-for", "ardupilot", "--personality", "px4"], "--personality"),
+        (["--physics-for", "ardupilot", "--no-realtime"], "--no-realtime"),
         (["--physics-for", "ardupilot", "--json-port", "70000"], "--json-port"),
         (["--physics-for", "ardupilot", "--duration", "0"], "--duration"),
         (["--json-port", "9002"], "--json-port"),

@@ -105,6 +105,7 @@ def sitl_cmd(
             "--personality": personality is not None,
             "--signing-key": signing_key is not None,
             "--speedup": speedup != 1.0,
+            "--no-realtime": not realtime,  # lockstep: ArduPilot paces it
         }
         for name, on in given.items():
             if on:
