@@ -23,7 +23,7 @@ from bridge.ardupilot_json import (
     parse_servo_packet,
 )
 from twin.errors import InputError
-from twin.flights.ardupilot import ArduPilotPhysics, check_motor_map, load_ardupilot
+from twin.flights.ardupilot import ArduPilotPhysics, check_motor_map, load_ardupilot, param_file
 from twin.flights.robot import Twin
 from twin.settings import load_setup
 
@@ -357,3 +357,23 @@ def test_motors_off_the_rig_takes_the_robot_only_once_a_foot_is_down(client, phy
     assert k < 2000
     client.fly(k, 1, PWM_MIN)
     assert physics.held  # a foot down, disarmed: held where it stands
+
+
+def test_the_param_file_matches_the_config():
+    """What ArduPilot loads (``--add-param-file``) agrees with what the twin maps."""
+    cfg, source = load_ardupilot()
+    params: dict[str, float] = {}
+    for line in param_file(cfg, source).read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            name, value = line.split()
+            assert name not in params, f"{name} twice"
+            params[name] = float(value)
+    assert (params["FRAME_CLASS"], params["FRAME_TYPE"]) == (1, 1)  # quad, X
+    assert params["MOT_PWM_MIN"] == cfg.motors.pwm_min_us
+    assert params["MOT_PWM_MAX"] == cfg.motors.pwm_max_us
+    assert params["RNGFND1_MAX"] == cfg.rangefinder.max_m
+    # the frame rate SITL sends is a whole number of the plant's steps
+    dt_us = load_setup(None).dt_us
+    assert (1e6 / params["SIM_RATE_HZ"]) % dt_us == 0
+    assert params["SERVO_32_ENABLE"] == 0
