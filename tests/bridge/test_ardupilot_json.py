@@ -276,6 +276,17 @@ def test_pwm_maps_to_duties_on_the_plant_rotors(physics):
     assert physics.duties([900, 2100, 1000, 2000] + [0] * 12) == [0.0, 1.0, 0.0, 1.0]
 
 
+def test_a_motor_on_a_channel_the_packet_lacks_is_a_clear_error(physics):
+    cfg, source = load_ardupilot()
+    frame = list(cfg.motors.frame)
+    frame[3] = frame[3].model_copy(update={"channel": 20})
+    cfg = cfg.model_copy(update={"motors": cfg.motors.model_copy(update={"frame": frame})})
+    p = ArduPilotPhysics(physics.twin, cfg, source)
+    assert p.duties([1000] * 19 + [2000] + [1000] * 12)[3] == 1.0  # the 32-channel packet
+    with pytest.raises(InputError, match=r"motors\.frame: channel 20 .* 16-channel"):
+        p.duties(PWM_MIN)
+
+
 def test_the_motor_map_is_checked_against_the_plant(physics):
     cfg, source = load_ardupilot()
     check_motor_map(cfg, physics.twin, source)  # the shipped one fits

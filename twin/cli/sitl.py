@@ -276,8 +276,9 @@ def _physics_for_ardupilot(
     channels = [m.channel - 1 for m in sorted(cfg.motors.frame, key=lambda m: m.motor)]
 
     def step(pkt):
+        state = built["physics"].step(pkt)  # checks the channels are in the packet
         frame["count"], frame["pwm"] = pkt.frame_count, [pkt.pwm_us[c] for c in channels]
-        return built["physics"].step(pkt)
+        return state
 
     # the port first: one in use is bad input before the twin is built
     try:
@@ -286,7 +287,7 @@ def _physics_for_ardupilot(
         )
     except OSError as exc:
         raise InputError(
-            f"--json-port: cannot listen on udp {listen.host}:{listen.port}: {exc.strerror}"
+            f"--json-port: cannot listen on udp {listen.host}:{listen.port}: {exc.strerror or exc}"
         ) from None
     try:
         twin = Twin(setup, seed=seed)

@@ -107,6 +107,8 @@ class ArduPilotPhysics:
         frame = cfg.motors.frame
         self._channels = [f.channel - 1 for f in frame]
         self._rotors = [f.rotor for f in frame]
+        self._last_channel = max(self._channels)
+        self.source = source
         self._pwm_min = float(cfg.motors.pwm_min_us)
         self._pwm_span = float(cfg.motors.pwm_max_us - cfg.motors.pwm_min_us)
         self._release_n = cfg.rig.release_thrust_fraction * twin.weight_n()
@@ -136,6 +138,11 @@ class ArduPilotPhysics:
         output, off)."""
         d = self._duties
         lo, span = self._pwm_min, self._pwm_span
+        if len(pwm_us) <= self._last_channel:
+            raise InputError(
+                f"{self.source}: motors.frame: channel {self._last_channel + 1} is not in "
+                f"ArduPilot's {len(pwm_us)}-channel packets (SERVO_32_ENABLE 1 sends 32)"
+            )
         for ch, rotor in zip(self._channels, self._rotors, strict=True):
             p = pwm_us[ch]
             d[rotor] = 0.0 if p == 0 else min(1.0, max(0.0, (p - lo) / span))
