@@ -16,7 +16,7 @@ controller replaces the autopilot, ``twin sitl`` the setpoints, hardware the pla
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -230,7 +230,7 @@ class Twin:
         replace the onboard loop's (tests, hardware-in-the-loop), the mocap still running.
         ``ground``: whether the feet are on the ground, when it is not ``stand`` (a vehicle
         that holds the legs still in the air).  Disarmed, the motors are off."""
-        plant, t = self.plant, self.time_us
+        plant = self.plant
         pinned = stand if ground is None else ground  # the feet on the ground, the legs still
         contact = pinned and self._stand_ground_contact
         sp.ground_contact = contact
@@ -240,8 +240,16 @@ class Twin:
             self.fc.set_inertia(self._stand_inertia if pinned else self._walk_inertia)
             if contact:
                 self.fc.reset_ground_integrators()
-        readings = plant.readings()
-        duties = self.fc.update(readings, sp) if self.armed else _MOTORS_OFF
+        duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
+        return self.step_duties(duties, stand=stand, servos=servos)
+
+    def step_duties(
+        self, duties: Sequence[float], *, stand: bool, servos: np.ndarray | None = None
+    ) -> PlantState:
+        """One physics step on four ESC duties from an autopilot outside the twin (ArduPilot
+        through its JSON back end, a flight controller in the loop): the mocap model and the
+        onboard loop run as in :meth:`step_setpoint`, the built-in autopilot does not."""
+        plant, t = self.plant, self.time_us
         self.duties = duties
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
@@ -256,10 +264,16 @@ class Twin:
                 self.imu.read_block(block)
                 imu = block
         if servos is None:
-            # the heading the autopilot holds (a +body policy's heading error)
-            yaw_ref = self.fc.yaw_hold if self.onboard.needs_body else 0.0
+            # a +body policy's body state: the autopilot's readings (the view fc.update read)
+            # and the heading the built-in autopilot holds
+            body = self.onboard.needs_body
             servos = self.onboard.tick(
-                t, frames, stand=stand, imu=imu, readings=readings, yaw_ref_rad=yaw_ref
+                t,
+                frames,
+                stand=stand,
+                imu=imu,
+                readings=plant.readings() if body else None,
+                yaw_ref_rad=self.fc.yaw_hold if body else 0.0,
             )
         if imu is not None:
             imu.clear()
