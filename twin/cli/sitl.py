@@ -13,11 +13,15 @@ from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
 from twin.errors import InputError
 from twin.runs import RunDir
 
+# the vehicle's state, the last columns of both logs (twin.flights.sitl and .ardupilot rows)
+VEHICLE_COLUMNS = [
+    "n_m", "e_m", "d_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad", "pitch_rad", "yaw_rad",
+    "hip_z_m", "foot_L_contact", "foot_R_contact", "v_forward_est_mps", "battery_v",
+]  # fmt: skip
 SITL_COLUMNS = [
     "t_s", "armed", "mode", "landed_state", "stand", "ground",
     "ref_n_m", "ref_e_m", "ref_d_m", "ref_vn_mps", "ref_ve_mps", "ref_vd_mps",
-    "n_m", "e_m", "d_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad", "pitch_rad", "yaw_rad",
-    "hip_z_m", "foot_L_contact", "foot_R_contact", "v_forward_est_mps", "battery_v",
+    *VEHICLE_COLUMNS,
 ]  # fmt: skip
 
 
@@ -219,8 +223,7 @@ def sitl_cmd(
 AP_COLUMNS = [
     "t_s", "frame_count", "motor1_pwm_us", "motor2_pwm_us", "motor3_pwm_us", "motor4_pwm_us",
     "duty0", "duty1", "duty2", "duty3", "held", "stand",
-    "n_m", "e_m", "d_m", "vn_mps", "ve_mps", "vd_mps", "roll_rad", "pitch_rad", "yaw_rad",
-    "hip_z_m", "foot_L_contact", "foot_R_contact", "v_forward_est_mps", "battery_v",
+    *VEHICLE_COLUMNS,
 ]  # fmt: skip
 
 
