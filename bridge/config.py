@@ -75,3 +75,61 @@ class SitlConfig(_Strict):
     signing: SigningConfig
     servo_pwm_range_us: tuple[int, int]  # the legs' servo targets as PWM (SERVO_OUTPUT_RAW)
     servo_range_rad: PosFloat  # the angle at either end of that range
+
+
+# --- `twin bridge` (configs/hardware.yaml): the real robot's links -------------------------------
+class MocapLinkConfig(_Strict):
+    """Live OptiTrack over NatNet (bridge/natnet.py), and how its frames map to the twin's."""
+
+    rigid_body_id: Annotated[int, Field(ge=0)]  # the robot's rigid body (Motive: Streaming ID)
+    up_axis: Literal["y", "z"]  # Motive's up axis (Motive's default: y)
+    natnet_version: tuple[int, int]  # the bitstream until the server's info says otherwise
+    command_port: Annotated[int, Field(ge=1, le=65535)]
+    data_port: Annotated[int, Field(ge=1, le=65535)]
+    multicast_group: str  # "" for unicast (Motive: Transmission Type Unicast)
+    keepalive_s: PosFloat  # unicast: a NAT_KEEPALIVE this often keeps Motive sending
+    timeout_s: PosFloat  # no valid frame of the body this long: mocap lost, the legs stand
+
+
+class VisionConfig(_Strict):
+    """The mocap pose to the autopilot as external vision (VISION_POSITION_ESTIMATE, NED)."""
+
+    rate_hz: Annotated[float, Field(ge=1.0, le=100.0)]
+
+
+class VehicleLinkConfig(_Strict):
+    """The autopilot's MAVLink link (a pymavlink connection string on the command line)."""
+
+    system_id: Annotated[int, Field(ge=1, le=255)]  # the autopilot's
+    bridge_system_id: Annotated[int, Field(ge=1, le=255)]  # ours, as a companion computer
+    bridge_component_id: Annotated[int, Field(ge=1, le=255)]
+    heartbeat_hz: PosFloat
+    timeout_s: PosFloat  # nothing from the autopilot this long: link lost, the legs hold
+    request_hz: dict[str, PosFloat]  # SET_MESSAGE_INTERVAL asked of the autopilot
+    walk_band_m: PosFloat  # the legs walk only this close to the start height (feet down)
+
+
+class IcsConfig(_Strict):
+    ids: tuple[int, int, int, int]  # hip_L knee_L hip_R knee_R on the chain
+    echo: bool  # single-wire half-duplex bus: the host reads back what it sends
+    range_counts: tuple[int, int]
+    centre_counts: int
+    travel_deg: PosFloat  # the angle that range_counts spans
+
+
+class ServoLinkConfig(_Strict):
+    rate_hz: PosFloat  # how often the four targets go out
+    baud: Annotated[int, Field(gt=0)]
+    reply_timeout_s: PosFloat
+    signs: tuple[float, float, float, float]  # +1 / -1: servo direction against the joint's
+    offsets_rad: tuple[float, float, float, float]  # the joint angle at the servo's centre
+    rate_limit_fraction: Annotated[float, Field(gt=0.0, le=1.0)]  # of the datasheet speed
+    fault_stand_s: NonNegFloat  # after a bus fault the legs stand at least this long
+    ics: IcsConfig
+
+
+class HardwareConfig(_Strict):
+    mocap: MocapLinkConfig
+    vision: VisionConfig
+    vehicle: VehicleLinkConfig
+    servos: ServoLinkConfig

@@ -50,13 +50,22 @@ class TLog:
 
 class Link:
     """One pymavlink connection.  ``key``: sign what goes out and accept only messages signed
-    with it (MAVLink 2 signing); the rejected are counted."""
+    with it (MAVLink 2 signing); the rejected are counted.  ``baud``: a serial device's."""
 
-    def __init__(self, url: str, system_id: int, component_id: int, key: bytes | None):
+    def __init__(
+        self,
+        url: str,
+        system_id: int,
+        component_id: int,
+        key: bytes | None,
+        *,
+        baud: int = 115200,  # pymavlink's default
+    ):
         self.url = url
         try:
             self.conn = mavutil.mavlink_connection(
                 url,
+                baud=baud,
                 source_system=system_id,
                 source_component=component_id,
                 autoreconnect=True,

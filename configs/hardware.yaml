@@ -1,0 +1,42 @@
+# `twin bridge` (twin/hardware/): the real robot.  OptiTrack over NatNet in, the autopilot over
+# MAVLink, the legs' servos over serial.  Connection strings and devices come on the command line
+# (--mocap, --vehicle, --servos); this file holds what they speak.  The mocap noise that sets the
+# vision covariance, the joint range and the servo speed are configs/estimation.yaml's and
+# configs/legs.yaml's (one figure, one place).
+mocap:
+  rigid_body_id: 1               # Motive: the rigid body's Streaming ID (1 for the first body made)
+  up_axis: y                     # Motive's default (Streaming pane, Up Axis: Y); z if Motive streams Z-up.  y: (x, y, z)_twin = (x, -z, y)_Motive, Motive's x forward
+  natnet_version: [3, 1]         # Motive 2.x's bitstream; the server's NAT_SERVERINFO replaces it when it answers
+  command_port: 1510             # NatNet SDK / Motive defaults
+  data_port: 1511
+  multicast_group: 239.255.42.99 # Motive's default multicast group; natnet://HOST?unicast ignores it
+  keepalive_s: 1.0               # choice: unicast keep-alive to the command port every second
+  timeout_s: 0.5                 # choice (as configs/sitl.yaml failsafe.mocap_timeout_s): beyond the longest occlusion the estimator rides out (0.3 s); then the legs stand
+vision:
+  rate_hz: 30                    # issue 13: 30-50 Hz; PX4's external-vision guide asks 30-50 Hz, ArduPilot's ExternalNav works from 15 Hz up
+vehicle:
+  system_id: 1                   # the autopilot: ArduPilot SYSID_THISMAV / PX4 MAV_SYS_ID default
+  bridge_system_id: 1            # a companion computer shares the vehicle's system id (MAVLink routing guide)
+  bridge_component_id: 197       # MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY: the source of the vision messages
+  heartbeat_hz: 1                # MAVLink heartbeat: 1 Hz
+  timeout_s: 1.0                 # choice: 20 ATTITUDE periods at the 50 Hz asked below; then the legs hold
+  request_hz:                    # SET_MESSAGE_INTERVAL, asked until each arrives
+    ATTITUDE: 50                 # the IMU-aided estimator's attitude
+    HIGHRES_IMU: 100             # PX4 streams it; the accelerometer (FRD, m/s^2)
+    SCALED_IMU: 100              # ArduPilot's accelerometer (FRD, milli-g)
+    LOCAL_POSITION_NED: 30       # the height (and the EKF's view of the vision data)
+  walk_band_m: 0.03              # as configs/sitl.yaml guidance.walk_band_m: the legs walk only while the vehicle is within 3 cm of its start height (feet down)
+servos:
+  rate_hz: 100                   # choice: four position commands every 10 ms; at 115200 baud the four 9-byte exchanges take about 3.5 ms
+  baud: 115200                   # ICS 3.5 factory default (also 625000 and 1250000)
+  reply_timeout_s: 0.005         # choice: an answer takes 0.3 ms at 115200 baud after the 3 command bytes
+  signs: [1, 1, 1, 1]            # servo direction against the joint's (hip_L knee_L hip_R knee_R), as mounted
+  offsets_rad: [0.0, 0.0, 0.0, 0.0]  # the joint angle at the servo's centre (7500): the zero posture
+  rate_limit_fraction: 1.0       # of the KRS-2572HV's 0.13 s/60 deg (configs/legs.yaml servo.no_load_speed_s_per_60deg): faster targets the servo cannot follow
+  fault_stand_s: 1.0             # choice: a missing or bad answer makes the legs stand at least 1 s
+  ics:
+    ids: [0, 1, 2, 3]            # hip_L knee_L hip_R knee_R on the chain (ICS ids 0-31)
+    echo: true                   # one-wire half-duplex bus (Kondo's ICS adapter): the host hears its own bytes
+    range_counts: [3500, 11500]  # ICS 3.5 manual: position 3500-11500, 7500 the centre
+    centre_counts: 7500
+    travel_deg: 270              # KRS-2572HV datasheet: 270 deg over 3500-11500

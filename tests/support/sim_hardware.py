@@ -1,0 +1,268 @@
+"""Simulated hardware for the bridge's tests, each in a thread that stops by itself: an ICS 3.5
+servo chain on the far end of a pty (as a one-wire bus: it echoes the host's bytes, then the
+addressed servo answers with its position; the servos move at the KRS-2572HV's datasheet
+speed), a microcontroller relay on a pty (the line protocol), and a Motive NatNet server on
+loopback UDP that streams byte-exact frames of one rigid body (NatNet 3.1 layout)."""
+
+from __future__ import annotations
+
+import math
+import os
+import select
+import socket
+import struct
+import threading
+import time
+import tty
+
+# KRS-2572HV datasheet: 0.13 s / 60 deg (configs/legs.yaml servo.no_load_speed_s_per_60deg);
+# ICS: 3500-11500 over 270 deg
+COUNTS_PER_DEG = 8000 / 270
+SPEED_COUNTS_PER_S = 60 * COUNTS_PER_DEG / 0.13
+
+
+class Pty:
+    """A pty pair: the bridge opens ``name`` with pyserial; the simulator owns ``master``."""
+
+    def __init__(self):
+        self.master, slave = os.openpty()
+        tty.setraw(self.master)
+        tty.setraw(slave)
+        self.name = os.ttyname(slave)
+        self._slave = slave  # kept open so that the master never sees a hang-up
+
+    def close(self):
+        for fd in (self.master, self._slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+
+class IcsChain:
+    """Servos with ``ids`` on one ICS chain.  ``silent``: ids that do not answer; ``garble``:
+    answer with a wrong id.  ``log``: (time, id, commanded position) of every position command
+    received; ``received_bytes`` counts everything that came from the host."""
+
+    def __init__(self, ids=(0, 1, 2, 3), *, echo=True, start=7500):
+        self.pty = Pty()
+        self.ids = list(ids)
+        self.echo = echo
+        self.pos = dict.fromkeys(ids, float(start))
+        self.target = dict.fromkeys(ids, None)
+        self.silent: set[int] = set()
+        self.garble: set[int] = set()
+        self.log: list[tuple[float, int, int]] = []
+        self.received_bytes = 0
+        self._t = time.monotonic()
+        self._stop = False
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    @property
+    def name(self) -> str:
+        return self.pty.name
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop = True
+        self._thread.join(5)
+        self.pty.close()
+
+    def _move(self) -> None:
+        now = time.monotonic()
+        step = SPEED_COUNTS_PER_S * (now - self._t)
+        self._t = now
+        for i in self.ids:
+            t = self.target[i]
+            if t is not None:
+                p = self.pos[i]
+                self.pos[i] = p + max(-step, min(step, t - p))
+
+    def _run(self) -> None:
+        fd, buf = self.pty.master, b""
+        while not self._stop:
+            r, _, _ = select.select([fd], [], [], 0.05)
+            if not r:
+                continue
+            try:
+                data = os.read(fd, 256)
+            except OSError:
+                return
+            self.received_bytes += len(data)
+            buf += data
+            while len(buf) >= 3:
+                if not buf[0] & 0x80 or buf[1] & 0x80 or buf[2] & 0x80:
+                    buf = buf[1:]  # not a command's first byte: resynchronise
+                    continue
+                cmd, buf = buf[:3], buf[3:]
+                self._answer(fd, cmd)
+
+    def _answer(self, fd: int, cmd: bytes) -> None:
+        self._move()
+        sid = cmd[0] & 0x1F
+        out = cmd if self.echo else b""
+        if cmd[0] & 0xE0 == 0x80 and sid in self.pos:
+            pos = (cmd[1] << 7) | cmd[2]
+            self.log.append((time.monotonic(), sid, pos))
+            if pos == 0:
+                self.target[sid] = None  # free: limp, stays where it is
+            else:
+                self.target[sid] = float(pos)
+            if sid not in self.silent:
+                cur = int(round(self.pos[sid]))
+                rid = (sid + 1) & 0x1F if sid in self.garble else sid
+                out += bytes((rid, (cur >> 7) & 0x7F, cur & 0x7F))
+        os.write(fd, out)
+
+
+class LineRelay:
+    """The microcontroller of the paper's set-up: answers ``J seq ...`` with ``A seq``."""
+
+    def __init__(self):
+        self.pty = Pty()
+        self.lines: list[str] = []
+        self.mute = False
+        self._stop = False
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    @property
+    def name(self) -> str:
+        return self.pty.name
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop = True
+        self._thread.join(5)
+        self.pty.close()
+
+    def _run(self) -> None:
+        fd, buf = self.pty.master, b""
+        while not self._stop:
+            r, _, _ = select.select([fd], [], [], 0.05)
+            if not r:
+                continue
+            try:
+                buf += os.read(fd, 256)
+            except OSError:
+                return
+            while b"\n" in buf:
+                line, buf = buf.split(b"\n", 1)
+                text = line.decode()
+                self.lines.append(text)
+                parts = text.split()
+                if not self.mute and parts and parts[0] == "J":
+                    os.write(fd, f"A {parts[1]}\n".encode())
+
+
+# --- NatNet ---------------------------------------------------------------------------------
+def natnet_frame(
+    frame_number: int,
+    bodies: list[tuple[int, tuple, tuple, bool]],
+    *,
+    timestamp_s: float,
+    stamps: tuple[int, int, int],
+    marker_set: tuple[str, list[tuple]] | None = ("all", [(0.1, 0.2, 0.3)]),
+) -> bytes:
+    """A NAT_FRAMEOFDATA packet in the NatNet 3.1 layout (NatNet SDK PythonClient's unpacker,
+    section by section): ``bodies`` as (id, (x, y, z), (qx, qy, qz, qw), tracking valid)."""
+    p = struct.pack("<i", frame_number)
+    if marker_set is None:
+        p += struct.pack("<i", 0)
+    else:
+        name, markers = marker_set
+        p += struct.pack("<i", 1) + name.encode() + b"\0" + struct.pack("<i", len(markers))
+        p += b"".join(struct.pack("<fff", *m) for m in markers)
+    p += struct.pack("<i", 1) + struct.pack("<fff", 9.0, 9.0, 9.0)  # one unlabelled marker
+    p += struct.pack("<i", len(bodies))
+    for rid, pos, quat, valid in bodies:
+        p += struct.pack("<i", rid) + struct.pack("<fff", *pos) + struct.pack("<ffff", *quat)
+        p += struct.pack("<f", 0.0002) + struct.pack("<h", 1 if valid else 0)
+    p += struct.pack("<i", 0)  # skeletons
+    p += struct.pack("<i", 1) + struct.pack("<i3ffhf", (1 << 16) | 1, 1.0, 2.0, 3.0, 0.01, 0, 0.0)
+    p += struct.pack("<i", 0)  # force plates
+    p += struct.pack("<i", 0)  # devices
+    p += struct.pack("<II", 0, 0) + struct.pack("<d", timestamp_s)
+    p += struct.pack("<QQQ", *stamps) + struct.pack("<h", 0)
+    p += struct.pack("<i", 0)  # end of data (the C SDK's eod marker)
+    return struct.pack("<HH", 7, len(p)) + p
+
+
+def natnet_server_info(version=(3, 1, 0, 0), clock_hz: int = 10_000_000) -> bytes:
+    name = b"Motive".ljust(256, b"\0")
+    p = name + bytes((2, 3, 0, 0)) + bytes(version)
+    p += struct.pack("<QHB4s", clock_hz, 1511, 0, socket.inet_aton("239.255.42.99"))
+    return struct.pack("<HH", 1, len(p)) + p
+
+
+class NatNetServer:
+    """Motive streaming one rigid body in unicast on loopback: answers NAT_CONNECT with its
+    server info and sends every client that connected (or keeps alive) a frame at ``rate_hz``.
+    The body moves along Motive's x (the twin's forward) at ``speed_mps``, Y-up, 0.5 m above
+    the floor; ``tracking = False`` sends the frames with the body untracked (occluded)."""
+
+    LATENCY_TICKS = 45_000  # 4.5 ms mid-exposure to transmit at the 10 MHz clock
+
+    def __init__(self, *, rate_hz: float = 100.0, speed_mps: float = 0.5, body_id: int = 1):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.002)
+        self.port = self.sock.getsockname()[1]
+        self.rate_hz, self.speed_mps, self.body_id = rate_hz, speed_mps, body_id
+        self.tracking = True
+        self.sending = True
+        self.clients: set = set()
+        self.sent = 0
+        self._stop = False
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop = True
+        self._thread.join(5)
+        self.sock.close()
+
+    def _run(self) -> None:
+        t0 = time.monotonic()
+        period = 1.0 / self.rate_hz
+        k = 0
+        while not self._stop:
+            try:
+                data, addr = self.sock.recvfrom(2048)
+                msg_id = struct.unpack_from("<H", data)[0]
+                if msg_id in (0, 10):
+                    self.clients.add(addr)
+                if msg_id == 0:
+                    self.sock.sendto(natnet_server_info(), addr)
+            except (TimeoutError, BlockingIOError):
+                pass
+            except OSError:
+                pass
+            t = time.monotonic() - t0
+            if t < k * period:
+                continue
+            k += 1
+            if not self.sending or not self.clients:
+                continue
+            x = self.speed_mps * t
+            yaw = 0.0
+            quat = (0.0, math.sin(yaw / 2), 0.0, math.cos(yaw / 2))  # about Motive's y (up)
+            mid = int(t * 1e7)
+            pkt = natnet_frame(
+                k, [(self.body_id, (x, 0.5, 0.0), quat, self.tracking)],
+                timestamp_s=t, stamps=(mid, mid + 20_000, mid + self.LATENCY_TICKS),
+            )  # fmt: skip
+            for c in list(self.clients):
+                try:
+                    self.sock.sendto(pkt, c)
+                    self.sent += 1
+                except OSError:
+                    pass
