@@ -26,6 +26,7 @@ import serial
 ICS_POSITION = 0x80  # command bits 0b100xxxxx: position; the id in the low 5 bits
 ICS_ID_MASK = 0x1F
 ICS_FREE = 0  # position 0: torque off, the servo answers with its position
+_WRITE_TIMEOUT_S = 0.1
 
 
 def ics_position_command(servo_id: int, pos: int) -> bytes:
@@ -63,7 +64,8 @@ def open_port(device: str, baud: int, timeout_s: float, *, even_parity: bool) ->
             parity=serial.PARITY_EVEN if even_parity else serial.PARITY_NONE,
             stopbits=serial.STOPBITS_ONE,
             timeout=timeout_s,
-            write_timeout=timeout_s,
+            # a write only fills the driver's buffer: its timeout is a stuck port, not a reply
+            write_timeout=_WRITE_TIMEOUT_S,
         )
     except (serial.SerialException, OSError, ValueError) as exc:
         raise ValueError(f"{device}: {exc}") from exc
@@ -77,6 +79,12 @@ class IcsBus:
         self.port, self.ids, self.echo = port, list(ids), echo
 
     def send(self, counts: Sequence[int]) -> BusResult:
+        try:
+            return self._send(counts)
+        except serial.SerialException as exc:  # a stuck or vanished port is a fault too
+            return BusResult(False, [None] * len(self.ids), f"serial port: {exc}")
+
+    def _send(self, counts: Sequence[int]) -> BusResult:
         port = self.port
         positions: list[int | None] = []
         error = ""
@@ -113,6 +121,12 @@ class LineBus:
         self.seq = 0
 
     def send(self, targets_mrad: Sequence[int]) -> BusResult:
+        try:
+            return self._send(targets_mrad)
+        except serial.SerialException as exc:
+            return BusResult(False, [None] * len(targets_mrad), f"serial port: {exc}")
+
+    def _send(self, targets_mrad: Sequence[int]) -> BusResult:
         self.seq = (self.seq + 1) % 10_000
         line = "J {} {}\n".format(self.seq, " ".join(str(int(v)) for v in targets_mrad))
         self.port.reset_input_buffer()
