@@ -15,7 +15,10 @@ from twin.hardware.mocap_in import motive_pose_to_world
 
 
 def _frame(**kw):
-    bodies = [(3, (0.0, 0.0, 0.0), (0, 0, 0, 1), True), (1, (1.5, 0.4, -0.25), (0.0, 0.1, 0.0, 0.995), True)]  # noqa: E501
+    bodies = [
+        (3, (0.0, 0.0, 0.0), (0, 0, 0, 1), True),
+        (1, (1.5, 0.4, -0.25), (0.0, 0.1, 0.0, 0.995), True),
+    ]  # noqa: E501
     return natnet_frame(42, bodies, timestamp_s=12.5, stamps=(1000, 1500, 46000), **kw)
 
 
@@ -30,7 +33,11 @@ def test_frame_of_data_parses_every_field_of_the_rigid_bodies_and_the_suffix():
     assert rb.quat_xyzw == pytest.approx((0.0, 0.1, 0.0, 0.995))
     assert rb.tracking_valid and rb.error_m == pytest.approx(0.0002)
     assert f.timestamp_s == 12.5
-    assert (f.stamp_camera_mid_exposure, f.stamp_data_received, f.stamp_transmit) == (1000, 1500, 46000)  # noqa: E501
+    assert (f.stamp_camera_mid_exposure, f.stamp_data_received, f.stamp_transmit) == (
+        1000,
+        1500,
+        46000,
+    )  # noqa: E501
     assert f.body(7) is None
     # the marker sets before the bodies are skipped whatever they hold
     g = natnet.parse_frame(natnet.split(_frame(marker_set=None))[1], (4, 0))
@@ -43,7 +50,11 @@ def test_untracked_body_and_server_info():
     msg_id, payload = natnet.split(natnet_server_info((3, 1, 0, 0), 10_000_000))
     info = natnet.parse_server_info(payload)
     assert msg_id == natnet.NAT_SERVERINFO
-    assert (info.application, info.natnet_version, info.clock_frequency_hz) == ("Motive", (3, 1, 0, 0), 10_000_000)  # noqa: E501
+    assert (info.application, info.natnet_version, info.clock_frequency_hz) == (
+        "Motive",
+        (3, 1, 0, 0),
+        10_000_000,
+    )  # noqa: E501
 
 
 def test_truncated_lying_and_unsupported_packets_are_refused():

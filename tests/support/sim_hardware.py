@@ -257,9 +257,11 @@ class NatNetServer:
             quat = (0.0, math.sin(yaw / 2), 0.0, math.cos(yaw / 2))  # about Motive's y (up)
             mid = int(t * 1e7)
             pkt = natnet_frame(
-                k, [(self.body_id, (x, 0.5, 0.0), quat, self.tracking)],
-                timestamp_s=t, stamps=(mid, mid + 20_000, mid + self.LATENCY_TICKS),
-            )  # fmt: skip
+                k,
+                [(self.body_id, (x, 0.5, 0.0), quat, self.tracking)],
+                timestamp_s=t,
+                stamps=(mid, mid + 20_000, mid + self.LATENCY_TICKS),
+            )
             for c in list(self.clients):
                 try:
                     self.sock.sendto(pkt, c)

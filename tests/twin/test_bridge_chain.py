@@ -31,24 +31,30 @@ def _tlog_times(path, kind):
 
 def test_sitl_vehicle_bridge_servos_and_mocap(tmp_path):
     hw = load_hardware()
-    hw = hw.model_copy(update={
-        "mocap": hw.mocap.model_copy(update={"timeout_s": 0.3}),
-        "vehicle": hw.vehicle.model_copy(update={"timeout_s": 0.5}),
-        # the simulated chain is a thread of this process: it may wait one GIL switch
-        # interval (5 ms) or more for its turn, where a real servo answers in 0.3 ms
-        "servos": hw.servos.model_copy(update={"reply_timeout_s": 0.05}),
-    })  # fmt: skip
+    hw = hw.model_copy(
+        update={
+            "mocap": hw.mocap.model_copy(update={"timeout_s": 0.3}),
+            "vehicle": hw.vehicle.model_copy(update={"timeout_s": 0.5}),
+            # the simulated chain is a thread of this process: it may wait one GIL switch
+            # interval (5 ms) or more for its turn, where a real servo answers in 0.3 ms
+            "servos": hw.servos.model_copy(update={"reply_timeout_s": 0.05}),
+        }
+    )
     setup = load_setup()
     est = setup.estimation.mocap
     port = free_udp_port()
     sitl = loopback_sitl(port, tlog=tmp_path / "vehicle.tlog")
     served = Served(sitl)
     with NatNetServer(speed_mps=0.5) as motive, IcsChain() as chain:
-        mocap = NatNetSource("127.0.0.1", hw.mocap, latency_us=est.latency_us, unicast=True,
-                             command_port=motive.port)  # fmt: skip
-        vehicle = VehicleLink(f"udpin:127.0.0.1:{port}", hw.vehicle,
-                              position_std_m=est.position_noise_std_m,
-                              angle_std_rad=est.yaw_noise_std_rad)  # fmt: skip
+        mocap = NatNetSource(
+            "127.0.0.1", hw.mocap, latency_us=est.latency_us, unicast=True, command_port=motive.port
+        )
+        vehicle = VehicleLink(
+            f"udpin:127.0.0.1:{port}",
+            hw.vehicle,
+            position_std_m=est.position_noise_std_m,
+            angle_std_rad=est.yaw_noise_std_rad,
+        )
         servos = ServoOutput(f"ics:{chain.name}", hw.servos, setup.legs)
         bridge = Bridge(setup, hw, mocap=mocap, vehicle=vehicle, servos=servos)
         ticks, marks = [], {}
@@ -73,9 +79,18 @@ def test_sitl_vehicle_bridge_servos_and_mocap(tmp_path):
                     marks["bytes_at_kill"] = chain.received_bytes
                     # a ground station's kill, relayed by the autopilot to the bridge
                     sitl.vehicle.links[0].mav.command_long_send(
-                        1, hw.vehicle.bridge_component_id,
-                        mavutil.mavlink.MAV_CMD_DO_FLIGHTTERMINATION, 0, 1, 0, 0, 0, 0, 0, 0,
-                    )  # fmt: skip
+                        1,
+                        hw.vehicle.bridge_component_id,
+                        mavutil.mavlink.MAV_CMD_DO_FLIGHTTERMINATION,
+                        0,
+                        1,
+                        0,
+                        0,
+                        0,
+                        0,
+                        0,
+                        0,
+                    )
 
             summary = bridge.run(END, on_tick=script)
         finally:
@@ -120,7 +135,7 @@ def test_sitl_vehicle_bridge_servos_and_mocap(tmp_path):
     pos = np.array([p for _, _, p in log if p])
     assert pos.min() >= c_lo and pos.max() <= c_hi
     sent = [k for k in ticks if k.sent]
-    for a, b in zip(sent, sent[1:]):
+    for a, b in zip(sent, sent[1:], strict=False):
         dt = (b.time_us - a.time_us) * 1e-6
         assert np.abs(b.targets_rad - a.targets_rad).max() <= servos.max_rate_radps * dt + 1e-9
     assert summary["servos"]["faults"] == 0, summary["servos"]["last_error"]

@@ -24,6 +24,7 @@ SEEDED = [
     ["bench", "sitl"],
     ["bench", "train"],
     ["sitl"],
+    ["bridge"],
 ]
 
 

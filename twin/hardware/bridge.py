@@ -132,7 +132,10 @@ class Bridge:
         ok = self._mocap_ok_us
         if ok is None or (now_us - ok) * 1e-6 > hw.mocap.timeout_s:
             return "stand", "mocap lost"
-        if self._fault_us is not None and (now_us - self._fault_us) * 1e-6 < hw.servos.fault_stand_s:
+        if (
+            self._fault_us is not None
+            and (now_us - self._fault_us) * 1e-6 < hw.servos.fault_stand_s
+        ):
             return "stand", "servo fault"
         if v is not None:
             if v.age_s(now_us) > hw.vehicle.timeout_s:
@@ -181,13 +184,15 @@ class Bridge:
                 v.heartbeat()
                 v.request_streams(now_us)
             if self._pose is not None and now_us >= self._t["vision"]:
-                self._t["vision"] = max(self._t["vision"] + round(_US / hw.vision.rate_hz),
-                                        now_us - _US)  # fmt: skip
+                self._t["vision"] = max(
+                    self._t["vision"] + round(_US / hw.vision.rate_hz), now_us - _US
+                )
                 v.send_vision(self._pose)
                 self._pose = None
                 c.vision_sent += 1
         s = self.servos
-        out = s.sent_rad if s is not None and s.sent_rad is not None else self.stand_rad
+        # what the servos were sent; without servos, what the onboard loop wants
+        out = s.sent_rad if s is not None and s.sent_rad is not None else self._targets
         if s is not None and mode != "killed" and now_us >= self._t["servo"]:
             self._t["servo"] = max(self._t["servo"] + round(_US / hw.servos.rate_hz), now_us - _US)
             if mode == "hold":

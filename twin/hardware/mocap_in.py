@@ -69,8 +69,15 @@ class NatNetSource:
     ``NAT_KEEPALIVE`` every ``keepalive_s`` to the command port and receives the server's info
     and frames.  Frames whose bitstream the server info names otherwise are parsed with that."""
 
-    def __init__(self, host: str, cfg: MocapLinkConfig, *, latency_us: int, unicast: bool,
-                 command_port: int | None = None):  # fmt: skip
+    def __init__(
+        self,
+        host: str,
+        cfg: MocapLinkConfig,
+        *,
+        latency_us: int,
+        unicast: bool,
+        command_port: int | None = None,
+    ):
         self.cfg = cfg
         self.server = (host, command_port or cfg.command_port)
         self.version = natnet.check_version(cfg.natnet_version)
@@ -107,15 +114,18 @@ class NatNetSource:
         query = parse_qs(parts.query, keep_blank_values=True)
         unknown = set(query) - {"unicast"}
         if not parts.hostname or unknown:
-            raise InputError(
-                f"--mocap: {url}: expected natnet://HOST[:COMMAND_PORT][?unicast]"
-            )
+            raise InputError(f"--mocap: {url}: expected natnet://HOST[:COMMAND_PORT][?unicast]")
         try:
             port = parts.port
         except ValueError:
             raise InputError(f"--mocap: {url}: the port is not a number 1-65535") from None
-        return cls(parts.hostname, cfg, latency_us=latency_us, unicast="unicast" in query,
-                   command_port=port)  # fmt: skip
+        return cls(
+            parts.hostname,
+            cfg,
+            latency_us=latency_us,
+            unicast="unicast" in query,
+            command_port=port,
+        )
 
     def _datagrams(self, sock: socket.socket):
         while True:

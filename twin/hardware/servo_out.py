@@ -74,9 +74,7 @@ class ServoOutput:
     def from_counts(self, counts: Sequence[int | None]) -> list[float | None]:
         ics = self.cfg.ics
         return [
-            None
-            if c is None
-            else float((c - ics.centre_counts) / self.counts_per_rad / s + o)
+            None if c is None else float((c - ics.centre_counts) / self.counts_per_rad / s + o)
             for c, s, o in zip(counts, self.signs, self.offsets, strict=True)
         ]
 

@@ -18,8 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aero.frames import euler_to_quat, frd_to_flu, quat_ned_to_world, quat_to_euler
-from aero.frames import quat_world_to_ned, world_to_ned
+from aero.frames import (
+    euler_to_quat,
+    frd_to_flu,
+    quat_ned_to_world,
+    quat_to_euler,
+    quat_world_to_ned,
+    world_to_ned,
+)
 from bridge.config import VehicleLinkConfig
 from bridge.mavlink.link import Link, mavutil
 from twin.errors import InputError
@@ -70,8 +76,15 @@ class VehicleState:
 
 
 class VehicleLink:
-    def __init__(self, url: str, cfg: VehicleLinkConfig, *, position_std_m: float,
-                 angle_std_rad: float, key: bytes | None = None):  # fmt: skip
+    def __init__(
+        self,
+        url: str,
+        cfg: VehicleLinkConfig,
+        *,
+        position_std_m: float,
+        angle_std_rad: float,
+        key: bytes | None = None,
+    ):
         self.cfg = cfg
         dev, baud = open_url(url)
         try:
@@ -141,8 +154,7 @@ class VehicleLink:
             result = mavlink.MAV_RESULT_ACCEPTED
         else:
             result = mavlink.MAV_RESULT_UNSUPPORTED
-        self.mav.command_ack_send(m.command, result, 0, 0, m.get_srcSystem(),
-                                  m.get_srcComponent())  # fmt: skip
+        self.mav.command_ack_send(m.command, result, 0, 0, m.get_srcSystem(), m.get_srcComponent())
 
     def take_imu(self) -> list[ImuSample]:
         out, self.state.imu = self.state.imu, []
@@ -155,9 +167,12 @@ class VehicleLink:
     # --- out ------------------------------------------------------------------------------
     def heartbeat(self) -> None:
         self.mav.heartbeat_send(
-            mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+            mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+            mavlink.MAV_AUTOPILOT_INVALID,
+            0,
+            0,
             mavlink.MAV_STATE_ACTIVE,
-        )  # fmt: skip
+        )
 
     def request_streams(self, now_us: int, every_us: int = 2_000_000) -> None:
         """SET_MESSAGE_INTERVAL for each configured message not yet seen, every 2 s."""
@@ -172,9 +187,18 @@ class VehicleLink:
             if msg_id is None:
                 continue
             self.mav.command_long_send(
-                self.cfg.system_id, mavlink.MAV_COMP_ID_AUTOPILOT1,
-                mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, 1e6 / hz, 0, 0, 0, 0, 0,
-            )  # fmt: skip
+                self.cfg.system_id,
+                mavlink.MAV_COMP_ID_AUTOPILOT1,
+                mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                0,
+                msg_id,
+                1e6 / hz,
+                0,
+                0,
+                0,
+                0,
+                0,
+            )
 
     def send_vision(self, pose: Pose) -> None:
         n, e, d = world_to_ned(pose.position_m)

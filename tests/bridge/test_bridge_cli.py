@@ -1,0 +1,98 @@
+"""`twin bridge` as a user runs it: bad input is one line and exit code 2 with no run folder; a
+recorded Motive take replayed as if live to a microcontroller relay on a pty leaves its run
+folder; SIGUSR1 stops the servo output."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from sim_hardware import LineRelay
+
+TWIN = str(Path(sys.executable).parent / "twin")
+TAKE = str(Path(__file__).resolve().parents[1] / "data" / "motive_sample_take.csv")
+
+
+def _twin(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([TWIN, *args], capture_output=True, text=True, timeout=120, cwd=cwd)
+
+
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (["--mocap", "missing.csv"], "--mocap"),
+        (["--mocap", "http://motive"], "--mocap"),
+        (["--mocap", "natnet://"], "--mocap"),
+        (["--mocap", "natnet://host?multicast=1"], "--mocap"),
+        (["--mocap", TAKE, "--servos", "ics:/dev/does-not-exist"], "--servos"),
+        (["--mocap", TAKE, "--servos", "dynamixel:/dev/ttyUSB0"], "--servos"),
+        (["--mocap", TAKE, "--vehicle", "udpout:nohost"], "--vehicle"),
+        (["--mocap", TAKE, "--duration", "0"], "--duration"),
+        (["--mocap", TAKE, "--config", "bad.yaml"], "servos.rate_hz"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(args, names, tmp_path):
+    (tmp_path / "bad.yaml").write_text(
+        (Path(__file__).resolve().parents[2] / "configs" / "hardware.yaml")
+        .read_text()
+        .replace("rate_hz: 100 ", "rate_hz: -100 ")
+    )
+    r = _twin("bridge", *args, "--out", str(tmp_path / "run"), cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: ") and names in lines[0], r.stderr
+    assert not (tmp_path / "run").exists() and not (tmp_path / "runs").exists()
+
+
+def test_a_take_to_a_relay_then_the_kill_signal(tmp_path):
+    out = tmp_path / "run"
+    with LineRelay() as relay:
+        proc = subprocess.Popen(
+            [
+                TWIN,
+                "bridge",
+                "--mocap",
+                TAKE,
+                "--servos",
+                f"line:{relay.name}",
+                "--duration",
+                "3",
+                "--out",
+                str(out),
+                "--json",
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=tmp_path,
+        )
+        try:
+            end = time.monotonic() + 60
+            while len(relay.lines) < 100 and time.monotonic() < end and proc.poll() is None:
+                time.sleep(0.02)
+            assert len(relay.lines) >= 100, proc.stderr.read() if proc.poll() is not None else ""
+            proc.send_signal(signal.SIGUSR1)
+            time.sleep(0.3)
+            at_kill = len(relay.lines)
+            stdout, stderr = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        after = len(relay.lines)
+    assert proc.returncode == 0, stderr
+    summary = json.loads(stdout)
+    assert summary == json.loads((out / "summary.json").read_text())
+    assert summary["killed"] and summary["mode_s"]["killed"] > 0.5
+    assert summary["servos"]["protocol"] == "line" and summary["servos"]["faults"] == 0
+    assert after == at_kill  # not one line after the kill
+    assert summary["mocap"]["valid"] > 100 and summary["mode_s"]["walk"] > 0.5
+    assert (out / "config.yaml").is_file()
+    rows = (out / "bridge.csv").read_text().splitlines()
+    assert rows[0].startswith("t_s,mode,why") and any(",killed," in r for r in rows[1:])
+    assert "legs killed" in stderr
