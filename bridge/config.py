@@ -6,7 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from bridge import natnet
 
 PosFloat = Annotated[float, Field(gt=0.0)]
 NonNegFloat = Annotated[float, Field(ge=0.0)]
@@ -89,6 +91,11 @@ class MocapLinkConfig(_Strict):
     multicast_group: str  # "" for unicast (Motive: Transmission Type Unicast)
     keepalive_s: PosFloat  # unicast: a NAT_KEEPALIVE this often keeps Motive sending
     timeout_s: PosFloat  # no valid frame of the body this long: mocap lost, the legs stand
+
+    @field_validator("natnet_version")
+    @classmethod
+    def _supported(cls, v: tuple[int, int]) -> tuple[int, int]:
+        return natnet.check_version(v)  # NatNetError is a ValueError: pydantic reports it
 
 
 class VisionConfig(_Strict):

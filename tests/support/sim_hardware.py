@@ -208,12 +208,28 @@ class NatNetServer:
 
     LATENCY_TICKS = 45_000  # 4.5 ms mid-exposure to transmit at the 10 MHz clock
 
-    def __init__(self, *, rate_hz: float = 100.0, speed_mps: float = 0.5, body_id: int = 1):
+    def __init__(
+        self,
+        *,
+        rate_hz: float = 100.0,
+        speed_mps: float = 0.5,
+        body_id: int = 1,
+        version: tuple[int, int, int, int] = (3, 1, 0, 0),
+        multicast: tuple[str, int] | None = None,
+    ):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.002)
         self.port = self.sock.getsockname()[1]
         self.rate_hz, self.speed_mps, self.body_id = rate_hz, speed_mps, body_id
+        self.version = version
+        # multicast (group, data port): the frames go to the group on loopback, not to clients
+        self.multicast = multicast
+        if multicast is not None:
+            self.sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
+            self.sock.setsockopt(
+                socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton("127.0.0.1")
+            )
         self.tracking = True
         self.sending = True
         self.clients: set = set()
@@ -241,7 +257,7 @@ class NatNetServer:
                 if msg_id in (0, 10):
                     self.clients.add(addr)
                 if msg_id == 0:
-                    self.sock.sendto(natnet_server_info(), addr)
+                    self.sock.sendto(natnet_server_info(self.version), addr)
             except (TimeoutError, BlockingIOError):
                 pass
             except OSError:
@@ -250,7 +266,8 @@ class NatNetServer:
             if t < k * period:
                 continue
             k += 1
-            if not self.sending or not self.clients:
+            to = [self.multicast] if self.multicast is not None else list(self.clients)
+            if not self.sending or not to:
                 continue
             x = self.speed_mps * t
             yaw = 0.0
@@ -262,7 +279,7 @@ class NatNetServer:
                 timestamp_s=t,
                 stamps=(mid, mid + 20_000, mid + self.LATENCY_TICKS),
             )
-            for c in list(self.clients):
+            for c in to:
                 try:
                     self.sock.sendto(pkt, c)
                     self.sent += 1

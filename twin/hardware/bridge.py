@@ -268,6 +268,7 @@ class Bridge:
                 "frames": c.mocap_frames,
                 "valid": c.mocap_valid,
                 "bad_packets": getattr(self.mocap, "bad_packets", 0),
+                "error": getattr(self.mocap, "error", ""),
                 "rate_hz": c.mocap_frames / wall_s if wall_s > 0 else 0.0,
             },
             "vision": {

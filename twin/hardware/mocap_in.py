@@ -77,6 +77,7 @@ class NatNetSource:
         latency_us: int,
         unicast: bool,
         command_port: int | None = None,
+        interface: str = "0.0.0.0",
     ):
         self.cfg = cfg
         self.server = (host, command_port or cfg.command_port)
@@ -88,6 +89,8 @@ class NatNetSource:
         self.bad_packets = 0
         self.frames = 0
         self.last_error = ""
+        # the server streams a bitstream we do not read: no frame is trusted (the legs stand)
+        self.error = ""
         try:
             self._cmd = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
             self._cmd.bind(("", 0))
@@ -98,7 +101,7 @@ class NatNetSource:
                 self._data.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
                 self._data.bind(("", cfg.data_port))
                 mreq = struct.pack(
-                    "4s4s", socket.inet_aton(cfg.multicast_group), socket.inet_aton("0.0.0.0")
+                    "4s4s", socket.inet_aton(cfg.multicast_group), socket.inet_aton(interface)
                 )
                 self._data.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, mreq)
                 self._data.setblocking(False)
@@ -109,12 +112,24 @@ class NatNetSource:
 
     @classmethod
     def from_url(cls, url: str, cfg: MocapLinkConfig, *, latency_us: int) -> NatNetSource:
-        """``natnet://HOST[:COMMAND_PORT][?unicast]``."""
+        """``natnet://HOST[:COMMAND_PORT][?unicast | ?interface=LOCAL_IP]``: unicast, or the
+        local address whose network card joins the multicast group (default: the kernel's
+        choice)."""
         parts = urlsplit(url)
         query = parse_qs(parts.query, keep_blank_values=True)
-        unknown = set(query) - {"unicast"}
+        unknown = set(query) - {"unicast", "interface"}
         if not parts.hostname or unknown:
-            raise InputError(f"--mocap: {url}: expected natnet://HOST[:COMMAND_PORT][?unicast]")
+            raise InputError(
+                f"--mocap: {url}: expected natnet://HOST[:COMMAND_PORT][?unicast or"
+                " ?interface=LOCAL_IP]"
+            )
+        interface = query.get("interface", ["0.0.0.0"])[0]
+        try:
+            socket.inet_aton(interface)
+        except OSError:
+            raise InputError(
+                f"--mocap: {url}: interface {interface!r} is not an IPv4 address"
+            ) from None
         try:
             port = parts.port
         except ValueError:
@@ -125,6 +140,7 @@ class NatNetSource:
             latency_us=latency_us,
             unicast="unicast" in query,
             command_port=port,
+            interface=interface,
         )
 
     def _datagrams(self, sock: socket.socket):
@@ -164,10 +180,14 @@ class NatNetSource:
         msg_id, payload = natnet.split(data)
         if msg_id == natnet.NAT_SERVERINFO:
             info = natnet.parse_server_info(payload)
-            self.version = natnet.check_version(info.natnet_version)
             self.server_info, self.clock_hz = info, info.clock_frequency_hz
+            try:
+                self.version = natnet.check_version(info.natnet_version)
+                self.error = ""
+            except natnet.NatNetError as exc:
+                self.error = f"{info.application} at {self.server[0]}: {exc}"
             return None
-        if msg_id != natnet.NAT_FRAMEOFDATA:
+        if msg_id != natnet.NAT_FRAMEOFDATA or self.error:
             return None
         frame = natnet.parse_frame(payload, self.version)
         self.frames += 1
