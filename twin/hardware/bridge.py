@@ -33,7 +33,9 @@ from legs.export import NumpyPolicy
 from twin.hardware.mocap_in import Pose
 from twin.hardware.servo_out import ServoOutput
 from twin.hardware.vehicle_in import VehicleLink
+from twin.onboard.estimator import VelocityEstimator
 from twin.onboard.loop import Onboard
+from twin.onboard.mocap import MocapFrame
 from twin.settings import Setup
 
 _US = 1_000_000
@@ -230,6 +232,7 @@ class Bridge:
     ) -> dict[str, Any]:
         """Run until ``duration_s`` of wall time (None: until ``should_stop``); returns the
         run's figures."""
+        self._warm_up()
         perf = time.perf_counter
         t0 = perf()
         end_us = None if duration_s is None else round(duration_s * _US)
@@ -252,6 +255,16 @@ class Bridge:
                 time.sleep(wait)
         wall = perf() - t0
         return self.summary(wall, busy)
+
+    def _warm_up(self) -> None:
+        # The estimator's compiled kernels load at their first frame (numba's cache, about
+        # 0.2-0.4 s measured): a throwaway estimator takes that before the clock starts, so
+        # the first real frame does not stall the legs' loop.
+        est = VelocityEstimator(self.onboard.estimator.cfg)
+        period = self.setup.estimation.mocap.period_us
+        for k in range(3):
+            est.update(MocapFrame(k * period, k * period, np.zeros(3), 0.0, True, False))
+        est.estimate(3 * period)
 
     def summary(self, wall_s: float, busy_s: float) -> dict[str, Any]:
         c, v, s = self.c, self.vehicle, self.servos
