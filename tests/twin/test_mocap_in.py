@@ -20,11 +20,11 @@ from twin.hardware.mocap_in import CsvReplay, NatNetSource, open_mocap
 TAKE = Path(__file__).resolve().parents[1] / "data" / "motive_sample_take.csv"
 
 
-def _collect(src, n=20, timeout_s=3.0):
+def _collect(src, n=20, timeout_s=3.0, every_s=0.002):
     poses, end = [], time.monotonic() + timeout_s
     while len(poses) < n and time.monotonic() < end:
         poses += src.poll(round(time.monotonic() * 1e6))
-        time.sleep(0.002)
+        time.sleep(every_s)
     return poses
 
 
@@ -35,8 +35,10 @@ def _check_stream(poses, server):
     assert np.allclose(xs[:, 1:], [0.0, 0.5], atol=1e-6)
     t = np.array([p.capture_us for p in poses]) * 1e-6
     assert np.polyfit(t, xs[:, 0], 1)[0] == pytest.approx(server.speed_mps, rel=0.2)
-    # capture time from Motive's own stamps: mid-exposure to transmit, 4.5 ms at 10 MHz
-    assert all(p.arrival_us - p.capture_us == 4500 for p in poses)
+    # capture time from Motive's own stamps: mid-exposure to transmit, 4.5 ms at 10 MHz, before
+    # it was sent (the least delay seen); frames read together keep Motive's 10 ms spacing
+    assert all(p.arrival_us - p.capture_us >= 4500 for p in poses)
+    assert np.median(np.diff([p.capture_us for p in poses])) == pytest.approx(10_000, rel=0.2)
 
 
 def test_unicast_stream_into_the_world_frame():
@@ -49,6 +51,9 @@ def test_unicast_stream_into_the_world_frame():
             poses = _collect(src)
             assert src.server_info.application == "Motive" and src.version == (3, 1)
             _check_stream(poses, server)
+            bursts = _collect(src, n=20, every_s=0.05)  # read every 50 ms: five at a time
+            _check_stream(bursts, server)
+            assert len({p.arrival_us for p in bursts}) < len(bursts) / 2
             server.tracking = False
             time.sleep(0.05)
             src.poll(0)

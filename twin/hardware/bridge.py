@@ -233,6 +233,11 @@ class Bridge:
         """Run until ``duration_s`` of wall time (None: until ``should_stop``); returns the
         run's figures."""
         self._warm_up()
+        # what came before the clock started is stale: it would arrive all at once at 0
+        self.mocap.poll(-1)
+        if self.vehicle is not None:
+            self.vehicle.poll(0)
+            self.vehicle.take_imu()
         perf = time.perf_counter
         t0 = perf()
         end_us = None if duration_s is None else round(duration_s * _US)

@@ -27,6 +27,10 @@ from twin.errors import InputError
 from twin.estimation.sources import load_motive_csv, motive_to_world
 from twin.onboard.mocap import MocapFrame
 
+# how fast the offset between Motive's clock and ours may grow: 100 ppm, above a PC crystal's
+# tolerance (typically +-50 ppm)
+_DRIFT = 100e-6
+
 
 @dataclass(frozen=True)
 class Pose:
@@ -109,6 +113,9 @@ class NatNetSource:
         except OSError as exc:
             raise InputError(f"--mocap: natnet://{host}: {exc}") from None
         self._last_keepalive = time.monotonic()
+        self._offset_us: float | None = None  # see _sent_us
+        self._offset_at_us = 0
+        self._last_ts_us = 0
 
     @classmethod
     def from_url(cls, url: str, cfg: MocapLinkConfig, *, latency_us: int) -> NatNetSource:
@@ -197,11 +204,25 @@ class NatNetSource:
             # Motive's own latency, mid-exposure to transmit (the network's is not in it)
             ticks = frame.stamp_transmit - frame.stamp_camera_mid_exposure
             latency = round(ticks * 1_000_000 / self.clock_hz)
+        capture = self._sent_us(frame.timestamp_s, now_us) - latency
         if rb is None:
-            return Pose(now_us - latency, now_us, np.zeros(3), (1.0, 0.0, 0.0, 0.0), False)
+            return Pose(capture, now_us, np.zeros(3), (1.0, 0.0, 0.0, 0.0), False)
         pos, q = motive_pose_to_world(rb.position, rb.quat_xyzw, self.cfg.up_axis)
         valid = rb.tracking_valid and all(map(math.isfinite, (*pos, *q)))
-        return Pose(now_us - latency, now_us, pos, q, valid)
+        return Pose(capture, now_us, pos, q, valid)
+
+    def _sent_us(self, timestamp_s: float, now_us: int) -> int:
+        """When Motive sent a frame, on the bridge's clock: its timestamp plus the least
+        delay seen (a running minimum that may creep up by ``_DRIFT`` of the time passed, for
+        the two clocks' drift), so that frames read together (a stall) keep their spacing."""
+        ts_us = round(timestamp_s * 1_000_000)
+        d = now_us - ts_us
+        if self._offset_us is None or ts_us < self._last_ts_us:  # first frame, or a restart
+            self._offset_us = d
+        else:
+            self._offset_us = min(self._offset_us + (now_us - self._offset_at_us) * _DRIFT, d)
+        self._offset_at_us, self._last_ts_us = now_us, ts_us
+        return min(round(ts_us + self._offset_us), now_us)
 
     def close(self) -> None:
         self._cmd.close()
