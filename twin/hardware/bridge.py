@@ -10,11 +10,12 @@ mocap pose to the autopilot as external vision, the targets to the servos, a hea
 Failsafes, first match wins:
 - killed (MAVLink MAV_CMD_DO_FLIGHTTERMINATION to the bridge, or SIGUSR1 to the process): no
   servo output at all from then on (the servos keep their last command);
-- mocap lost (no valid frame of the body for ``mocap.timeout_s``) or a servo bus fault (for
-  ``servos.fault_stand_s``) or the vehicle away from its start height: the legs stand (the zero
+- mocap lost (no valid frame of the body for ``mocap.timeout_s``): the legs stand (the zero
   posture, rate-limited);
+- a servo bus fault, within ``servos.fault_stand_s`` of it: the legs stand;
 - vehicle link lost (nothing from the autopilot for ``vehicle.timeout_s``): the legs hold the
   last targets sent;
+- the vehicle away from its start height by more than ``vehicle.walk_band_m``: the legs stand;
 - otherwise the legs walk.
 """
 
