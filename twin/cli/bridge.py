@@ -54,7 +54,10 @@ def _table(s: dict[str, Any]) -> str:
 def bridge_cmd(
     mocap: Annotated[
         str,
-        typer.Option(help="natnet://HOST[:COMMAND_PORT][?unicast] or a Motive CSV take."),
+        typer.Option(
+            help="natnet://HOST[:COMMAND_PORT][?unicast or ?interface=LOCAL_IP], or a Motive "
+            "CSV take (replayed as if live)."
+        ),
     ],
     vehicle: Annotated[
         str | None,

@@ -45,6 +45,13 @@ MODES = ("walk", "stand", "hold", "killed")
 _MAX_CATCH_UP = 50
 
 
+def _next(due_us: int, rate_hz: float, now_us: int) -> int:
+    """The next send of a loop at ``rate_hz`` that was due at ``due_us``; after a stall it
+    starts again from now rather than sending the missed ones in a burst."""
+    nxt = due_us + round(_US / rate_hz)
+    return nxt if nxt > now_us else now_us + round(_US / rate_hz)
+
+
 @dataclass
 class Tick:
     """What one pass of the loop did, for the log and the tests."""
@@ -159,7 +166,7 @@ class Bridge:
         imu = self.vehicle.take_imu() if self.vehicle is not None else []
         c.imu_samples += len(imu)
         est = self.onboard.estimator
-        for s in imu[:-1]:
+        for s in imu:  # before the frames captured after them (the estimator's order)
             est.add_imu(s)
         due = (now_us - self.time_us) // self.dt_us
         if due > _MAX_CATCH_UP:
@@ -172,7 +179,6 @@ class Bridge:
                 self.time_us,
                 self._frames if last else (),
                 stand=mode != "walk",
-                imu=imu[-1] if (imu and k == 0) else None,
             )
             self.time_us += self.dt_us
             c.ticks += 1
@@ -187,9 +193,7 @@ class Bridge:
                 v.heartbeat()
                 v.request_streams(now_us)
             if self._pose is not None and now_us >= self._t["vision"]:
-                self._t["vision"] = max(
-                    self._t["vision"] + round(_US / hw.vision.rate_hz), now_us - _US
-                )
+                self._t["vision"] = _next(self._t["vision"], hw.vision.rate_hz, now_us)
                 v.send_vision(self._pose)
                 self._pose = None
                 c.vision_sent += 1
@@ -197,7 +201,7 @@ class Bridge:
         # what the servos were sent; without servos, what the onboard loop wants
         out = s.sent_rad if s is not None and s.sent_rad is not None else self._targets
         if s is not None and mode != "killed" and now_us >= self._t["servo"]:
-            self._t["servo"] = max(self._t["servo"] + round(_US / hw.servos.rate_hz), now_us - _US)
+            self._t["servo"] = _next(self._t["servo"], hw.servos.rate_hz, now_us)
             if mode == "hold":
                 want = s.sent_rad if s.sent_rad is not None else self.stand_rad
             elif mode == "stand":
