@@ -29,7 +29,7 @@ vehicle:
 servos:
   rate_hz: 100                   # choice: four position commands every 10 ms; at 115200 baud the four 9-byte exchanges take about 3.5 ms
   baud: 115200                   # ICS 3.5 factory default (also 625000 and 1250000)
-  reply_timeout_s: 0.005         # choice: an answer takes 0.3 ms at 115200 baud after the 3 command bytes
+  reply_timeout_s: 0.005         # choice: the echo and the answer (6 bytes, 11 bits each with the parity) take 0.57 ms at 115200 baud, plus the servo's turnaround (not in the datasheet)
   signs: [1, 1, 1, 1]            # servo direction against the joint's (hip_L knee_L hip_R knee_R), as mounted
   offsets_rad: [0.0, 0.0, 0.0, 0.0]  # the joint angle at the servo's centre (7500): the zero posture
   rate_limit_fraction: 1.0       # of the KRS-2572HV's 0.13 s/60 deg (configs/legs.yaml servo.no_load_speed_s_per_60deg): faster targets the servo cannot follow
