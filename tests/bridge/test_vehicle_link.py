@@ -85,34 +85,29 @@ def test_vision_out_in_ned_with_covariance_and_kill():
         assert (m.x, m.y, m.z) == pytest.approx((1.0, -2.0, -0.5))
         assert (m.roll, m.pitch, m.yaw) == pytest.approx((0.0, 0.0, -0.3), abs=1e-6)
         assert list(m.covariance) == pytest.approx(vision_covariance(0.0005, 0.005))
-        assert m.covariance[0] == pytest.approx(0.0005**2) and m.covariance[20] == pytest.approx(
-            0.005**2
-        )  # noqa: E501
+        cov = m.covariance
+        assert cov[0] == pytest.approx(0.0005**2) and cov[20] == pytest.approx(0.005**2)
         assert m.get_srcComponent() == hw.vehicle.bridge_component_id
-        # a kill for another component is not ours; ours is acknowledged and sticks
-        ap.mav.command_long_send(
-            1, 42, mavlink.MAV_CMD_DO_FLIGHTTERMINATION, 0, 1, 0, 0, 0, 0, 0, 0
-        )  # noqa: E501
+        kill = (mavlink.MAV_CMD_DO_FLIGHTTERMINATION, 0, 1, 0, 0, 0, 0, 0, 0)
+        # a kill for another component is not ours
+        ap.mav.command_long_send(1, 42, *kill)
         _poll(link, lambda: link.state.received.get("COMMAND_LONG") == 1)
         assert not link.state.killed
-        ap.mav.command_long_send(
-            1,
-            hw.vehicle.bridge_component_id,
-            mavlink.MAV_CMD_DO_FLIGHTTERMINATION,
-            0,
-            1,
-            0,
-            0,
-            0,
-            0,
-            0,
-            0,
+        # ours, from a ground station (system 255) as the autopilot routes it: acknowledged
+        gcs = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{link.url.rsplit(':', 1)[1]}",
+            source_system=255,
+            source_component=190,
         )
-        _poll(link, lambda: link.state.received.get("COMMAND_LONG") == 2)
-        assert link.state.killed
-        ack = ap.recv_match(type="COMMAND_ACK", blocking=True, timeout=2)
-        assert ack.command == mavlink.MAV_CMD_DO_FLIGHTTERMINATION
-        assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+        try:
+            gcs.mav.command_long_send(1, hw.vehicle.bridge_component_id, *kill)
+            _poll(link, lambda: link.state.received.get("COMMAND_LONG") == 2)
+            assert link.state.killed
+            ack = gcs.recv_match(type="COMMAND_ACK", blocking=True, timeout=2)
+            assert ack.command == mavlink.MAV_CMD_DO_FLIGHTTERMINATION
+            assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+        finally:
+            gcs.close()
     finally:
         link.close()
         ap.close()

@@ -241,7 +241,7 @@ class CsvReplay:
         rec = load_motive_csv(Path(path))
         self.path = Path(path)
         t0 = rec.frames[0].capture_time_us
-        self._frames = [f for f in rec.frames]
+        self._frames = list(rec.frames)
         self._t0 = t0
         self.latency_us = latency_us
         self._next = 0

@@ -8,7 +8,8 @@ PX4 EKF2 external vision, EKF2_EV_CTRL, frame NED), with the pose's covariance f
 noise (upper triangle of the 6x6 x, y, z, roll, pitch, yaw matrix, row-major, 21 values).
 
 The kill command: COMMAND_LONG MAV_CMD_DO_FLIGHTTERMINATION (param1 1) addressed to the bridge
-(its system and component, or broadcast 0): the legs' servo output stops.
+(its system and component, or broadcast 0), from any system (a ground station's, routed by the
+autopilot, keeps the station's system id): the legs' servo output stops.
 """
 
 from __future__ import annotations
@@ -114,12 +115,14 @@ class VehicleLink:
             if kind == "BAD_DATA":
                 self.bad += 1
                 continue
+            if kind == "COMMAND_LONG":
+                # from any system: the autopilot routes a ground station's command unchanged
+                st.received[kind] = st.received.get(kind, 0) + 1
+                self._on_command(m)
+                continue
             if m.get_srcSystem() != self.cfg.system_id:
                 continue
             st.received[kind] = st.received.get(kind, 0) + 1
-            if kind == "COMMAND_LONG":
-                self._on_command(m)
-                continue
             if m.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
                 continue
             st.last_seen_us = now_us
