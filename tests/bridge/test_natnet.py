@@ -18,7 +18,7 @@ def _frame(**kw):
     bodies = [
         (3, (0.0, 0.0, 0.0), (0, 0, 0, 1), True),
         (1, (1.5, 0.4, -0.25), (0.0, 0.1, 0.0, 0.995), True),
-    ]  # noqa: E501
+    ]
     return natnet_frame(42, bodies, timestamp_s=12.5, stamps=(1000, 1500, 46000), **kw)
 
 
@@ -37,7 +37,7 @@ def test_frame_of_data_parses_every_field_of_the_rigid_bodies_and_the_suffix():
         1000,
         1500,
         46000,
-    )  # noqa: E501
+    )
     assert f.body(7) is None
     # the marker sets before the bodies are skipped whatever they hold
     g = natnet.parse_frame(natnet.split(_frame(marker_set=None))[1], (4, 0))
@@ -54,7 +54,7 @@ def test_untracked_body_and_server_info():
         "Motive",
         (3, 1, 0, 0),
         10_000_000,
-    )  # noqa: E501
+    )
 
 
 def test_truncated_lying_and_unsupported_packets_are_refused():
@@ -86,3 +86,31 @@ def test_motive_y_up_to_the_twin_world():
     assert quat_yaw(*q) == pytest.approx(a)
     pos, q = motive_pose_to_world((1.0, 2.0, 3.0), (0.1, 0.2, 0.3, 0.9), "z")
     assert np.allclose(pos, [1, 2, 3]) and q == (0.9, 0.1, 0.2, 0.3)
+
+
+def test_a_frame_written_out_by_hand_from_the_protocol():
+    # NatNet 3.x, one rigid body (id 1 at (1, 2, 3) m, identity, tracked), nothing else
+    payload = bytes.fromhex(
+        "01000000"  # frame number 1
+        "00000000"  # marker sets: 0
+        "00000000"  # unlabelled markers: 0
+        "01000000"  # rigid bodies: 1
+        "01000000 0000803f 00000040 00004040"  # id 1, x y z = 1.0 2.0 3.0
+        "00000000 00000000 00000000 0000803f"  # qx qy qz qw = 0 0 0 1
+        "00000000 0100"  # mean marker error 0, params: tracking valid
+        "00000000"  # skeletons: 0
+        "00000000"  # labelled markers: 0
+        "00000000"  # force plates: 0
+        "00000000"  # devices: 0
+        "00000000 00000000"  # timecode, subframe
+        "000000000000e03f"  # timestamp 0.5 s (double)
+        "0a00000000000000 1400000000000000 1e00000000000000"  # stamps 10, 20, 30
+        "0000"  # params
+    )
+    msg_id, got = natnet.split(bytes.fromhex("0700") + len(payload).to_bytes(2, "little") + payload)
+    f = natnet.parse_frame(got, (3, 1))
+    assert msg_id == 7 and f.frame_number == 1 and f.timestamp_s == 0.5
+    assert f.rigid_bodies == (
+        natnet.RigidBody(1, (1.0, 2.0, 3.0), (0.0, 0.0, 0.0, 1.0), 0.0, True),
+    )
+    assert (f.stamp_camera_mid_exposure, f.stamp_data_received, f.stamp_transmit) == (10, 20, 30)
