@@ -15,7 +15,9 @@ from twin.errors import InputError
 from twin.estimation.sources import load_motive_csv
 from twin.flights.groundstation import free_udp_port
 from twin.hardware import load_hardware
+from twin.hardware.bridge import Bridge
 from twin.hardware.mocap_in import CsvReplay, NatNetSource, open_mocap
+from twin.settings import load_setup
 
 TAKE = Path(__file__).resolve().parents[1] / "data" / "motive_sample_take.csv"
 
@@ -92,6 +94,9 @@ def test_a_server_on_an_unsupported_bitstream_is_not_trusted():
             assert "4.1 is not supported" in src.error
             time.sleep(0.05)
             assert src.poll(0) == [] and server.sent > 0
+            bridge = Bridge(load_setup(), hw, mocap=src, vehicle=None, servos=None)
+            tick = bridge.step(2_000_000)
+            assert tick.mode == "stand" and "4.1 is not supported" in tick.why
         finally:
             src.close()
 

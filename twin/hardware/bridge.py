@@ -141,7 +141,8 @@ class Bridge:
             return "killed", "kill command"
         ok = self._mocap_ok_us
         if ok is None or (now_us - ok) * 1e-6 > hw.mocap.timeout_s:
-            return "stand", "mocap lost"
+            err = getattr(self.mocap, "error", "")
+            return "stand", f"mocap lost: {err}" if err else "mocap lost"
         if (
             self._fault_us is not None
             and (now_us - self._fault_us) * 1e-6 < hw.servos.fault_stand_s
