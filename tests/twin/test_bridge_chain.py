@@ -21,11 +21,12 @@ from twin.settings import load_setup
 MOCAP_OFF, MOCAP_ON, LINK_OFF, KILL, END = 1.6, 2.4, 3.1, 4.1, 4.6
 
 
-def _tlog_times(path, kind):
+def _tlog_vision(path):
+    """The vehicle's tlog: (its wall-clock stamp, the capture time the bridge put in usec)."""
     log = mavutil.mavlink_connection(str(path))
     out = []
-    while (m := log.recv_match(type=kind)) is not None:
-        out.append(m._timestamp)
+    while (m := log.recv_match(type="VISION_POSITION_ESTIMATE")) is not None:
+        out.append((m._timestamp, m.usec * 1e-6))
     return np.array(out)
 
 
@@ -35,9 +36,11 @@ def test_sitl_vehicle_bridge_servos_and_mocap(tmp_path):
         update={
             "mocap": hw.mocap.model_copy(update={"timeout_s": 0.3}),
             "vehicle": hw.vehicle.model_copy(update={"timeout_s": 0.5}),
-            # the simulated chain is a thread of this process: it may wait one GIL switch
-            # interval (5 ms) or more for its turn, where a real servo answers in 0.3 ms
-            "servos": hw.servos.model_copy(update={"reply_timeout_s": 0.05}),
+            # the simulated chain is a thread of this process, beside the vehicle's physics:
+            # it waits for the GIL (5 ms switch interval, more on a loaded machine) where a
+            # real servo answers in under a millisecond; faults are tested in test_servos.py
+            # and test_bridge_loop.py
+            "servos": hw.servos.model_copy(update={"reply_timeout_s": 0.2}),
         }
     )
     setup = load_setup()
@@ -106,29 +109,33 @@ def test_sitl_vehicle_bridge_servos_and_mocap(tmp_path):
 
     # walking before the mocap goes: the vehicle heard, the mocap fresh, the legs move
     walk = during(0.8, MOCAP_OFF)
-    assert walk and all(k.mode == "walk" for k in walk), {k.why for k in walk}
+    assert walk and all(k.mode == "walk" for k in walk), {(k.mode, k.why) for k in walk}
     sent = [k for k in walk if k.sent]
     angles = np.array([k.targets_rad for k in sent])
     assert angles.std(axis=0).max() > 0.02  # the policy walks the legs
     # vision reaches the vehicle at the configured rate (its own tlog, its wall-clock stamps)
-    t_vis = _tlog_times(tmp_path / "vehicle.tlog", "VISION_POSITION_ESTIMATE")
-    t_vis = t_vis - t_vis[0]
-    rate = len(t_vis[(t_vis > 0.2) & (t_vis < 1.2)]) / 1.0
-    assert rate == pytest.approx(hw.vision.rate_hz, rel=0.15), rate
-    assert len(t_vis) >= marks["vision_at_link_off"] - 2  # every one sent while it listened
+    vis = _tlog_vision(tmp_path / "vehicle.tlog")
+    t_vis = vis[vis[:, 1] < MOCAP_OFF, 0]  # the vehicle's stamps while every frame was valid
+    rate = (len(t_vis) - 1) / (t_vis[-1] - t_vis[0])
+    assert rate == pytest.approx(hw.vision.rate_hz, rel=0.1), rate
+    assert len(vis) >= marks["vision_at_link_off"] - 2  # every one sent while it listened
     # mocap lost beyond its timeout: the legs stand (the zero posture, rate-limited)
     stand = during(MOCAP_OFF + hw.mocap.timeout_s + 0.1, MOCAP_ON)
-    assert stand and all(k.mode == "stand" and k.why == "mocap lost" for k in stand)
+    assert stand and all(k.mode == "stand" and k.why == "mocap lost" for k in stand), {
+        (k.mode, k.why) for k in stand
+    }
     assert np.abs(stand[-1].targets_rad).max() < 0.02
-    assert all(k.mode == "walk" for k in during(MOCAP_ON + 0.2, LINK_OFF))
+    back = during(MOCAP_ON + 0.2, LINK_OFF)
+    assert back and all(k.mode == "walk" for k in back), {(k.mode, k.why) for k in back}
     # the vehicle silent beyond its timeout: the legs hold what they had
     hold = during(LINK_OFF + hw.vehicle.timeout_s + 0.1, KILL)
-    assert hold and all(k.mode == "hold" for k in hold)
+    assert hold and all(k.mode == "hold" for k in hold), {(k.mode, k.why) for k in hold}
     assert np.ptp(np.array([k.targets_rad for k in hold]), axis=0).max() == 0.0
     # killed: nothing more on the servo line
     killed = during(KILL + 0.1, END)
     assert killed and all(k.mode == "killed" for k in killed) and summary["killed"]
-    assert bytes_at_end - marks["bytes_at_kill"] <= 6 * 4  # at most the exchange under way
+    extra = bytes_at_end - marks["bytes_at_kill"]
+    assert extra <= 6 * 4, extra  # at most the exchange under way
     # every command reached the chain inside the joints' range, and no faster than the servo
     lo, hi = setup.legs.model.joint_range_rad
     c_lo, c_hi = servos.to_counts(np.array([lo] * 4))[0], servos.to_counts(np.array([hi] * 4))[0]
