@@ -285,3 +285,27 @@ class NatNetServer:
                     self.sent += 1
                 except OSError:
                     pass
+
+
+if __name__ == "__main__":
+    # A simulated Motive server and ICS chain for `twin bridge` by hand (README, Real hardware):
+    # prints the NatNet command port and the chain's pty, runs SECONDS, then what they got.
+    import json
+    import sys
+
+    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 60.0
+    with NatNetServer(speed_mps=0.5) as srv, IcsChain() as chain:
+        print(json.dumps({"natnet_port": srv.port, "pty": chain.name}), flush=True)
+        time.sleep(seconds)
+        pos = [p for _, _, p in chain.log if p]
+        print(
+            json.dumps(
+                {
+                    "frames_sent": srv.sent,
+                    "ics_commands": len(chain.log),
+                    "min_counts": min(pos, default=None),
+                    "max_counts": max(pos, default=None),
+                }
+            ),
+            flush=True,
+        )
