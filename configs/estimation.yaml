@@ -53,8 +53,12 @@ estimator:
     # noise's 0.4).  Default flight, seeds 0-3, in the loop, the vertical the same, mean
     # forward-velocity NEES over the flight (95 % interval 0.89-1.12) and mean NIS (2.91-3.09): at 0.007 NEES 1.14-1.32, NIS
     # 3.04-3.21; at 0.008 NEES 0.94-1.03, NIS 3.01-3.13; at 0.01 NEES 0.64-0.80, NIS 2.96-3.12.
-    # RMSE 0.0026-0.0029 m/s at each.  `twin estimator tune` on a run folder searches it.
-    accel_noise_density_mps2_rthz: 0.008
+    # RMSE 0.0026-0.0029 m/s at each.  Measured again later on main (seeds 0-3, the twin as it
+    # flies after issues 10-12): at 0.008 NEES 1.07 and 1.17 on seeds 0 and 1 (seed 1 over
+    # 1.12); at 0.0085 NEES 0.98-1.05, NIS 2.94-3.05, all four inside, segment RMSE at most
+    # 0.0042 m/s; at 0.009 NEES 0.92-1.02, NIS 2.92-3.08.  `twin estimator tune` on a run
+    # folder searches it.
+    accel_noise_density_mps2_rthz: 0.0085
     # tuned, world vertical: there the plant's motion and its accelerometer disagree 3.5 times as
     # much as in x (above).  Default flight, seeds 0-3, with 0.008 horizontal: at 0.008 (the
     # same) NEES 0.89-1.01, NIS 3.00-3.13 (seed 2 over 3.09); at 0.016 (seeds 0, 2) NIS 3.00 and
