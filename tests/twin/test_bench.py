@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 REPO = Path(__file__).resolve().parents[2]
@@ -32,5 +33,12 @@ def test_bench_prints_the_ratios_and_records_what_ran(tmp_path) -> None:
     assert both == 1.0 / (1.0 / raw_j + 1.0 / raw_m)
     assert summary["fraction_of_raw"] == summary["twin_steps_per_s"] / both > 0
     assert summary["policy_loop"] == "shadow"
+    # the step taken apart: the engines as the twin calls them, and the rest
+    parts = summary["step_us"]
+    assert set(parts) == {"twin", "plant_mujoco", "jsbsim_force_model", "shadow_mujoco",
+                          "controller", "rest"}  # fmt: skip
+    assert all(parts[k] > 0 for k in parts if k != "rest")
+    assert sum(v for k, v in parts.items() if k != "twin") == pytest.approx(parts["twin"])
+    assert summary["budget_at_0_6_us"] == pytest.approx(1e6 / (0.6 * both))
     cfg = yaml.safe_load((out / "config.yaml").read_text())
     assert cfg["aero"]["payload"]["point_mass"] is False  # the quadrotor as the plant runs it

@@ -206,5 +206,9 @@ def bench_cmd(
     run.write_config(twin.resolved_config())
     log(f"measuring, {seconds:g} s per figure ...")
     summary = bench_twin(twin, seconds=seconds)
-    table = "\n".join(f"{k:>24}: {_fmt(v, 3)}" for k, v in summary.items())
-    finish(run, summary, json_, table)
+    lines = []
+    for k, v in summary.items():
+        if isinstance(v, dict):  # step_us: one line, each piece's us
+            v = ", ".join(f"{p} {_fmt(x, 1)}" for p, x in v.items())
+        lines.append(f"{k:>24}: {_fmt(v, 3)}")
+    finish(run, summary, json_, "\n".join(lines))

@@ -11,6 +11,7 @@ is shared and noisy, so only the ratios between figures of the same run mean muc
 
 from __future__ import annotations
 
+import copy
 import time
 
 import mujoco
@@ -80,6 +81,7 @@ def bench_twin(twin: Twin, *, seconds: float) -> dict[str, float]:
         n += 100
     twin_rate = n / (time.perf_counter() - t0)
     both_raw = 1.0 / (1.0 / raw_jsbsim + 1.0 / raw_mujoco)
+    budget = step_budget_us(twin, seconds=seconds)
     return {
         "raw_jsbsim_steps_per_s": raw_jsbsim,
         "raw_mujoco_steps_per_s": raw_mujoco,
@@ -89,7 +91,54 @@ def bench_twin(twin: Twin, *, seconds: float) -> dict[str, float]:
         "fraction_of_raw": twin_rate / both_raw,
         "physics_rate_hz": 1.0 / dt_s,
         "policy_loop": setup.twin.policy.joint_angles,
+        # where a step goes: the engines as the twin calls them, each alone (us); what is left
+        # of the twin's step is the Python between them, the mocap, the estimator, the policy
+        "step_us": {
+            "twin": 1e6 / twin_rate,
+            **budget,
+            "rest": 1e6 / twin_rate - sum(budget.values()),
+        },
+        # 0.6 of the raw engines leaves this much per step
+        "budget_at_0_6_us": 1e6 / (0.6 * both_raw),
     }
+
+
+def _best_us(fn, seconds: float, chunk: int = 500) -> float:
+    """The least time of one call of ``fn`` (us) over rounds of ``chunk`` calls in about
+    ``seconds`` (the machine is shared: the least is the least disturbed)."""
+    best, t_end = float("inf"), time.perf_counter() + seconds
+    while True:
+        t0 = time.perf_counter()
+        for _ in range(chunk):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / chunk)
+        if time.perf_counter() >= t_end:
+            return best * 1e6
+
+
+def step_budget_us(twin: Twin, *, seconds: float) -> dict[str, float]:
+    """The twin's step taken apart (us, each timed alone on copies, the twin untouched):
+    MuJoCo's step of the plant, JSBSim's force model with its property writes
+    (``Quadrotor.step_at``), the shadow's MuJoCo step (the shadow loop only) and the
+    controller's update."""
+    plant = twin.plant
+    m, d = plant.model, mujoco.MjData(plant.model)
+    mujoco.mj_copyData(d, m, plant.data)
+    out = {"plant_mujoco": _best_us(lambda: mujoco.mj_step(m, d), seconds)}
+    quad = Quadrotor(plant.aero_config, host_propagation=True)
+    quad.set_esc((quad.hover_duty(),) * N_ROTORS)
+    out["jsbsim_force_model"] = _best_us(
+        lambda: quad.step_at((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), 1.0), seconds
+    )
+    shadow = twin.onboard.shadow
+    if shadow is not None:
+        sm, sd = shadow.model, mujoco.MjData(shadow.model)
+        mujoco.mj_copyData(sd, sm, shadow.data)
+        out["shadow_mujoco"] = _best_us(lambda: mujoco.mj_step(sm, sd), seconds)
+    fc = copy.deepcopy(twin.fc)
+    r, sp = plant.readings().copy(), copy.deepcopy(twin.sp)
+    out["controller"] = _best_us(lambda: fc.update(r, sp), seconds)
+    return out
 
 
 def _env_rate(env, seconds: float, seed: int) -> float:
