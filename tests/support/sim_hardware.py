@@ -39,24 +39,17 @@ class Pty:
                 pass
 
 
-class IcsChain:
-    """Servos with ``ids`` on one ICS chain.  ``silent``: ids that do not answer; ``garble``:
-    answer with a wrong id.  ``log``: (time, id, commanded position) of every position command
-    received; ``received_bytes`` counts everything that came from the host."""
+class _PtyPeer:
+    """A device on the far end of a pty, served by a thread (its ``_run``) while in a
+    ``with`` block."""
 
-    def __init__(self, ids=(0, 1, 2, 3), *, echo=True, start=7500):
+    def __init__(self):
         self.pty = Pty()
-        self.ids = list(ids)
-        self.echo = echo
-        self.pos = dict.fromkeys(ids, float(start))
-        self.target = dict.fromkeys(ids, None)
-        self.silent: set[int] = set()
-        self.garble: set[int] = set()
-        self.log: list[tuple[float, int, int]] = []
-        self.received_bytes = 0
-        self._t = time.monotonic()
         self._stop = False
         self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        raise NotImplementedError
 
     @property
     def name(self) -> str:
@@ -70,6 +63,24 @@ class IcsChain:
         self._stop = True
         self._thread.join(5)
         self.pty.close()
+
+
+class IcsChain(_PtyPeer):
+    """Servos with ``ids`` on one ICS chain.  ``silent``: ids that do not answer; ``garble``:
+    answer with a wrong id.  ``log``: (time, id, commanded position) of every position command
+    received; ``received_bytes`` counts everything that came from the host."""
+
+    def __init__(self, ids=(0, 1, 2, 3), *, echo=True, start=7500):
+        super().__init__()
+        self.ids = list(ids)
+        self.echo = echo
+        self.pos = dict.fromkeys(ids, float(start))
+        self.target = dict.fromkeys(ids, None)
+        self.silent: set[int] = set()
+        self.garble: set[int] = set()
+        self.log: list[tuple[float, int, int]] = []
+        self.received_bytes = 0
+        self._t = time.monotonic()
 
     def _move(self) -> None:
         now = time.monotonic()
@@ -118,28 +129,13 @@ class IcsChain:
         os.write(fd, out)
 
 
-class LineRelay:
+class LineRelay(_PtyPeer):
     """The microcontroller of the paper's set-up: answers ``J seq ...`` with ``A seq``."""
 
     def __init__(self):
-        self.pty = Pty()
+        super().__init__()
         self.lines: list[str] = []
         self.mute = False
-        self._stop = False
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    @property
-    def name(self) -> str:
-        return self.pty.name
-
-    def __enter__(self):
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc):
-        self._stop = True
-        self._thread.join(5)
-        self.pty.close()
 
     def _run(self) -> None:
         fd, buf = self.pty.master, b""
