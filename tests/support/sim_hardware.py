@@ -39,21 +39,19 @@ class Pty:
                 pass
 
 
-class _PtyPeer:
-    """A device on the far end of a pty, served by a thread (its ``_run``) while in a
-    ``with`` block."""
+class _Peer:
+    """A simulated device served by a thread (its ``_run``, until ``_stop``) while in a
+    ``with`` block; ``_close`` frees what it holds."""
 
     def __init__(self):
-        self.pty = Pty()
         self._stop = False
         self._thread = threading.Thread(target=self._run, daemon=True)
 
     def _run(self) -> None:
         raise NotImplementedError
 
-    @property
-    def name(self) -> str:
-        return self.pty.name
+    def _close(self) -> None:
+        raise NotImplementedError
 
     def __enter__(self):
         self._thread.start()
@@ -62,6 +60,21 @@ class _PtyPeer:
     def __exit__(self, *exc):
         self._stop = True
         self._thread.join(5)
+        self._close()
+
+
+class _PtyPeer(_Peer):
+    """A device on the far end of a pty (the host opens ``name``)."""
+
+    def __init__(self):
+        self.pty = Pty()
+        super().__init__()
+
+    @property
+    def name(self) -> str:
+        return self.pty.name
+
+    def _close(self) -> None:
         self.pty.close()
 
 
@@ -196,7 +209,7 @@ def natnet_server_info(version=(3, 1, 0, 0), clock_hz: int = 10_000_000) -> byte
     return struct.pack("<HH", 1, len(p)) + p
 
 
-class NatNetServer:
+class NatNetServer(_Peer):
     """Motive streaming one rigid body in unicast on loopback: answers NAT_CONNECT with its
     server info and sends every client that connected (or keeps alive) a frame at ``rate_hz``.
     The body moves along Motive's x (the twin's forward) at ``speed_mps``, Y-up, 0.5 m above
@@ -230,16 +243,9 @@ class NatNetServer:
         self.sending = True
         self.clients: set = set()
         self.sent = 0
-        self._stop = False
-        self._thread = threading.Thread(target=self._run, daemon=True)
+        super().__init__()
 
-    def __enter__(self):
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc):
-        self._stop = True
-        self._thread.join(5)
+    def _close(self) -> None:
         self.sock.close()
 
     def _run(self) -> None:
