@@ -77,6 +77,18 @@ class _PtyPeer(_Peer):
     def _close(self) -> None:
         self.pty.close()
 
+    def _reads(self):
+        """What the host writes, as it comes, until the peer stops or the pty closes."""
+        fd = self.pty.master
+        while not self._stop:
+            r, _, _ = select.select([fd], [], [], 0.05)
+            if not r:
+                continue
+            try:
+                yield os.read(fd, 256)
+            except OSError:
+                return
+
 
 class IcsChain(_PtyPeer):
     """Servos with ``ids`` on one ICS chain.  ``silent``: ids that do not answer; ``garble``:
@@ -107,14 +119,7 @@ class IcsChain(_PtyPeer):
 
     def _run(self) -> None:
         fd, buf = self.pty.master, b""
-        while not self._stop:
-            r, _, _ = select.select([fd], [], [], 0.05)
-            if not r:
-                continue
-            try:
-                data = os.read(fd, 256)
-            except OSError:
-                return
+        for data in self._reads():
             self.received_bytes += len(data)
             buf += data
             while len(buf) >= 3:
@@ -152,14 +157,8 @@ class LineRelay(_PtyPeer):
 
     def _run(self) -> None:
         fd, buf = self.pty.master, b""
-        while not self._stop:
-            r, _, _ = select.select([fd], [], [], 0.05)
-            if not r:
-                continue
-            try:
-                buf += os.read(fd, 256)
-            except OSError:
-                return
+        for data in self._reads():
+            buf += data
             while b"\n" in buf:
                 line, buf = buf.split(b"\n", 1)
                 text = line.decode()
