@@ -71,3 +71,38 @@ def test_walking_mode_is_off_by_default_and_off_changes_nothing() -> None:
     assert fc.last_thrust_n < t_plain
     with pytest.raises(ValueError):
         fc.set_weight_support(1.2, 1.0, 1.0)
+
+
+@pytest.mark.parametrize("mode", ["weight_support", "hold"])
+def test_the_twins_flights_walk_in_the_configured_walk_mode(mode) -> None:
+    """``autopilot.walk_mode``: while the legs walk (here held in the zero posture, feet on the
+    ground at the ride height), the twin's autopilot carries the walking mode's share of the
+    weight and the legs the rest; in ``hold`` it holds the hip at the ride height and the legs
+    carry almost nothing.  Standing, both modes are the position hold."""
+    import dataclasses
+
+    from twin.flights.robot import Twin
+
+    setup = load_setup()
+    ap = setup.twin.autopilot.model_copy(update={"walk_mode": mode})
+    setup = dataclasses.replace(setup, twin=setup.twin.model_copy(update={"autopilot": ap}))
+    twin = Twin(setup, seed=0)
+    sp = twin.sp
+    sp.position_ned_m = twin.setpoint_ned(np.array([0.0, 0.0, setup.twin.coupling.ride_height_m]))
+    sp.velocity_ned_mps, sp.yaw_rad = (0.0, 0.0, 0.0), 0.0
+    zero = np.zeros(4)
+    ground = []
+    for k in range(3000):  # 3 s "walking" in place
+        twin.step_setpoint(sp, stand=False, servos=zero)
+        assert sp.weight_support is (mode == "weight_support")
+        if k >= 2000:
+            ground.append(twin.ground_force_n())
+    w = twin.weight_n()
+    share = ap.weight_support.vehicle_share
+    if mode == "weight_support":
+        assert np.mean(ground) == pytest.approx((1 - share) * w, rel=0.10)
+    else:
+        # measured 0.014 N: the feet touch at the ride height, the vehicle holds the hip there
+        assert np.mean(ground) < 0.1 * (1 - share) * w
+    twin.step_setpoint(sp, stand=True)
+    assert sp.weight_support is False
