@@ -260,7 +260,7 @@ class Twin:
         if prev is not None and self._imu_aided and self.imu is not None:
             block = self._imu_block
             block.add(prev.time_us, plant.imu_row)  # sensordata still holds prev's instant
-            if frames or block.full or self.onboard.tick_count % self.policy_ticks == 0:
+            if frames or block.full or self.onboard.policy_due:
                 self.imu.read_block(block)
                 imu = block
         if servos is None:

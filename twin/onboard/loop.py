@@ -116,6 +116,11 @@ class Onboard:
         self.v_forward_std = float("inf")
         self.v_forward_stale = True
 
+    @property
+    def policy_due(self) -> bool:
+        """Whether the next tick runs the policy (and asks the estimator for the state now)."""
+        return self.tick_count % self.policy_ticks == 0
+
     def tick(
         self,
         time_us: int,
@@ -142,7 +147,7 @@ class Onboard:
             for frame in frames:
                 est.update(frame)
         shadow = self.shadow
-        if self.tick_count % self.policy_ticks == 0:
+        if self.policy_due:
             e = est.estimate(time_us)
             # along the heading now (the IMU's attitude when aided, else the last mocap yaw)
             self.v_forward_est = e.forward_velocity() if e.initialised else 0.0
