@@ -69,10 +69,14 @@ def test_reward_is_the_sum_of_the_terms_in_info_and_the_score_algorithm_1s(setup
 
 def test_optional_terms_are_off_by_default(setup, coupled) -> None:
     env = _env(setup, coupled)
-    env.reset(seed=1)
+    obs, _ = env.reset(seed=1)
+    held = obs[9:13]  # the extended observation's previous action: the reset's posture
     _, reward, _, _, info = env.step(np.full(4, 0.2))
     assert all(info[k] == 0.0 for k in EXTRA_TERMS)
     assert reward == pytest.approx(info["score"], abs=1e-12)
+    # what each would cost is in info whatever its weight: the hips and the airframe move
+    assert info["hip_torque_cost"] > 0 and info["pitch_rate_cost"] > 0
+    assert info["action_rate_cost"] == pytest.approx(np.sum(np.square(0.2 - held)), rel=1e-5)
 
 
 def test_same_seed_same_episode(setup, coupled) -> None:
@@ -177,6 +181,9 @@ def test_evaluation_runs_without_randomisation_and_measures_the_window(setup, co
     assert row["velocity_rmse_mps"] < 0.03  # the estimator in the loop, issue 4's bar
     assert row["hip_height_error_m"]["p95"] < 0.02
     assert 0 < row["thrust_margin_min"] < 1
+    # held in one posture the hips work only against the dragged feet, never at stall long
+    assert 0 < row["hip_torque_nm"]["mean_abs"] < 0.5 * tr.legs.servo.stall_torque_nm
+    assert row["hip_torque_nm"]["stall_frac"] < 0.05
     # and the same again (no randomisation drawn, the same seed)
     again = run_constant_speed(pol, tr, 0.5, seed=0)
     assert json.dumps(again) == json.dumps(row)  # NaN where undefined (no steps), as there

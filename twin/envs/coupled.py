@@ -92,7 +92,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     **Info.** The seven terms, ``score``, ``episode_score``, ``v_setpoint_mps``,
     ``v_observed_mps``, ``v_true_mps``, ``contact``, ``foot_speed_mps``, ``pitch_deg``,
     ``hip_height_error_m``, ``thrust_n``, ``thrust_margin`` (1 - the step's peak collective
-    thrust / the rotors' ceiling at the step's end), ``ground_force_n``, ``fell``.
+    thrust / the rotors' ceiling at the step's end), ``ground_force_n``, ``fell``, and each
+    optional term's cost before its weight (``hip_torque_cost``, ... , whatever the weight).
 
     **Arguments** (keyword-only): ``config`` (a :class:`CoupledFile` or a path, default
     ``configs/train_coupled.yaml``), ``setup`` (the twin's, default the one it names),
@@ -258,6 +259,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._at_rest = False  # the autopilot's standing schedule (twin/flights/robot.py)
         self._i = 0
         self._episode_score = 0.0
+        self._costs = dict.fromkeys(EXTRA_TERMS, 0.0)
         self.time_us = 0
         self.tick = 0
 
@@ -419,6 +421,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
                 "foot_vel_mps": self._footvel_buf.reshape(-1, 2, 3).copy(),
                 "contact": self._touch_buf > 0.0,
                 "ground_force_n": self._touch_buf.sum(axis=1),
+                "hip_torque_nm": self._hip_torque_buf.copy(),
             }
         return self._get_obs(), reward, fell, False, info
 
@@ -442,10 +445,16 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         excess = np.maximum(self._touch_buf.sum(axis=1) - self._legs_share_n, 0.0)
         da = action - self._prev_action
         q = float(self._readings()[10])
-        terms["hip_torque"] = -w.hip_torque * hip * hip
-        terms["ground_force"] = -w.ground_force * float(np.mean(excess)) / self._weight_n
-        terms["action_rate"] = -w.action_rate * float(da @ da)
-        terms["pitch_rate"] = -w.pitch_rate * q * q
+        # each optional term's cost before its weight, kept for info (a weight of 0 still shows
+        # what the gait would pay)
+        self._costs = {
+            "hip_torque": hip * hip,
+            "ground_force": float(np.mean(excess)) / self._weight_n,
+            "action_rate": float(da @ da),
+            "pitch_rate": q * q,
+        }
+        for k, c in self._costs.items():
+            terms[k] = -getattr(w, k) * c
         return terms
 
     def _info_now(self, r: np.ndarray, terms: dict[str, float], margin: float) -> dict[str, Any]:
@@ -465,4 +474,5 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             "thrust_n": self.fc.last_thrust_n,
             "thrust_margin": margin,
         }
+        info |= {f"{k}_cost": c for k, c in self._costs.items()}
         return info | terms

@@ -5,7 +5,8 @@ seeded Algorithm-2 episodes scored by Algorithm 1.  Randomisation is always off 
 Besides the gait metrics of :mod:`legs.metrics` (same keys, same definitions), each speed
 gives what issue 9's acceptance asks of the body: ``airframe_pitch_deg`` {max_abs, std},
 ``hip_height_error_m`` {p95 of |error|}, ``both_feet_off_frac``, the estimator's
-``velocity_rmse_mps`` (at the policy rate, against the truth), ``peak_ground_force_n`` and
+``velocity_rmse_mps`` (at the policy rate, against the truth), ``peak_ground_force_n``,
+``hip_torque_nm`` {mean_abs, stall_frac: the share of time at stall} and
 ``thrust_margin_min`` (1 - collective thrust / the rotors' ceiling, its least over the window).
 """
 
@@ -69,6 +70,7 @@ def run_constant_speed(
     inside = (cat["hip_pos_m"][:, 0] >= x0) & (cat["hip_pos_m"][:, 0] <= x1)
     cat = {k: v[inside] for k, v in cat.items()}
     dt = legs.sim.physics_dt_s
+    stall = legs.servo.stall_torque_nm
     m = gait_metrics(
         cat["contact"], cat["foot_pos_m"], cat["foot_vel_mps"], dt,
         midstance_trim_s=ev.midstance_trim_s,
@@ -84,6 +86,11 @@ def run_constant_speed(
         "hip_height_error_m": {"p95": float(np.percentile(np.abs(hip_err), 95))},
         "velocity_rmse_mps": float(np.sqrt(np.mean(np.square(est_err)))),
         "peak_ground_force_n": float(cat["ground_force_n"].max()),
+        # the hips' servo torque (their reaction is the airframe's to absorb, issue 9)
+        "hip_torque_nm": {
+            "mean_abs": float(np.abs(cat["hip_torque_nm"]).mean()),
+            "stall_frac": float((np.abs(cat["hip_torque_nm"]) >= 0.99 * stall).mean()),
+        },
         "thrust_margin_min": float(np.min(margin)),
         "duration_s": float(inside.sum() * dt),
     }
