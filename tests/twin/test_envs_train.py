@@ -17,6 +17,7 @@ import pytest
 from legs.export import NumpyPolicy
 from legs.train import train
 from twin.envs.training import load_training
+from twin.settings import load_setup
 
 REPO = Path(__file__).resolve().parents[2]
 SMALL = {"n_envs": 1, "n_steps": 64, "batch_size": 32, "n_epochs": 1}
@@ -99,8 +100,8 @@ def test_train_coupled_refuses_a_model_of_another_observation(tmp_path) -> None:
 def test_bench_train_prints_both_envs_and_their_ratios(tmp_path) -> None:
     out = tmp_path / "b"
     res = _twin(
-        "bench", "train", "--json", "--seconds", "0.1", "--n-steps", "16", "--n-envs", "1",
-        "--out", str(out), cwd=tmp_path,
+        "bench", "train", "--json", "--seconds", "0.1", "--n-steps", "16", "--n-envs", "2",
+        "--vec-env", "subproc", "--out", str(out), cwd=tmp_path,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
     s = json.loads(res.stdout)
@@ -113,7 +114,11 @@ def test_bench_train_prints_both_envs_and_their_ratios(tmp_path) -> None:
     assert s["coupled_minutes_per_1m_samples"] == pytest.approx(
         1e6 / s["coupled_ppo_samples_per_s"] / 60, rel=1e-2
     )
-    assert s["ppo_samples_per_rollout"] == 16
+    assert s["ppo_samples_per_rollout"] == 32
+    # the coupled env's PPO in subprocesses, the paper's baseline as legs.yaml trains it
+    assert (s["ppo_n_envs"], s["ppo_vec_env"]) == (2, "subproc")
+    own = load_setup().legs.train
+    assert (s["paper_ppo_n_envs"], s["paper_ppo_vec_env"]) == (own.n_envs, own.vec_env)
 
 
 def test_eval_coupled_prints_the_acceptance_figures(tmp_path) -> None:

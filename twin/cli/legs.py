@@ -420,6 +420,9 @@ def bench_train_cmd(
         int | None, typer.Option(help="PPO steps per env per rollout (default: train.n_steps).")
     ] = None,
     n_envs: Annotated[int | None, typer.Option(help="PPO's envs (default: train.n_envs).")] = None,
+    vec_env: Annotated[
+        str | None, typer.Option(help="dummy or subproc (default: train.vec_env).")
+    ] = None,
 ) -> None:
     """The coupled env's steps/s and PPO's samples/s on it, with the paper env's as the
     baseline, in one run (--config train_coupled.yaml)."""
@@ -428,8 +431,8 @@ def bench_train_cmd(
 
     if seconds <= 0:
         raise InputError("--seconds: must be > 0")
-    upd = {k: v for k, v in {"n_steps": n_steps, "n_envs": n_envs}.items() if v is not None}
-    tr = load_training(config, upd)
+    opts = {"n_steps": n_steps, "n_envs": n_envs, "vec_env": vec_env}
+    tr = load_training(config, {k: v for k, v in opts.items() if v is not None})
     run = RunDir.create("bench-train", out)
     run.write_config({"coupled": tr.coupled.model_dump(), "legs": tr.legs.model_dump()})
     log(f"measuring, {seconds:g} s per env and one PPO rollout each ...")

@@ -173,7 +173,8 @@ def _ppo_rate(cfg, seed: int, make_env=None) -> float:
 def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
     """``twin bench train``: the coupled env's steps per second and PPO's samples per second on
     it, with the paper env's as the baseline, all in one run (``training``: a
-    :class:`twin.envs.training.CoupledTraining`; its legs config is PPO's for both)."""
+    :class:`twin.envs.training.CoupledTraining`; its legs config is PPO's for both, the paper
+    env's with legs.yaml's own envs and vector env)."""
     from gymnasium.wrappers import TimeLimit
 
     from legs.env import PseudoLocomotionEnv
@@ -190,7 +191,11 @@ def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
     coupled = TimeLimit(training.make_env_factory(seed)(), max_episode_steps=steps)
     paper_env = _env_rate(paper, seconds, seed)
     coupled_env = _env_rate(coupled, seconds, seed)
-    paper_ppo = _ppo_rate(cfg, seed)
+    # the paper env's PPO runs as legs.yaml trains it (its envs and vector env: on 2 cores a
+    # DummyVecEnv beats subprocesses for an env that fast), the coupled one as configured
+    own = training.setup.legs.train
+    paper_train = t.model_copy(update={"n_envs": own.n_envs, "vec_env": own.vec_env})
+    paper_ppo = _ppo_rate(cfg.model_copy(update={"train": paper_train}), seed)
     coupled_ppo = _ppo_rate(cfg, seed, training.make_env_factory(seed))
     return {
         "paper_env_steps_per_s": paper_env,
@@ -203,4 +208,6 @@ def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
         "ppo_samples_per_rollout": t.n_steps * t.n_envs,
         "ppo_n_envs": t.n_envs,
         "ppo_vec_env": t.vec_env,
+        "paper_ppo_n_envs": own.n_envs,
+        "paper_ppo_vec_env": own.vec_env,
     }
