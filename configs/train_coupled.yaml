@@ -56,6 +56,10 @@ reward_terms:
 train:
   total_timesteps: 3000000     # issue 9: expect millions of samples (the toy: 500k for 62 % of the maximum)
   checkpoint_every: 50000
+  # the coupled env steps at a tenth of the paper env's pace (2.5 ms a step), so on 2 cores its
+  # 4 envs run in subprocesses: `twin bench train --json` measured 435 PPO samples/s (38 min per
+  # 1M) against 335 (50 min) in one process, in one session on this 2-core machine
+  vec_env: subproc
   # choice: the Table I policy starts with unit action noise (SB3's log_std 0); on the coupled
   # body such thrashing tips the airframe over in 1-4 s (random actions, seeds 0-3: falls after
   # 15-90 steps, the hips' reactions beyond the 1.9 N m pitch authority), so the search starts

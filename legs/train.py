@@ -20,10 +20,10 @@ def theoretical_max_return(cfg: LegsConfig) -> float:
     return cfg.env.reward.alpha * cfg.env.episode_steps
 
 
-def make_vec_env(cfg: LegsConfig, seed: int, make_env: Callable[[], Any] | None = None):
+def make_vec_env(cfg: LegsConfig, seed: int, make_env: Callable[[int], Any] | None = None):
     """``n_envs`` seeded envs in a Dummy- or SubprocVecEnv, with episode monitoring.
-    ``make_env``: builds one env of another task (default ``PseudoLocomotion-v0`` from
-    ``cfg``); each is wrapped in ``TimeLimit`` of ``env.episode_steps``."""
+    ``make_env(rank)``: builds env ``rank`` of another task (default ``PseudoLocomotion-v0``
+    from ``cfg``); each is wrapped in ``TimeLimit`` of ``env.episode_steps``."""
     from gymnasium.wrappers import TimeLimit
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
@@ -32,7 +32,7 @@ def make_vec_env(cfg: LegsConfig, seed: int, make_env: Callable[[], Any] | None 
     def factory(rank: int) -> Callable[[], TimeLimit]:
         def make() -> TimeLimit:
             if make_env is not None:
-                env = make_env()
+                env = make_env(rank)
             else:
                 env = PseudoLocomotionEnv(
                     config=cfg, observation=t.observation, reward_sampling=t.reward_sampling
@@ -168,7 +168,7 @@ def train(
     resume: Path | None = None,
     fine_tune: Path | None = None,
     progress: bool = True,
-    make_env: Callable[[], Any] | None = None,
+    make_env: Callable[[int], Any] | None = None,
     score_key: str | None = None,
     extra_meta: dict | None = None,
 ) -> dict:

@@ -52,6 +52,8 @@ def test_a_short_training_run_exports_a_policy_that_acts_as_sb3(tmp_path) -> Non
     assert policy.meta["env"] == "PseudoLocomotionCoupled-v0"
     model = PPO.load(run / "model.zip", device="cpu")
     env = tr.make_env_factory(5)()
+    # env rank r of a vector env gets seed + r, built in this process or in a subprocess
+    assert [tr.make_env_factory(5)(r).plant.aero_config.seed for r in (1, 0)] == [6, 5]
     obs, _ = env.reset(seed=5)
     for _ in range(3):
         want, _ = model.predict(obs, deterministic=True)

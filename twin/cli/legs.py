@@ -147,7 +147,6 @@ def _train_coupled(config, out, seed, json_, timesteps, upd, resume, fine_tune) 
         for path, flag in ((resume, "--resume"), (fine_tune, "--fine-tune")):
             if path is not None:
                 _check_start(path, flag, cfg, probe.observation_space)
-        make_env = tr.make_env_factory(seed)
     run = RunDir.create("legs-train-coupled", out)
     run.write_config(
         {

@@ -3,7 +3,6 @@ and the factory of its envs, for ``twin legs train --env coupled`` and ``twin be
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,20 +25,20 @@ class CoupledTraining:
 
     def make_env_factory(
         self, seed: int, *, randomise: bool | None = None
-    ) -> Callable[[], PseudoLocomotionCoupledEnv]:
-        """Builds one env per call, each with its own JSBSim turbulence seed (seed, seed + 1,
-        ...); observation and reward sampling from the train section."""
-        counter = itertools.count(seed)
+    ) -> Callable[[int], PseudoLocomotionCoupledEnv]:
+        """``make(rank)`` builds env ``rank``, with its own JSBSim turbulence seed (seed + rank:
+        the rank, not a call count, so that envs built in subprocesses differ too);
+        observation and reward sampling from the train section."""
         t = self.legs.train
 
-        def make() -> PseudoLocomotionCoupledEnv:
+        def make(rank: int = 0) -> PseudoLocomotionCoupledEnv:
             return PseudoLocomotionCoupledEnv(
                 config=self.coupled,
                 setup=self.setup,
                 observation=t.observation,
                 reward_sampling=t.reward_sampling,
                 randomise=randomise,
-                plant_seed=next(counter),
+                plant_seed=seed + rank,
             )
 
         return make
