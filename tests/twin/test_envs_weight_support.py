@@ -78,7 +78,7 @@ def test_the_twins_flights_walk_in_the_configured_walk_mode(mode) -> None:
     """``autopilot.walk_mode``: while the legs walk (here held in the zero posture, feet on the
     ground at the ride height), the twin's autopilot carries the walking mode's share of the
     weight and the legs the rest; in ``hold`` it holds the hip at the ride height and the legs
-    carry almost nothing.  Standing, both modes are the position hold."""
+    carry almost nothing.  Standing at the ground each keeps its mode; in the air, the hold."""
     import dataclasses
 
     from twin.flights.robot import Twin
@@ -104,5 +104,14 @@ def test_the_twins_flights_walk_in_the_configured_walk_mode(mode) -> None:
     else:
         # measured 0.014 N: the feet touch at the ride height, the vehicle holds the hip there
         assert np.mean(ground) < 0.1 * (1 - share) * w
-    twin.step_setpoint(sp, stand=True)
+    # standing at the ground the walking mode carries its share still (the legs keep theirs
+    # as the walk ends), in the air never
+    stand = []
+    for _ in range(1000):
+        twin.step_setpoint(sp, stand=True)
+        assert sp.weight_support is (mode == "weight_support")
+        stand.append(twin.ground_force_n())
+    if mode == "weight_support":
+        assert np.mean(stand[500:]) == pytest.approx((1 - share) * w, rel=0.10)
+    twin.step_setpoint(sp, stand=True, ground=False)
     assert sp.weight_support is False

@@ -234,7 +234,13 @@ class Twin:
         pinned = stand if ground is None else ground  # the feet on the ground, the legs still
         contact = pinned and self._stand_ground_contact
         sp.ground_contact = contact
-        sp.weight_support = self._walk_weight_support and not pinned
+        # the walking mode carries its share while the feet are at the ground, walking or
+        # standing (as in the coupled env the policy learnt in).  A stand in the position hold
+        # after walking in this mode leaves the legs' load to the slow vertical integrator and
+        # the stop's 3 mm offset: the legs carried almost nothing (both feet down 42 % of the
+        # default flight's last second, 1.7M-sample coupled policy, seed 2; now 100 %, 3.2 N).
+        # In the air (legs still, feet off the ground), the hold.
+        sp.weight_support = self._walk_weight_support and (pinned or not stand)
         if pinned is not self._standing:
             self._standing = pinned
             self.fc.set_inertia(self._stand_inertia if pinned else self._walk_inertia)
