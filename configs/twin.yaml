@@ -78,3 +78,18 @@ autopilot:
   walk_mode: hold
 bars:
   velocity_rmse_mps: 0.03         # issue 4: the estimator's forward-velocity RMSE on the default scenario
+  # `twin legs check`: issue 9's acceptance of a walking policy in the twin's own flight (the
+  # default scenario, the measured loop, each seed); every figure is the issue's
+  walking:
+    seeds: [0, 1, 2, 3]
+    segments: [walk_0.50, walk_0.75, walk_1.00]
+    stance_foot_speed_median_mps: 0.01
+    midstance_foot_speed_mean_mps: 0.02
+    stance_foot_speed_mean_mps: 0.05
+    both_feet_off_frac: 0.05
+    airframe_pitch_deg: 5.0
+    hip_height_error_p95_m: 0.02
+    peak_tether_load_weights: 2.0
+    stop_both_feet_down_frac: 0.95
+    segment_velocity_rmse_mps: 0.03
+    paper_return_pct: 90.0

@@ -82,8 +82,12 @@ class RunDir:
 
     def write_summary(self, summary: dict[str, Any]) -> Path:
         """``summary.json``: the same object that ``--json`` prints."""
-        p = self.path / "summary.json"
-        p.write_text(json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n")
+        return self.write_json("summary", summary)
+
+    def write_json(self, name: str, obj: dict[str, Any]) -> Path:
+        """``<name>.json``: strict JSON (NaN and infinities as null)."""
+        p = self.path / f"{name}.json"
+        p.write_text(json.dumps(jsonable(obj), indent=2, allow_nan=False) + "\n")
         return p
 
     def write_arrays(self, name: str, **arrays: Any) -> Path:

@@ -95,10 +95,29 @@ class AutopilotConfig(_Strict):
         return self
 
 
+class WalkingBarsConfig(_Strict):
+    """What ``twin legs check`` holds a walking policy to in the twin's own flight (issue 9's
+    acceptance): each seed's flight of the scenario, in the ``measured`` loop."""
+
+    seeds: list[int] = Field(min_length=1)
+    segments: list[str] = Field(min_length=1)  # the walking segments, in rising speed
+    stance_foot_speed_median_mps: _Pos
+    midstance_foot_speed_mean_mps: _Pos
+    stance_foot_speed_mean_mps: _Pos
+    both_feet_off_frac: Annotated[float, Field(ge=0.0, le=1.0)]
+    airframe_pitch_deg: _Pos  # |pitch| at most, in each walking segment
+    hip_height_error_p95_m: _Pos
+    peak_tether_load_weights: _Pos  # the flight's peak tether load, in robot weights
+    stop_both_feet_down_frac: Annotated[float, Field(ge=0.0, le=1.0)]  # of the end window
+    segment_velocity_rmse_mps: _Pos  # the estimator's, in every segment
+    paper_return_pct: Annotated[float, Field(ge=0.0, le=100.0)]  # `twin legs eval`, paper env
+
+
 class BarsConfig(_Strict):
-    """What ``twin fly --check`` holds a flight to."""
+    """What ``twin fly --check`` holds a flight to, and ``twin legs check`` a walking policy."""
 
     velocity_rmse_mps: _Pos  # the estimator's forward-velocity RMSE over the whole flight
+    walking: WalkingBarsConfig
 
 
 class TwinConfig(_Strict):

@@ -439,3 +439,120 @@ def bench_train_cmd(
     summary = {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
     table = "\n".join(f"{k:>32}: {v}" for k, v in summary.items())
     finish(run, summary, json_, table)
+
+
+def _check_table(s: dict) -> str:
+    """The measured and shadow loops' flights, a row per seed and walking segment."""
+    head = (
+        f"{'loop':>8} {'seed':>4} {'segment':>10} {'median':>7} {'mid':>7} {'mean':>7} "
+        f"{'off':>5} {'stride':>6} {'pitch':>6} {'hip p95':>7} {'v RMSE':>7}"
+    )
+    lines = [head]
+    for loop, runs in s["flights"].items():
+        if isinstance(runs, str):
+            lines.append(f"{loop:>8}  {runs}")
+            continue
+        for r in runs:
+            if not r["completed"]:
+                lines.append(
+                    f"{loop:>8} {r['seed']:>4}  LOST at {r['lost_at_s']:.2f} s: {r['lost_reason']}"
+                )
+            for name, g in r["segments"].items():
+                g = {k: float("nan") if v is None else v for k, v in g.items()}
+                lines.append(
+                    f"{loop:>8} {r['seed']:>4} {name:>10} "
+                    f"{g['stance_foot_speed_median_mps']:7.3f} "
+                    f"{g['midstance_foot_speed_mean_mps']:7.3f} "
+                    f"{g['stance_foot_speed_mean_mps']:7.3f} {g['airborne_frac']:5.2f} "
+                    f"{g['stride_m']:6.3f} {g['airframe_pitch_max_abs_deg']:6.1f} "
+                    f"{g['hip_height_error_p95_m']:7.3f} {g['velocity_rmse_mps']:7.4f}"
+                )
+            lines.append(
+                f"{loop:>8} {r['seed']:>4} {'end':>10} peak load "
+                f"{r['peak_tether_load_weights']:.2f} weights, both feet down "
+                f"{r['stop_both_feet_down_frac']:.2f} of the last second"
+            )
+    lines.append(f"paper env: {s['paper_env']['return_pct']:.1f} % of the maximum return")
+    failed = [k for k, ok in s["bars"].items() if not ok]
+    lines.append(
+        f"bars: all {len(s['bars'])} hold"
+        if not failed
+        else f"bars failing: {len(failed)} of {len(s['bars'])}: " + ", ".join(failed)
+    )
+    return "\n".join(lines)
+
+
+@app.command("check")
+def check_cmd(
+    config: ConfigOpt = None,
+    scenario: Annotated[
+        Path | None,
+        typer.Option(help="Scenario YAML (default: the one the twin config names)."),
+    ] = None,
+    out: OutOpt = None,
+    json_: JsonOpt = False,
+    policy: Annotated[
+        Path | None, typer.Option(help="policy.npz (default: the one the twin config names).")
+    ] = None,
+    seeds: Annotated[
+        str | None, typer.Option(help="Comma-separated seeds (default: bars.walking.seeds).")
+    ] = None,
+    episodes: Annotated[
+        int | None, typer.Option(help="Algorithm-2 episodes in the paper env (default: eval's).")
+    ] = None,
+) -> None:
+    """Issue 9's acceptance of a walking policy in the twin's own flight (--config twin.yaml):
+    the scenario flown on each seed in the measured loop (and the shadow loop, reported), the
+    paper env's return, each against bars.walking; exit code 1 if a bar fails."""
+    import dataclasses
+
+    from legs.evaluate import evaluate
+    from legs.export import NumpyPolicy
+    from twin.flights.fly import fly, summarise
+    from twin.flights.walk_check import check_walking
+    from twin.settings import load_setup
+
+    setup = load_setup(config, scenario=scenario)
+    if policy is not None:
+        if not policy.is_file():
+            raise InputError(f"--policy: {policy}: no such file")
+        setup = dataclasses.replace(setup, policy_path=policy.resolve())
+    try:
+        pol = NumpyPolicy.load(setup.policy_path)
+    except Exception as exc:  # a wrong or damaged file: say which, not a traceback
+        raise InputError(f"policy: {setup.policy_path}: not a policy export ({exc})") from None
+    bars = setup.twin.bars.walking
+    if seeds is not None:
+        try:
+            seed_list = [int(s) for s in seeds.split(",") if s.strip()]
+        except ValueError:
+            msg = f"--seeds: {seeds!r}: not a comma-separated list of integers"
+            raise InputError(msg) from None
+        if not seed_list:
+            raise InputError(f"--seeds: {seeds!r}: give one or more seeds")
+        walking = bars.model_copy(update={"seeds": seed_list})
+        twin_bars = setup.twin.bars.model_copy(update={"walking": walking})
+        setup = dataclasses.replace(setup, twin=setup.twin.model_copy(update={"bars": twin_bars}))
+    n_ep = episodes if episodes is not None else setup.legs.eval.episodes
+    if n_ep < 1:
+        raise InputError("--episodes: must be >= 1")
+    run = RunDir.create("legs-check", out)
+    run.write_config({"twin": setup.twin.model_dump(), "policy": str(setup.policy_path)})
+    log(f"checking {setup.policy_path} in the twin's flight, in {run.path} ...")
+
+    def fly_one(s, seed: int) -> dict:
+        twin, rec = fly(s, seed=seed)
+        summary = summarise(s, twin, rec, seed=seed, compare=False)
+        run.write_json(f"flight_{s.twin.policy.joint_angles}_seed{seed}", summary)
+        return summary
+
+    def paper_eval() -> dict:
+        summary, _ = evaluate(
+            pol, setup.legs, speeds_mps=setup.legs.eval.speeds_mps, episodes=n_ep, seed=0
+        )
+        return summary
+
+    summary = check_walking(setup, fly_one=fly_one, paper_eval=paper_eval, on_progress=log)
+    finish(run, summary, json_, _check_table(summary))
+    if not summary["all"]:
+        raise typer.Exit(EXIT_CHECK_FAILED)

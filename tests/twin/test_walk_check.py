@@ -1,0 +1,153 @@
+"""``twin legs check``: a walking policy against issue 9's acceptance in the twin's own flight.
+The bars, one by one, on a flight's summary; and the command end to end on a short scenario,
+where the paper-trained policy walks in the paper's env but not in the twin's flight."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+import yaml
+from flights import run_twin
+
+from twin.flights.walk_check import flight_bars
+from twin.settings import load_setup
+
+BARS = load_setup().twin.bars.walking
+
+
+def _segment(name: str, speed: float, stride: float) -> dict:
+    """A walking segment whose every figure holds its bar."""
+    return {
+        "name": name,
+        "speed_mps": speed,
+        "window_s": 4.0,
+        "steps": 8,
+        "stance_foot_speed_median_mps": 0.005,
+        "midstance_foot_speed_mean_mps": 0.01,
+        "stance_foot_speed_mean_mps": 0.03,
+        "airborne_frac": 0.01,
+        "stride_m": stride,
+        "airframe_pitch_deg": {"max_abs": 2.0, "std": 0.5},
+        "hip_height_error_m": {"p95": 0.01},
+        "velocity_rmse_mps": 0.004,
+    }
+
+
+def _walking_flight() -> dict:
+    segs = [_segment(n, v, 0.1 + v / 5) for n, v in zip(BARS.segments, (0.5, 0.75, 1.0), strict=True)]
+    return {
+        "completed": True,
+        "lost_at_s": None,
+        "lost_reason": None,
+        "weight_n": 18.3,
+        "peak_tether_load_n": 30.0,
+        "end": {"both_feet_down_frac": 1.0},
+        "segments": [{"name": "takeoff", "window_s": 2.0, "velocity_rmse_mps": 0.002}, *segs],
+    }
+
+
+def test_a_flight_that_walks_holds_every_bar() -> None:
+    held = flight_bars(_walking_flight(), BARS)
+    assert all(held.values()), [k for k, v in held.items() if not v]
+    assert len(held) == 1 + 6 * len(BARS.segments) + 4
+
+
+@pytest.mark.parametrize(
+    ("where", "key", "value", "bar"),
+    [
+        (1, "airborne_frac", 0.2, "walk_0.50 both feet off"),
+        (2, "stance_foot_speed_median_mps", 0.02, "walk_0.75 stance median"),
+        (3, "midstance_foot_speed_mean_mps", float("nan"), "walk_1.00 mid-stance mean"),
+        (3, "airframe_pitch_deg", {"max_abs": 6.0}, "walk_1.00 pitch"),
+        (1, "hip_height_error_m", {"p95": 0.03}, "walk_0.50 hip height p95"),
+        (3, "stride_m", 0.1, "stride rises with speed"),
+        (2, "stride_m", None, "stride rises with speed"),
+        (0, "velocity_rmse_mps", 0.05, "velocity RMSE, every segment"),
+    ],
+)
+def test_each_bar_fails_alone(where, key, value, bar) -> None:
+    flight = copy.deepcopy(_walking_flight())
+    flight["segments"][where][key] = value
+    held = flight_bars(flight, BARS)
+    assert [k for k, v in held.items() if not v] == [bar]
+
+
+def test_a_lost_flight_or_a_hard_stop_fails() -> None:
+    flight = _walking_flight()
+    flight["peak_tether_load_n"] = 2.5 * flight["weight_n"]
+    flight["end"] = {"both_feet_down_frac": 0.9}
+    held = flight_bars(flight, BARS)
+    assert [k for k, v in held.items() if not v] == ["peak tether load", "stop: both feet down"]
+    lost = _walking_flight()
+    lost["completed"] = False
+    lost["segments"] = lost["segments"][:2]  # it came down in the first walking segment
+    held = flight_bars(lost, BARS)
+    assert not held["completed"] and not held["walk_1.00 flown"]
+    assert not held["stop: both feet down"] and not held["stride rises with speed"]
+
+
+# the bars' three walking segments, short
+SCENARIO = {
+    "name": "check",
+    "description": "take off, walk at the bars' three speeds, stop",
+    "accel_mps2": 0.5,
+    "climb_mps": 0.05,
+    "settle_s": 0.5,
+    "segments": [
+        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
+        {"name": "walk_0.50", "duration_s": 2.0, "speed_mps": 0.5},
+        {"name": "walk_0.75", "duration_s": 1.5, "speed_mps": 0.75},
+        {"name": "walk_1.00", "duration_s": 1.5, "speed_mps": 1.0},
+        {"name": "stop", "duration_s": 2.0, "speed_mps": 0.0, "legs": "stand"},
+    ],
+}
+
+
+def test_check_of_the_paper_trained_policy(tmp_path) -> None:
+    scen = tmp_path / "check.yaml"
+    scen.write_text(yaml.safe_dump(SCENARIO))
+    out = tmp_path / "c"
+    res = run_twin(
+        "legs", "check", "--scenario", str(scen), "--seeds", "0", "--episodes", "1",
+        "--out", str(out), "--json", cwd=tmp_path,
+    )  # fmt: skip
+    # the shipped policy, trained on the paper's body that cannot be pushed, does not walk in
+    # the twin's flight (issue 9): the check says so with exit code 1
+    assert res.returncode == 1, res.stderr
+    s = json.loads(res.stdout)
+    assert s == json.loads((out / "summary.json").read_text())
+    assert s["all"] is False
+    assert s["bars"]["paper env return"] is True  # it walks where it was trained
+    assert s["paper_env"]["return_pct"] >= BARS.paper_return_pct
+    # both loops flown, each flight's summary kept; in the measured loop its hip torques tip
+    # the airframe over (measured: lost at 2.1 s), in the shadow loop its feet are off the
+    # ground most of the time (measured: 70-88 %)
+    for loop in ("measured", "shadow"):
+        (run,) = s["flights"][loop]
+        flight = json.loads((out / f"flight_{loop}_seed0.json").read_text())
+        assert run["seed"] == 0 and run["completed"] == flight["completed"]
+        assert run["bars"] == flight_bars(flight, BARS)
+    shadow = s["flights"]["shadow"][0]
+    assert shadow["completed"] and set(shadow["segments"]) == set(BARS.segments)
+    assert not shadow["bars"]["walk_0.50 both feet off"]
+    # only the measured loop is held to the bars
+    measured = s["flights"]["measured"][0]["bars"]
+    assert {k for k in s["bars"] if k.startswith("seed")} == {f"seed 0: {k}" for k in measured}
+    assert not all(measured.values())
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (("--seeds", "0,x"), "--seeds"),
+        (("--episodes", "0"), "--episodes"),
+        (("--policy", "nope.npz"), "--policy"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, says) -> None:
+    res = run_twin("legs", "check", *args, "--out", str(tmp_path / "o"), cwd=tmp_path)
+    assert res.returncode == 2
+    assert says in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()  # nothing written

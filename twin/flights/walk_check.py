@@ -1,0 +1,143 @@
+"""``twin legs check``: a walking policy held to issue 9's acceptance in the twin's own flight.
+
+Each seed of ``bars.walking.seeds`` flies the scenario (``twin fly``: the JSBSim plant, the mocap
+and the Kalman filter, the policy in the loop) in the ``measured`` loop, where the bars hold,
+and in the ``shadow`` loop, reported beside it (a ``+body`` policy observes the airframe and
+runs in the measured loop only); then ``twin legs eval`` scores the same policy in the paper's
+env.  Every bar is a figure of a flight's ``summary.json`` against ``bars.walking``
+(``configs/twin.yaml``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any
+
+from twin.settings import Setup, WalkingBarsConfig
+
+LOOPS = ("measured", "shadow")
+
+
+def _with_loop(setup: Setup, loop: str) -> Setup:
+    pol = setup.twin.policy.model_copy(update={"joint_angles": loop})
+    return dataclasses.replace(setup, twin=setup.twin.model_copy(update={"policy": pol}))
+
+
+def _le(x: float | None, bar: float) -> bool:
+    """``x <= bar``; a figure the flight could not give (no steps: None or NaN) fails."""
+    return x is not None and math.isfinite(x) and x <= bar
+
+
+def flight_bars(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, bool]:
+    """Each bar of one flight (a ``twin fly`` summary), named as the table prints it."""
+    segs = {s["name"]: s for s in summary["segments"]}
+    out = {"completed": bool(summary["completed"])}
+    strides = []
+    for name in bars.segments:
+        s = segs.get(name)
+        if s is None or not s.get("window_s"):
+            out[f"{name} flown"] = False
+            continue
+        out[f"{name} stance median"] = _le(
+            s["stance_foot_speed_median_mps"], bars.stance_foot_speed_median_mps
+        )
+        out[f"{name} mid-stance mean"] = _le(
+            s["midstance_foot_speed_mean_mps"], bars.midstance_foot_speed_mean_mps
+        )
+        out[f"{name} stance mean"] = _le(
+            s["stance_foot_speed_mean_mps"], bars.stance_foot_speed_mean_mps
+        )
+        out[f"{name} both feet off"] = _le(s["airborne_frac"], bars.both_feet_off_frac)
+        out[f"{name} pitch"] = _le(s["airframe_pitch_deg"]["max_abs"], bars.airframe_pitch_deg)
+        out[f"{name} hip height p95"] = _le(
+            s["hip_height_error_m"]["p95"], bars.hip_height_error_p95_m
+        )
+        strides.append(s["stride_m"])
+    known = [x for x in strides if x is not None and math.isfinite(x)]
+    out["stride rises with speed"] = len(known) == len(bars.segments) and all(
+        b > a for a, b in zip(known, known[1:], strict=False)
+    )
+    out["peak tether load"] = _le(
+        summary["peak_tether_load_n"], bars.peak_tether_load_weights * summary["weight_n"]
+    )
+    out["stop: both feet down"] = summary["completed"] and (
+        summary["end"]["both_feet_down_frac"] >= bars.stop_both_feet_down_frac
+    )
+    out["velocity RMSE, every segment"] = all(
+        _le(s["velocity_rmse_mps"], bars.segment_velocity_rmse_mps) for s in summary["segments"]
+    )
+    return {k: bool(v) for k, v in out.items()}
+
+
+def _row(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, Any]:
+    """What the table shows of one flight: its walking segments' figures and the end."""
+    segs = {s["name"]: s for s in summary["segments"]}
+    keep = (
+        "stance_foot_speed_median_mps",
+        "midstance_foot_speed_mean_mps",
+        "stance_foot_speed_mean_mps",
+        "airborne_frac",
+        "stride_m",
+        "velocity_rmse_mps",
+    )
+    walking = {}
+    for name in bars.segments:
+        s = segs.get(name)
+        if s is not None and s.get("window_s"):
+            walking[name] = {k: s[k] for k in keep} | {
+                "airframe_pitch_max_abs_deg": s["airframe_pitch_deg"]["max_abs"],
+                "hip_height_error_p95_m": s["hip_height_error_m"]["p95"],
+            }
+    return {
+        "completed": summary["completed"],
+        "lost_at_s": summary["lost_at_s"],
+        "lost_reason": summary["lost_reason"],
+        "peak_tether_load_weights": summary["peak_tether_load_n"] / summary["weight_n"],
+        "stop_both_feet_down_frac": summary["end"]["both_feet_down_frac"],
+        "velocity_rmse_max_mps": max(s["velocity_rmse_mps"] for s in summary["segments"]),
+        "segments": walking,
+    }
+
+
+def check_walking(
+    setup: Setup,
+    *,
+    fly_one: Callable[[Setup, int], dict[str, Any]],
+    paper_eval: Callable[[], dict[str, Any]],
+    on_progress: Callable[[str], None] = lambda _: None,
+) -> dict[str, Any]:
+    """The summary of ``twin legs check``.  ``fly_one(setup, seed)`` flies one flight and
+    returns its ``twin fly`` summary; ``paper_eval()`` the policy's ``twin legs eval``
+    summary in the paper env."""
+    from legs.export import NumpyPolicy
+
+    bars = setup.twin.bars.walking
+    body = NumpyPolicy.load(setup.policy_path).observation.endswith("+body")
+    flights: dict[str, Any] = {}
+    checks: dict[str, bool] = {}
+    for loop in LOOPS:
+        if loop == "shadow" and body:
+            flights[loop] = "not flown: a +body policy observes the airframe (measured loop only)"
+            continue
+        runs = []
+        for seed in bars.seeds:
+            summary = fly_one(_with_loop(setup, loop), seed)
+            held = flight_bars(summary, bars)
+            runs.append({"seed": seed} | _row(summary, bars) | {"bars": held})
+            if loop == "measured":
+                checks |= {f"seed {seed}: {k}": v for k, v in held.items()}
+            on_progress(f"{loop} loop, seed {seed}: {sum(held.values())}/{len(held)} bars")
+        flights[loop] = runs
+    paper = paper_eval()
+    on_progress("paper env done")
+    checks["paper env return"] = paper["return_pct"] >= bars.paper_return_pct
+    return {
+        "policy": str(setup.policy_path),
+        "observation": NumpyPolicy.load(setup.policy_path).observation,
+        "flights": flights,
+        "paper_env": {"return_pct": paper["return_pct"], "speeds": paper["speeds"]},
+        "bars": checks,
+        "all": all(checks.values()),
+    }
