@@ -36,7 +36,8 @@ def _segment(name: str, speed: float, stride: float) -> dict:
 
 
 def _walking_flight() -> dict:
-    segs = [_segment(n, v, 0.1 + v / 5) for n, v in zip(BARS.segments, (0.5, 0.75, 1.0), strict=True)]
+    speeds = (0.5, 0.75, 1.0)
+    segs = [_segment(n, v, 0.1 + v / 5) for n, v in zip(BARS.segments, speeds, strict=True)]
     return {
         "completed": True,
         "lost_at_s": None,
