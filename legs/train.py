@@ -190,8 +190,12 @@ def train(
         import torch
 
         torch.set_num_threads(t.torch_threads)
-        model = load_for_resume(start_from, cfg, venv.observation_space, "the env")
-        model.set_env(venv)
+        load_for_resume(start_from, cfg, venv.observation_space, "the env")  # bad input: a line
+        from stable_baselines3 import PPO
+
+        # loaded with the env: the run may use another number of envs than the model's (a
+        # model saved from one env, fine-tuned on four); PPO.load rebuilds the rollout buffer
+        model = PPO.load(start_from, env=venv, device="cpu")
         from stable_baselines3.common.logger import configure
 
         model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))

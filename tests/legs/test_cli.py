@@ -159,6 +159,14 @@ def test_train_smoke_writes_model_export_and_curve(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["samples"] > s["samples"]
+    # fine-tuning starts a new count, and may run another number of envs than the model's
+    out3 = tmp_path / "tuned"
+    r = twin(
+        "legs", "train", "--config", str(cfg), "--timesteps", "300", "--n-envs", "1",
+        "--fine-tune", str(out / "model.zip"), "--json", "--out", str(out3),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert 300 <= json.loads(r.stdout)["samples"] < s["samples"]
 
 
 def test_bench_legs_json(tmp_path):
