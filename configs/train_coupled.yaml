@@ -52,6 +52,17 @@ reward_terms:
   ground_force: 0.0
   action_rate: 0.0
   pitch_rate: 0.0
+# The scripted reference gait (`twin legs eval --env coupled --policy reference`): two-link
+# inverse kinematics at the policy's 20 Hz with the plant's state in hand (the hip, the planted
+# feet), the swing foot on a half-sine.  Every figure a choice: a stride of 0.67 s (1.5 Hz, the
+# issue's "0.3 rad at 1.5 Hz"), 60 % on the ground so that the stances overlap, 1 cm of
+# clearance, the stance foot 3 mm into the ground below the measured hip (at 0 the feet lose
+# the ground as the body bobs, more and the body rides up; measured at 0.5 m/s).
+reference_gait:
+  period_s: 0.67
+  duty: 0.6
+  lift_m: 0.01
+  press_m: 0.003
 # PPO: the legs' train section (configs/legs.yaml, paper Table I) with these overrides
 train:
   total_timesteps: 3000000     # issue 9: expect millions of samples (the toy: 500k for 62 % of the maximum)

@@ -187,7 +187,11 @@ def eval_cmd(
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
     policy: Annotated[
-        Path | None, typer.Option(help="policy.npz (default: the shipped one).")
+        Path | None,
+        typer.Option(
+            help="policy.npz (default: the shipped one); with --env coupled, 'reference' for "
+            "the scripted reference gait."
+        ),
     ] = None,
     speeds: Annotated[
         str | None, typer.Option(help="Comma-separated m/s, e.g. 0.5,0.75,1.0.")
@@ -212,6 +216,9 @@ def eval_cmd(
     if env not in ("paper", "coupled"):
         raise InputError(f"--env: {env!r}: must be paper or coupled")
     path = policy or SHIPPED_POLICY
+    if env == "coupled" and str(policy) == "reference":
+        _eval_coupled(config, out, seed, json_, None, path, speeds, episodes)
+        return
     if not path.is_file():
         raise InputError(f"--policy: {path}: no such file")
     try:
@@ -279,6 +286,12 @@ def _eval_coupled(config, out, seed, json_, pol, path, speeds, episodes) -> None
 
     tr = load_training(config)
     cfg = tr.legs
+    if pol is None:  # --policy reference: the scripted gait (twin/envs/reference.py)
+        from twin.envs.reference import ReferenceGait
+
+        if tr.coupled.reference_gait is None:
+            raise InputError(f"{tr.source}: reference_gait: missing (--policy reference)")
+        pol = ReferenceGait(cfg, tr.coupled.reference_gait)
     speed_list = _parse_speeds(speeds, cfg.eval.speeds_mps)
     n_ep = episodes if episodes is not None else cfg.eval.episodes
     if n_ep < 1:

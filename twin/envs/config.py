@@ -86,6 +86,16 @@ class CoupledTaskConfig(_Strict):
     fall_heading_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 180.0
 
 
+class ReferenceGaitConfig(_Strict):
+    """The scripted reference gait (twin/envs/reference.py): what a gait at the policy's rate
+    that knows the plant's state can do on the coupled body."""
+
+    period_s: Annotated[float, Field(gt=0.0)]  # one stride of each leg
+    duty: Annotated[float, Field(gt=0.0, lt=1.0)]  # the share of it a foot is on the ground
+    lift_m: _NonNeg  # the swing foot's clearance at mid-swing
+    press_m: _NonNeg  # the stance foot's target below the ground, from the measured hip
+
+
 class CoupledFile(_Strict):
     """The whole of ``configs/train_coupled.yaml``."""
 
@@ -93,6 +103,7 @@ class CoupledFile(_Strict):
     env: CoupledTaskConfig
     randomisation: RandomisationConfig
     reward_terms: RewardTermsConfig = RewardTermsConfig()
+    reference_gait: ReferenceGaitConfig | None = None
     train: dict[str, Any] = {}  # overrides of the legs' train section (legs/config.py)
 
 

@@ -240,6 +240,12 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     def _readings(self) -> np.ndarray:
         return self.plant.readings()
 
+    @property
+    def v_setpoint_mps(self) -> float:
+        """The forward velocity setpoint now (Algorithm 1's ``v_body``), before the coming
+        step ramps it toward the task's command."""
+        return self._v_ref
+
     def hip_height_error_m(self, r: np.ndarray) -> float:
         """The hip's height above the ride height, from the autopilot's readings (NED CG)."""
         return float(body_state(r, self.plant.lever_m, self.ride_height_m, self.sp.yaw_rad)[0])

@@ -25,7 +25,7 @@ from twin.envs.training import CoupledTraining
 
 
 def _env(policy: NumpyPolicy, training: CoupledTraining, **kw) -> PseudoLocomotionCoupledEnv:
-    return PseudoLocomotionCoupledEnv(
+    env = PseudoLocomotionCoupledEnv(
         config=training.coupled,
         setup=training.setup,
         observation=policy.observation,
@@ -34,6 +34,14 @@ def _env(policy: NumpyPolicy, training: CoupledTraining, **kw) -> PseudoLocomoti
         randomise=False,
         **kw,
     )
+    return env
+
+
+def _reset(policy, env: PseudoLocomotionCoupledEnv, seed: int) -> np.ndarray:
+    obs, _ = env.reset(seed=seed)
+    if hasattr(policy, "attach"):  # the reference gait reads the plant (twin/envs/reference.py)
+        policy.attach(env)
+    return obs
 
 
 def run_constant_speed(
@@ -45,7 +53,7 @@ def run_constant_speed(
     ev = legs.eval
     motion = ConstantMotion(speed_mps, ev.ramp_accel_mps2, legs.sim.policy_dt_s)
     env = _env(policy, training, body_motion=motion, record_substeps=True)
-    obs, _ = env.reset(seed=seed)
+    obs = _reset(policy, env, seed)
     x0, x1 = ev.window_m
     keep, est_err, margin = [], [], []
     max_steps = int(np.ceil((x1 / speed_mps + 2 * speed_mps / ev.ramp_accel_mps2) / env.dt)) + 40
@@ -105,7 +113,7 @@ def episode_scores(
     steps = training.legs.env.episode_steps
     out = []
     for ep in range(episodes):
-        obs, _ = env.reset(seed=seed + ep)
+        obs = _reset(policy, env, seed + ep)
         info: dict = {}
         for _ in range(steps):
             obs, _, terminated, _, info = env.step(policy.act(obs))
