@@ -76,6 +76,12 @@ autopilot:
   # (the walking mode above; for a policy trained on the coupled env, with policy.joint_angles:
   # measured, as its +body observation needs).
   walk_mode: hold
+# The servos' settings on this robot where they differ from the legs' servo model
+# (configs/legs.yaml, servo section, the same keys): e.g. kp_nm_per_rad: 10 for servos set soft.
+# On the KRS-2572HV the holding gain is the ICS "stretch" (1 weak to 127 strong, Kondo's ICS
+# library setStrc; "similar to a P gain"); legs.yaml's 56 N m/rad reproduces the datasheet's
+# 60-degree step.  None by default.
+servo: {}
 bars:
   velocity_rmse_mps: 0.03         # issue 4: the estimator's forward-velocity RMSE on the default scenario
   # `twin legs check`: issue 9's acceptance of a walking policy in the twin's own flight (the

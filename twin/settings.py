@@ -128,6 +128,10 @@ class TwinConfig(_Strict):
     # gains of aero.yaml's vehicle.controller that the twin flies with instead, by section
     # (validated against aero's model once merged)
     flight_controller: dict[str, dict[str, Any]] = {}
+    # the legs' servo settings the twin's robot runs with instead of legs.yaml's (validated
+    # against the legs' servo section once merged): the servos' holding gain (the ICS
+    # "stretch", issue 9) is set on the robot, not a property of the servo model
+    servo: dict[str, Any] = {}
     autopilot: AutopilotConfig
     bars: BarsConfig
 
@@ -180,6 +184,16 @@ def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Set
                 )
             data["controller"][section] |= values
         aero = validate(data, AeroConfig, f"{path} (flight_controller over {base / files.aero})")
+    if twin_cfg.servo:
+        data = legs_cfg.model_dump()
+        unknown = set(twin_cfg.servo) - set(data["servo"])
+        if unknown:
+            raise InputError(
+                f"{path}: servo.{sorted(unknown)[0]}: not a key of the legs' servo section"
+                f" ({', '.join(data['servo'])})"
+            )
+        data["servo"] |= twin_cfg.servo
+        legs_cfg = validate(data, LegsConfig, f"{path} (servo over {base / files.legs})")
     legs_dt_us = legs_cfg.sim.physics_dt_s * 1e6
     if abs(legs_dt_us - aero.dt_us) > 1e-6:
         raise InputError(

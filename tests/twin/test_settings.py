@@ -68,3 +68,29 @@ def test_engines_at_different_steps_are_bad_input(tmp_path) -> None:
     path = _write_twin(tmp_path, lambda d: d["files"].update(legs=str(tmp_path / "legs.yaml")))
     with pytest.raises(InputError, match=r"sim\.physics_dt_s: 0\.0005 s differs"):
         load_setup(path)
+
+
+def test_the_twins_servo_settings_replace_the_legs(tmp_path) -> None:
+    # the robot's servos set softer (the ICS stretch): the plant's servos are that gain, the
+    # rest of the servo model legs.yaml's
+    path = _write_twin(tmp_path, lambda d: d.update(servo={"kp_nm_per_rad": 10.0}))
+    s = load_setup(path)
+    base = load_setup()
+    assert s.legs.servo.kp_nm_per_rad == 10.0
+    assert s.legs.servo.stall_torque_nm == base.legs.servo.stall_torque_nm
+    from twin.cosim.plant import Plant
+
+    plant = Plant(s.aero, s.legs, s.twin.coupling)
+    servo = plant.idx.servos
+    assert (plant.model.actuator_gainprm[servo, 0] == 10.0).all()
+    assert (plant.model.actuator_biasprm[servo, 1] == -10.0).all()
+
+
+@pytest.mark.parametrize(
+    ("servo", "says"),
+    [({"kp": 10.0}, r"servo\.kp: not a key"), ({"kp_nm_per_rad": -1.0}, r"kp_nm_per_rad")],
+)
+def test_bad_servo_settings_are_one_line(tmp_path, servo, says) -> None:
+    path = _write_twin(tmp_path, lambda d: d.update(servo=servo))
+    with pytest.raises(InputError, match=says):
+        load_setup(path)
