@@ -487,11 +487,18 @@ def _check_table(s: dict) -> str:
             )
     lines.append(f"paper env: {s['paper_env']['return_pct']:.1f} % of the maximum return")
     failed = [k for k, ok in s["bars"].items() if not ok]
-    lines.append(
-        f"bars: all {len(s['bars'])} hold"
-        if not failed
-        else f"bars failing: {len(failed)} of {len(s['bars'])}: " + ", ".join(failed)
-    )
+    if not failed:
+        lines.append(f"bars: all {len(s['bars'])} hold")
+        return "\n".join(lines)
+    # a bar that fails on several seeds, once, with the seeds
+    seeds: dict[str, list[str]] = {}
+    for k in failed:
+        where, _, bar = k.partition(": ") if k.startswith("seed ") else ("", "", k)
+        seeds.setdefault(bar, []).append(where.removeprefix("seed "))
+    lines.append(f"bars failing: {len(failed)} of {len(s['bars'])}:")
+    for bar, on in seeds.items():
+        which = f" (seed{'s' if len(on) > 1 else ''} {', '.join(on)})" if on[0] else ""
+        lines.append(f"  {bar}{which}")
     return "\n".join(lines)
 
 
