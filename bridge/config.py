@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from bridge import natnet
 
@@ -176,6 +176,15 @@ class IcsConfig(_Strict):
     range_counts: tuple[int, int]
     centre_counts: int
     travel_deg: PosFloat  # the angle that range_counts spans
+    # the stretch (holding gain, 1-127) written to each servo at start, or None to leave the
+    # servos' own setting; the twin's servo gain for it is twin.yaml's servo.kp_nm_per_rad
+    stretch: tuple[int, int, int, int] | None = None
+
+    @model_validator(mode="after")
+    def _stretch_in_range(self) -> IcsConfig:
+        if self.stretch is not None and not all(1 <= v <= 127 for v in self.stretch):
+            raise ValueError(f"stretch: each 1-127 (got {list(self.stretch)})")
+        return self
 
 
 class ServoLinkConfig(_Strict):

@@ -40,3 +40,7 @@ servos:
     range_counts: [3500, 11500]  # ICS 3.5 manual: position 3500-11500, 7500 the centre
     centre_counts: 7500
     travel_deg: 270              # KRS-2572HV datasheet: 270 deg over 3500-11500
+    # the stretch (holding gain, 1 weak to 127 strong) written to each servo at start; null
+    # leaves the servos' own.  A policy trained on softer servos (twin.yaml servo.kp_nm_per_rad)
+    # needs the stretch that gives that gain on the bench: no datasheet maps one to the other
+    stretch: null

@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 from sim_hardware import SPEED_COUNTS_PER_S, IcsChain, LineRelay
 
-from bridge.servos import ics_parse_reply, ics_position_command
+from bridge.servos import (
+    ics_parse_reply,
+    ics_parse_write_reply,
+    ics_position_command,
+    ics_stretch_command,
+)
+from twin.errors import InputError
 from twin.hardware import load_hardware
 from twin.hardware.servo_out import ServoOutput, parse_spec
 
@@ -25,6 +31,44 @@ def test_ics_position_command_bytes_and_reply():
     for sid, pos in ((32, 7500), (0, 3499), (0, 11501)):
         with pytest.raises(ValueError):
             ics_position_command(sid, pos)
+
+
+def test_ics_stretch_command_bytes_and_reply():
+    # Kondo's ICS library (setStrc): 0xC0 | id, sub-command 1, the value; answered with bit 7 clear
+    cmd = ics_stretch_command(2, 30)
+    assert cmd == bytes((0xC2, 0x01, 30))
+    assert ics_parse_write_reply(bytes((0x42, 0x01, 30)), cmd) == 30
+    for bad in (bytes((0x43, 0x01, 30)), bytes((0x42, 0x02, 30)), bytes((0x42, 0x01))):
+        with pytest.raises(ValueError):
+            ics_parse_write_reply(bad, cmd)
+    for sid, v in ((32, 30), (0, 0), (0, 128)):
+        with pytest.raises(ValueError):
+            ics_stretch_command(sid, v)
+
+
+def test_the_stretch_is_written_at_start_and_checked(legs_cfg):
+    hw = load_hardware()
+    soft = hw.servos.ics.model_copy(update={"stretch": (20, 21, 22, 23)})
+    with IcsChain() as chain:
+        out = _out(chain.name, legs_cfg, ics=soft)
+        try:
+            out.start(np.zeros(4), 0)
+            assert chain.stretch == {0: 20, 1: 21, 2: 22, 3: 23}
+            assert out.command(np.zeros(4), 10_000).ok  # and the positions go on as before
+        finally:
+            out.close()
+    with IcsChain() as chain:
+        chain.silent.add(1)  # a servo that does not answer: the bridge does not start
+        out = _out(chain.name, legs_cfg, ics=soft)
+        try:
+            with pytest.raises(InputError, match="stretch"):
+                out.start(np.zeros(4), 0)
+        finally:
+            out.close()
+    # none set (the default): the servos keep their own; outside 1-127 is bad config
+    assert hw.servos.ics.stretch is None
+    with pytest.raises(ValueError, match="stretch: each 1-127"):
+        type(soft).model_validate(soft.model_dump() | {"stretch": (20, 0, 22, 23)})
 
 
 def _out(name: str, legs_cfg, proto="ics", **servos):

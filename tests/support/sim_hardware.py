@@ -104,6 +104,7 @@ class IcsChain(_PtyPeer):
         self.silent: set[int] = set()
         self.garble: set[int] = set()
         self.log: list[tuple[float, int, int]] = []
+        self.stretch = dict.fromkeys(ids, 127)  # what the stretch writes set
         self.received_bytes = 0
         self._t = time.monotonic()
 
@@ -144,6 +145,10 @@ class IcsChain(_PtyPeer):
                 cur = int(round(self.pos[sid]))
                 rid = (sid + 1) & 0x1F if sid in self.garble else sid
                 out += bytes((rid, (cur >> 7) & 0x7F, cur & 0x7F))
+        elif cmd[0] & 0xE0 == 0xC0 and cmd[1] == 0x01 and sid in self.pos:  # write the stretch
+            self.stretch[sid] = cmd[2]
+            if sid not in self.silent:
+                out += bytes((cmd[0] & 0x7F, cmd[1], cmd[2]))
         os.write(fd, out)
 
 

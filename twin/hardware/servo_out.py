@@ -86,6 +86,14 @@ class ServoOutput:
         self.sent_rad = np.array(stand_rad, dtype=float)
         self._last_us = now_us
         if isinstance(self.bus, IcsBus):
+            stretch = self.cfg.ics.stretch
+            if stretch is not None:  # the servos' holding gain, before they hold anything
+                res = self.bus.set_stretch(stretch)
+                if not res.ok or list(res.positions) != list(stretch):
+                    raise InputError(
+                        f"--servos: {self.device}: writing the stretch {list(stretch)}: "
+                        f"{res.error or f'the servos wrote {res.positions}'}"
+                    )
             res = self.bus.send([0] * len(self.cfg.ics.ids))
             got = self.from_counts(res.positions)
             if res.ok:
