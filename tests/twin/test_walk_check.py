@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import json
+from pathlib import Path
 
 import pytest
 import yaml
@@ -15,6 +16,7 @@ from twin.flights.walk_check import flight_bars
 from twin.settings import load_setup
 
 BARS = load_setup().twin.bars.walking
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _segment(name: str, speed: float, stride: float) -> dict:
@@ -152,3 +154,30 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, says) -> None:
     assert res.returncode == 2
     assert says in res.stderr and len(res.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()  # nothing written
+
+
+def test_the_paper_env_is_the_legs_file_not_the_robots_servos(tmp_path) -> None:
+    # a robot whose servos are set soft: its flights fly them, the paper's env stays the paper's
+    from legs.evaluate import evaluate
+    from legs.export import NumpyPolicy
+
+    configs = REPO / "configs"
+    data = yaml.safe_load((configs / "twin.yaml").read_text())
+    data["files"] = {k: str(configs / v) if k != "policy" else v for k, v in data["files"].items()}
+    data["servo"] = {"kp_nm_per_rad": 10.0}
+    twin_yaml = tmp_path / "twin.yaml"
+    twin_yaml.write_text(yaml.safe_dump(data))
+    scen = tmp_path / "check.yaml"
+    scen.write_text(yaml.safe_dump(SCENARIO))
+    res = run_twin(
+        "legs", "check", "--config", str(twin_yaml), "--scenario", str(scen), "--seeds", "0",
+        "--episodes", "1", "--out", str(tmp_path / "c"), "--json", cwd=tmp_path,
+    )  # fmt: skip
+    assert res.returncode == 1, res.stderr
+    s = json.loads(res.stdout)
+    setup = load_setup()
+    want, _ = evaluate(
+        NumpyPolicy.load(setup.policy_path), setup.legs,
+        speeds_mps=setup.legs.eval.speeds_mps, episodes=1, seed=0,
+    )  # fmt: skip
+    assert s["paper_env"]["return_pct"] == pytest.approx(want["return_pct"], abs=1e-9)

@@ -566,9 +566,15 @@ def check_cmd(
         run.write_json(f"flight_{s.twin.policy.joint_angles}_seed{seed}", summary)
         return summary
 
+    # the paper's env as `twin legs eval` has it: the legs' file as written, without the
+    # twin's servo settings (those are the robot's, not the paper's body)
+    from legs.config import LegsConfig
+
+    paper_legs = load(setup.source.parent / setup.twin.files.legs, LegsConfig)
+
     def paper_eval() -> dict:
         summary, _ = evaluate(
-            pol, setup.legs, speeds_mps=setup.legs.eval.speeds_mps, episodes=n_ep, seed=0
+            pol, paper_legs, speeds_mps=paper_legs.eval.speeds_mps, episodes=n_ep, seed=0
         )
         return summary
 
