@@ -25,7 +25,7 @@ import numpy as np
 from legs.config import LegsConfig
 from twin.envs.config import ReferenceGaitConfig
 
-STAND_MPS = 0.05  # below this setpoint the gait stands (choice: the first Algorithm-2 step is 0.05)
+STAND_MPS = 0.05  # below this setpoint the gait stands (choice: slower, a stride is under 2 cm)
 
 
 class ReferenceGait:
