@@ -24,6 +24,22 @@ SHORT = {
 }
 
 
+def write_twin_config(tmp: Path, edit) -> Path:
+    """``configs/twin.yaml`` written to ``tmp`` with its files' paths made absolute, after
+    ``edit(data)`` changed it in place."""
+    import yaml
+
+    configs = REPO / "configs"
+    data = yaml.safe_load((configs / "twin.yaml").read_text())
+    data["files"] = {
+        k: (str(configs / v) if k != "policy" else v) for k, v in data["files"].items()
+    }
+    edit(data)
+    path = tmp / "twin.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
 def run_twin(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     """``python -m twin ARGS`` with this checkout first on the path."""
     env = os.environ | {"PYTHONPATH": str(REPO)}

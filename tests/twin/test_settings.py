@@ -7,23 +7,13 @@ from pathlib import Path
 
 import pytest
 import yaml
+from flights import write_twin_config
 
 from twin.errors import InputError
 from twin.settings import load_setup, with_physics_rate
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIGS = REPO / "configs"
-
-
-def _write_twin(tmp_path: Path, edit) -> Path:
-    data = yaml.safe_load((CONFIGS / "twin.yaml").read_text())
-    data["files"] = {
-        k: (str(CONFIGS / v) if k != "policy" else v) for k, v in data["files"].items()
-    }
-    edit(data)
-    path = tmp_path / "twin.yaml"
-    path.write_text(yaml.safe_dump(data))
-    return path
 
 
 def test_the_default_setup_loads_consistently() -> None:
@@ -44,19 +34,22 @@ def test_a_rate_that_is_not_whole_steps_is_bad_input() -> None:
 
 
 def test_an_unknown_controller_section_names_the_key(tmp_path) -> None:
-    path = _write_twin(tmp_path, lambda d: d["flight_controller"].update({"altitude": {}}))
+    path = write_twin_config(tmp_path, lambda d: d["flight_controller"].update({"altitude": {}}))
     with pytest.raises(InputError, match=r"flight_controller\.altitude: not a section"):
         load_setup(path)
 
 
 def test_a_bad_controller_gain_is_caught_by_aero_s_own_model(tmp_path) -> None:
-    path = _write_twin(tmp_path, lambda d: d["flight_controller"]["position"].update(p_zz=1.0))
+    def edit(d):
+        d["flight_controller"]["position"]["p_zz"] = 1.0
+
+    path = write_twin_config(tmp_path, edit)
     with pytest.raises(InputError, match=r"controller\.position\.p_zz: unknown key"):
         load_setup(path)
 
 
 def test_a_missing_policy_file_is_bad_input(tmp_path) -> None:
-    path = _write_twin(tmp_path, lambda d: d["files"].update(policy="nope/walker.npz"))
+    path = write_twin_config(tmp_path, lambda d: d["files"].update(policy="nope/walker.npz"))
     with pytest.raises(InputError, match=r"files\.policy: .*nope/walker\.npz not found"):
         load_setup(path)
 
@@ -65,7 +58,8 @@ def test_engines_at_different_steps_are_bad_input(tmp_path) -> None:
     legs = yaml.safe_load((CONFIGS / "legs.yaml").read_text())
     legs["sim"]["physics_dt_s"] = 0.0005
     (tmp_path / "legs.yaml").write_text(yaml.safe_dump(legs))
-    path = _write_twin(tmp_path, lambda d: d["files"].update(legs=str(tmp_path / "legs.yaml")))
+    legs_path = str(tmp_path / "legs.yaml")
+    path = write_twin_config(tmp_path, lambda d: d["files"].update(legs=legs_path))
     with pytest.raises(InputError, match=r"sim\.physics_dt_s: 0\.0005 s differs"):
         load_setup(path)
 
@@ -73,7 +67,7 @@ def test_engines_at_different_steps_are_bad_input(tmp_path) -> None:
 def test_the_twins_servo_settings_replace_the_legs(tmp_path) -> None:
     # the robot's servos set softer (the ICS stretch): the plant's servos are that gain, the
     # rest of the servo model legs.yaml's
-    path = _write_twin(tmp_path, lambda d: d.update(servo={"kp_nm_per_rad": 10.0}))
+    path = write_twin_config(tmp_path, lambda d: d.update(servo={"kp_nm_per_rad": 10.0}))
     s = load_setup(path)
     base = load_setup()
     assert s.legs.servo.kp_nm_per_rad == 10.0
@@ -91,6 +85,6 @@ def test_the_twins_servo_settings_replace_the_legs(tmp_path) -> None:
     [({"kp": 10.0}, r"servo\.kp: not a key"), ({"kp_nm_per_rad": -1.0}, r"kp_nm_per_rad")],
 )
 def test_bad_servo_settings_are_one_line(tmp_path, servo, says) -> None:
-    path = _write_twin(tmp_path, lambda d: d.update(servo=servo))
+    path = write_twin_config(tmp_path, lambda d: d.update(servo=servo))
     with pytest.raises(InputError, match=says):
         load_setup(path)

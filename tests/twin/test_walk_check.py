@@ -6,17 +6,15 @@ from __future__ import annotations
 
 import copy
 import json
-from pathlib import Path
 
 import pytest
 import yaml
-from flights import run_twin
+from flights import run_twin, write_twin_config
 
 from twin.flights.walk_check import flight_bars
 from twin.settings import load_setup
 
 BARS = load_setup().twin.bars.walking
-REPO = Path(__file__).resolve().parents[2]
 
 
 def _segment(name: str, speed: float, stride: float) -> dict:
@@ -161,12 +159,7 @@ def test_the_paper_env_is_the_legs_file_not_the_robots_servos(tmp_path) -> None:
     from legs.evaluate import evaluate
     from legs.export import NumpyPolicy
 
-    configs = REPO / "configs"
-    data = yaml.safe_load((configs / "twin.yaml").read_text())
-    data["files"] = {k: str(configs / v) if k != "policy" else v for k, v in data["files"].items()}
-    data["servo"] = {"kp_nm_per_rad": 10.0}
-    twin_yaml = tmp_path / "twin.yaml"
-    twin_yaml.write_text(yaml.safe_dump(data))
+    twin_yaml = write_twin_config(tmp_path, lambda d: d.update(servo={"kp_nm_per_rad": 10.0}))
     scen = tmp_path / "check.yaml"
     scen.write_text(yaml.safe_dump(SCENARIO))
     res = run_twin(

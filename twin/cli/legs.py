@@ -578,7 +578,13 @@ def check_cmd(
         )
         return summary
 
-    summary = check_walking(setup, fly_one=fly_one, paper_eval=paper_eval, on_progress=log)
+    summary = check_walking(
+        setup,
+        observation=pol.observation,
+        fly_one=fly_one,
+        paper_eval=paper_eval,
+        on_progress=log,
+    )
     finish(run, summary, json_, _check_table(summary))
     if not summary["all"]:
         raise typer.Exit(EXIT_CHECK_FAILED)

@@ -104,17 +104,16 @@ def _row(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, Any]:
 def check_walking(
     setup: Setup,
     *,
+    observation: str,
     fly_one: Callable[[Setup, int], dict[str, Any]],
     paper_eval: Callable[[], dict[str, Any]],
     on_progress: Callable[[str], None] = lambda _: None,
 ) -> dict[str, Any]:
-    """The summary of ``twin legs check``.  ``fly_one(setup, seed)`` flies one flight and
-    returns its ``twin fly`` summary; ``paper_eval()`` the policy's ``twin legs eval``
-    summary in the paper env."""
-    from legs.export import NumpyPolicy
-
+    """The summary of ``twin legs check``.  ``observation``: the policy's (its export's
+    kind); ``fly_one(setup, seed)`` flies one flight and returns its ``twin fly`` summary;
+    ``paper_eval()`` the policy's ``twin legs eval`` summary in the paper env."""
     bars = setup.twin.bars.walking
-    body = NumpyPolicy.load(setup.policy_path).observation.endswith("+body")
+    body = observation.endswith("+body")
     flights: dict[str, Any] = {}
     checks: dict[str, bool] = {}
     for loop in LOOPS:
@@ -135,7 +134,7 @@ def check_walking(
     checks["paper env return"] = paper["return_pct"] >= bars.paper_return_pct
     return {
         "policy": str(setup.policy_path),
-        "observation": NumpyPolicy.load(setup.policy_path).observation,
+        "observation": observation,
         "flights": flights,
         "paper_env": {"return_pct": paper["return_pct"], "speeds": paper["speeds"]},
         "bars": checks,
