@@ -97,6 +97,9 @@ train:                           # Stable-Baselines3 PPO
   gae_lambda: 0.95               # SB3 default (paper silent)
   ent_coef: 0.0                  # SB3 default (paper silent)
   log_std_init: 0.0              # SB3 default (paper silent)
+  # A policy left-right symmetric by construction (legs/symmetric_policy.py): off, the paper's
+  # MLP; the shipped walker alternates its legs without it
+  symmetric: false
   checkpoint_every: 100000       # samples
   # The shipped policy (legs/policies/walker.*): the paper's observation plus joint velocities
   # and the previous action, and the paper's reward averaged over each policy step's physics

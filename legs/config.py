@@ -164,6 +164,7 @@ class TrainConfig(_Strict):
     gae_lambda: float = Field(gt=0, le=1)
     ent_coef: float = Field(ge=0)
     log_std_init: float
+    symmetric: bool  # the left-right symmetric policy (legs.symmetric_policy)
     checkpoint_every: int = Field(ge=1)
     observation: Literal["paper", "extended"]
     reward_sampling: Literal["instant", "interval"]

@@ -2,16 +2,21 @@
 
 The twin runs the policy from these files (DESIGN.md: no PyTorch at run time). The forward pass
 is the deterministic one of SB3's ``ActorCriticPolicy``: the actor MLP, the action head (the mean
-of the Gaussian), then the clip to the action space that ``model.predict`` applies.
+of the Gaussian), then the clip to the action space that ``model.predict`` applies.  A policy
+trained symmetric (``train.symmetric``, :mod:`legs.symmetric_policy`) carries its mirror in
+``meta["mirror"]`` and averages the two worlds' means as it did in training.
 """
 
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+
+from legs.symmetry import Mirror
 
 _ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0)}
 
@@ -28,13 +33,24 @@ class NumpyPolicy:
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Deterministic action for one observation (n_obs,) or a batch (n, n_obs)."""
         x = np.asarray(obs, dtype=np.float64)
+        mean = self._mean(x)
+        if self.mirror is not None:
+            mean = 0.5 * (mean + self.mirror.act(self._mean(self.mirror.obs(x))))
+        return np.clip(mean, -1.0, 1.0)
+
+    def _mean(self, x: np.ndarray) -> np.ndarray:
         f = _ACTIVATIONS[self.activation]
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = x @ w.T + b
             if i < last:
                 x = f(x)
-        return np.clip(x, -1.0, 1.0)
+        return x
+
+    @cached_property
+    def mirror(self) -> Mirror | None:
+        """The left-right mirror of a policy trained symmetric, else None."""
+        return Mirror.from_meta(self.meta["mirror"]) if "mirror" in self.meta else None
 
     @property
     def observation(self) -> str:
@@ -68,4 +84,6 @@ def from_sb3(model, meta: dict) -> NumpyPolicy:
     activation = {"tanh": "tanh", "relu": "relu"}[act]
     weights = [lay.weight.detach().cpu().numpy().astype(np.float64) for lay in layers]
     biases = [lay.bias.detach().cpu().numpy().astype(np.float64) for lay in layers]
-    return NumpyPolicy(weights, biases, activation, dict(meta))
+    mirror = getattr(policy, "mirror", None)  # legs.symmetric_policy
+    extra = {"mirror": mirror.to_meta()} if mirror is not None else {}
+    return NumpyPolicy(weights, biases, activation, dict(meta) | extra)

@@ -50,15 +50,27 @@ def make_vec_env(cfg: LegsConfig, seed: int, make_env: Callable[[int], Any] | No
     return VecMonitor(venv)
 
 
-def make_ppo(cfg: LegsConfig, venv, seed: int, log_dir: Path | None):
+def make_ppo(
+    cfg: LegsConfig, venv, seed: int, log_dir: Path | None, observation: str | None = None
+):
+    """Table I PPO on ``venv``; ``observation``: the kind the env gives (``legs.env.OBSERVATIONS``,
+    default ``train.observation``: the coupled env's may add ``+body``), whose mirror a
+    ``train.symmetric`` policy needs."""
     import torch
     from stable_baselines3 import PPO
 
     t = cfg.train
     torch.set_num_threads(t.torch_threads)
     act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[t.activation]
+    policy, extra = "MlpPolicy", {}
+    if t.symmetric:
+        from legs.symmetric_policy import SymmetricActorCriticPolicy
+        from legs.symmetry import mirror_for
+
+        policy = SymmetricActorCriticPolicy
+        extra = {"mirror": mirror_for(observation or t.observation).to_meta()}
     model = PPO(
-        "MlpPolicy",
+        policy,
         venv,
         learning_rate=t.learning_rate,
         n_steps=t.n_steps,
@@ -72,7 +84,8 @@ def make_ppo(cfg: LegsConfig, venv, seed: int, log_dir: Path | None):
             "net_arch": {"pi": list(t.net_arch), "vf": list(t.net_arch)},
             "activation_fn": act,
             "log_std_init": t.log_std_init,
-        },
+        }
+        | extra,
         seed=seed,
         device="cpu",
         verbose=0,
@@ -171,13 +184,15 @@ def train(
     make_env: Callable[[int], Any] | None = None,
     score_key: str | None = None,
     extra_meta: dict | None = None,
+    observation: str | None = None,
 ) -> dict:
     """Train (or resume) PPO; writes checkpoints, logs, the final model and its NumPy export.
 
     ``resume`` continues a run (its sample count goes on); ``fine_tune`` starts a new run from
     a trained model's weights (the count starts at 0).  ``make_env``, ``score_key``: another
     task (:func:`make_vec_env`, :func:`_episode_callback`); ``extra_meta``: more provenance for the
-    export (its observation name, for one)."""
+    export (its observation name, for one); ``observation``: the kind that task's env gives
+    (:func:`make_ppo`)."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     if resume is not None and fine_tune is not None:
@@ -200,7 +215,7 @@ def train(
 
         model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
     else:
-        model = make_ppo(cfg, venv, seed, run_dir / "logs")
+        model = make_ppo(cfg, venv, seed, run_dir / "logs", observation)
     ckpt = CheckpointCallback(
         save_freq=max(1, t.checkpoint_every // t.n_envs),
         save_path=str(run_dir / "checkpoints"),

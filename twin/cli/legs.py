@@ -167,6 +167,7 @@ def _train_coupled(config, out, seed, json_, timesteps, upd, resume, fine_tune) 
         make_env=make_env,
         score_key="episode_score",
         extra_meta=tr.meta(),
+        observation=tr.meta()["observation"],
     )
     png = plot_learning_curve(
         run.path / "learning_curve.csv",

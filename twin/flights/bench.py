@@ -156,12 +156,13 @@ def _env_rate(env, seconds: float, seed: int) -> float:
     return n / wall
 
 
-def _ppo_rate(cfg, seed: int, make_env=None) -> float:
-    """PPO's samples per second over one rollout and one update (legs.train's machinery)."""
+def _ppo_rate(cfg, seed: int, make_env=None, observation: str | None = None) -> float:
+    """PPO's samples per second over one rollout and one update (legs.train's machinery;
+    ``observation``: the kind ``make_env``'s envs give)."""
     from legs.train import make_ppo, make_vec_env
 
     venv = make_vec_env(cfg, seed, make_env)
-    model = make_ppo(cfg, venv, seed, None)
+    model = make_ppo(cfg, venv, seed, None, observation)
     n = cfg.train.n_steps * cfg.train.n_envs
     t0 = time.perf_counter()
     model.learn(total_timesteps=n)
@@ -196,7 +197,9 @@ def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
     own = training.setup.legs.train
     paper_train = t.model_copy(update={"n_envs": own.n_envs, "vec_env": own.vec_env})
     paper_ppo = _ppo_rate(cfg.model_copy(update={"train": paper_train}), seed)
-    coupled_ppo = _ppo_rate(cfg, seed, training.make_env_factory(seed))
+    coupled_ppo = _ppo_rate(
+        cfg, seed, training.make_env_factory(seed), training.meta()["observation"]
+    )
     return {
         "paper_env_steps_per_s": paper_env,
         "coupled_env_steps_per_s": coupled_env,

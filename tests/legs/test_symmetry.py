@@ -1,0 +1,97 @@
+"""The left-right mirror and the policy that is symmetric by construction (train.symmetric)."""
+
+import numpy as np
+import pytest
+
+from legs.env import BODY_STATE, OBSERVATIONS, PseudoLocomotionEnv
+from legs.export import NumpyPolicy, from_sb3
+from legs.symmetry import mirror_for
+from legs.train import make_ppo, make_vec_env
+
+
+@pytest.mark.parametrize("kind", OBSERVATIONS)
+def test_mirror_swaps_the_legs_and_is_its_own_inverse(legs_cfg, kind):
+    m = mirror_for(kind)
+    env = PseudoLocomotionEnv(config=legs_cfg, observation=kind.removesuffix("+body"))
+    n = env.observation_space.shape[0] + (len(BODY_STATE) if kind.endswith("+body") else 0)
+    o = np.arange(1.0, n + 1)
+    np.testing.assert_array_equal(m.obs(m.obs(o)), o)
+    mo = m.obs(o)
+    assert mo[0] == o[0]  # the body's velocity
+    np.testing.assert_array_equal(mo[1:5], o[[3, 4, 1, 2]])  # hip_L <-> hip_R, knee_L <-> knee_R
+    if kind.startswith("extended"):
+        np.testing.assert_array_equal(mo[5:9], o[[7, 8, 5, 6]])  # joint velocities
+        np.testing.assert_array_equal(mo[9:13], o[[11, 12, 9, 10]])  # previous action
+    if kind.endswith("+body"):
+        signs = dict(zip(BODY_STATE, mo[-len(BODY_STATE) :] / o[-len(BODY_STATE) :], strict=True))
+        assert signs == {
+            "hip_height_error_m": 1.0,
+            "vertical_speed_mps": 1.0,
+            "pitch_rad": 1.0,
+            "pitch_rate_radps": 1.0,
+            "heading_error_rad": -1.0,
+            "yaw_rate_radps": -1.0,
+        }
+    np.testing.assert_array_equal(m.act(np.array([1.0, 2.0, 3.0, 4.0])), [3.0, 4.0, 1.0, 2.0])
+    with pytest.raises(ValueError, match="observation must be one of"):
+        mirror_for("extended+roll")
+
+
+def _symmetric_model(legs_cfg):
+    import torch
+
+    train = legs_cfg.train.model_copy(update={"symmetric": True, "n_envs": 1})
+    cfg = legs_cfg.model_copy(update={"train": train})
+    venv = make_vec_env(cfg, seed=0)
+    model = make_ppo(cfg, venv, seed=0, log_dir=None)
+    # perturbed weights, so that symmetry is not SB3's near-zero action head
+    with torch.no_grad():
+        for p in model.policy.parameters():
+            p.add_(torch.randn_like(p) * 0.5)
+        model.policy.log_std.copy_(torch.tensor([-1.0, -2.0, 0.0, 0.5]))
+    return model, venv
+
+
+def test_symmetric_policy_acts_the_mirror_in_the_mirror_world(legs_cfg, tmp_path):
+    import torch
+
+    model, venv = _symmetric_model(legs_cfg)
+    m = mirror_for(legs_cfg.train.observation)
+    rng = np.random.default_rng(0)
+    space = venv.observation_space
+    obs = rng.uniform(space.low, space.high, size=(256, *space.shape)).astype(np.float32)
+    a, _ = model.predict(obs, deterministic=True)
+    am, _ = model.predict(m.obs(obs).astype(np.float32), deterministic=True)
+    np.testing.assert_allclose(am, m.act(a), atol=1e-6)
+    assert np.abs(a[:, 0] - a[:, 2]).max() > 0.1  # not symmetric by doing the same with both legs
+    policy = model.policy
+    with torch.no_grad():
+        t = torch.as_tensor(obs)
+        tm = torch.as_tensor(m.obs(obs).astype(np.float32))
+        np.testing.assert_allclose(policy.predict_values(tm), policy.predict_values(t), atol=1e-5)
+        d, dm = policy.get_distribution(t), policy.get_distribution(tm)
+        std = d.distribution.stddev.numpy()
+        np.testing.assert_allclose(dm.distribution.stddev.numpy(), m.act(std), atol=1e-6)
+        np.testing.assert_allclose(std[:, 0], std[:, 2])  # one noise for both hips
+        acts = d.sample()
+        _, logp, _ = policy.evaluate_actions(t, acts)
+        _, logp_m, _ = policy.evaluate_actions(tm, torch.as_tensor(m.act(acts.numpy())))
+        np.testing.assert_allclose(logp_m.numpy(), logp.numpy(), rtol=1e-5)
+    # the export computes the same mean, and the saved model loads with its mirror
+    path = tmp_path / "sym.npz"
+    from_sb3(model, {"observation": legs_cfg.train.observation}).save(path)
+    pol = NumpyPolicy.load(path)
+    assert pol.mirror == m
+    np.testing.assert_allclose(pol.act(obs), a, atol=1e-5)
+    from stable_baselines3 import PPO
+
+    model.save(tmp_path / "sym.zip")
+    back = PPO.load(tmp_path / "sym.zip", device="cpu")
+    np.testing.assert_allclose(back.predict(obs, deterministic=True)[0], a, atol=1e-6)
+    venv.close()
+
+
+def test_plain_export_has_no_mirror(tmp_path):
+    p = NumpyPolicy([np.eye(2)], [np.zeros(2)], "tanh", {"observation": "paper"})
+    p.save(tmp_path / "p.npz")
+    assert NumpyPolicy.load(tmp_path / "p.npz").mirror is None
