@@ -37,8 +37,9 @@ def gait_metrics(
       wholly inside the recording;
     - stride: distance between successive touchdowns of the same foot (mean and spread pooled
       over both feet, and the mean of each foot: a limping gait shows there); cadence: steps
-      of either foot per second; duty factor: fraction of time a foot is down (mean of both feet);
-      airborne fraction: fraction of time with no foot down.
+      of either foot per second; duty factor: fraction of time a foot is down (mean of both feet,
+      and each foot's: a one-legged gait shows there); airborne fraction: fraction of time with
+      no foot down.
     """
     contact = np.asarray(contact, dtype=bool)
     speed = np.linalg.norm(foot_vel_mps, axis=2)
@@ -80,6 +81,8 @@ def gait_metrics(
         "stride_right_m": stride_per_foot[1],
         "cadence_hz": len(touchdowns) / duration_s if duration_s > 0 else float("nan"),
         "duty_factor": float(contact.mean()) if n else float("nan"),
+        "duty_left": float(contact[:, 0].mean()) if n else float("nan"),
+        "duty_right": float(contact[:, 1].mean()) if n else float("nan"),
         "airborne_frac": float((~contact.any(axis=1)).mean()) if n else float("nan"),
         "steps": len(touchdowns),
     }

@@ -44,7 +44,11 @@ def test_known_walk():
     # plain mean carries the touchdown and lift-off spikes: 10 of 400 samples at 1 m/s
     assert m["stance_foot_speed_mean_mps"] == pytest.approx((390 * 0.01 + 10 * 1.0) / 400)
     assert m["duty_factor"] == pytest.approx(400 / 600)
+    assert m["duty_left"] == m["duty_right"] == pytest.approx(400 / 600)
     assert m["airborne_frac"] == pytest.approx(0.0)
+    # a one-legged gait: the left foot held up
+    hop = gait_metrics(contact & [False, True], pos, vel, DT, midstance_trim_s=0.025)
+    assert (hop["duty_left"], hop["duty_right"]) == (0.0, pytest.approx(400 / 600))
     # the stride covers the swing advance plus the stance slip
     assert m["stride_m"] == pytest.approx(0.3 + (390 * 0.01 + 10 * 1.0) * DT, rel=0.01)
     assert m["stride_left_m"] == pytest.approx(m["stride_m"], rel=0.01)

@@ -28,6 +28,8 @@ def _segment(name: str, speed: float, stride: float) -> dict:
         "midstance_foot_speed_mean_mps": 0.01,
         "stance_foot_speed_mean_mps": 0.03,
         "airborne_frac": 0.01,
+        "duty_left": 0.6,
+        "duty_right": 0.6,
         "stride_m": stride,
         "airframe_pitch_deg": {"max_abs": 2.0, "std": 0.5},
         "hip_height_error_m": {"p95": 0.01},

@@ -79,6 +79,8 @@ def _row(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, Any]:
         "midstance_foot_speed_mean_mps",
         "stance_foot_speed_mean_mps",
         "airborne_frac",
+        "duty_left",
+        "duty_right",
         "stride_m",
         "velocity_rmse_mps",
     )
