@@ -218,3 +218,27 @@ def test_a_heading_off_the_walking_direction_is_a_fall(setup, coupled) -> None:
         assert env._fallen(r) is fell
     obs = env._get_obs()
     assert obs[-2] == pytest.approx(env.plant.readings()[8], abs=1e-6)  # heading error, NED
+
+
+def test_the_plant_mirrors_as_the_symmetric_policy_assumes(setup, coupled) -> None:
+    """legs.symmetry's mirror on the coupled plant: the mirrored actions from the same start give
+    the mirrored observations, to within what the airframe's own asymmetry (the rotors' spin,
+    the settled start) leaves; a wrong sign or swap would be off by the whole excursion."""
+    from legs.symmetry import mirror_for
+
+    m = mirror_for("extended+body")
+    acts = np.clip(np.random.default_rng(0).normal(0.0, 0.3, (40, 4)), -1.0, 1.0)
+    runs = []
+    for mirrored in (False, True):
+        env = _env(setup, coupled, observation="extended", body_state=True)
+        obs, _ = env.reset(seed=5)
+        seen = [obs]
+        for a in acts:
+            obs, _, fell, _, _ = env.step(m.act(a) if mirrored else a)
+            assert not fell
+            seen.append(obs)
+        runs.append(np.array(seen))
+    excursion = np.abs(runs[0] - runs[0][0]).max(axis=0)
+    off = np.abs(m.obs(runs[0]) - runs[1]).max(axis=0)
+    assert excursion.min() > 0.05  # every joint and body value moved
+    np.testing.assert_array_less(off, 0.15 * excursion)
