@@ -63,6 +63,10 @@ reference_gait:
   duty: 0.6
   lift_m: 0.01
   press_m: 0.003
+# Of train.n_envs, how many are the paper's own env (PseudoLocomotion-v0 on the legs file as
+# written, with this env's observation, its body state 0), trained beside the coupled ones:
+# issue 9 asks the new policy to keep 90 % of the maximum return there.  Choice: 0, off.
+paper_envs: 0
 # PPO: the legs' train section (configs/legs.yaml, paper Table I) with these overrides
 train:
   total_timesteps: 3000000     # issue 9: expect millions of samples (the toy: 500k for 62 % of the maximum)

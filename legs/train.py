@@ -100,7 +100,8 @@ def make_ppo(
 def _episode_callback(curve_path: Path, score_key: str | None = None):
     """SB3 callback that appends (samples, return, length) of every finished episode to a CSV.
     ``score_key``: the return is that key of the episode's last info (an env whose training
-    reward has terms beyond the reported score), the monitor's return in ``train_return``."""
+    reward has terms beyond the reported score), the monitor's return in ``train_return``; an
+    episode whose info lacks it (the paper's env trained beside the coupled one) is not logged."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class EpisodeLog(BaseCallback):
@@ -116,7 +117,7 @@ def _episode_callback(curve_path: Path, score_key: str | None = None):
         def _on_step(self) -> bool:
             for info in self.locals["infos"]:
                 ep = info.get("episode")
-                if ep is not None:
+                if ep is not None and (score_key is None or score_key in info):
                     wall = time.perf_counter() - self._t0
                     ret = ep["r"] if score_key is None else info[score_key]
                     row = [self.num_timesteps, f"{ret:.3f}", ep["l"], f"{wall:.1f}"]

@@ -157,6 +157,8 @@ def test_randomisation_is_off_unless_asked_and_off_in_evaluation(setup, coupled)
 
 
 def test_evaluation_runs_without_randomisation_and_measures_the_window(setup, coupled) -> None:
+    from dataclasses import replace
+
     from legs.export import NumpyPolicy
     from twin.envs.evaluate import run_constant_speed
     from twin.envs.training import load_training
@@ -165,7 +167,7 @@ def test_evaluation_runs_without_randomisation_and_measures_the_window(setup, co
     on = coupled.model_copy(
         update={"randomisation": coupled.randomisation.model_copy(update={"enabled": True})}
     )
-    tr = type(tr)(on, tr.setup, tr.legs, tr.source)
+    tr = replace(tr, coupled=on)
     # a policy that holds the zero posture whatever it sees
     hold = float((0.0 - 0.25) / 1.25)
     pol = NumpyPolicy(

@@ -148,3 +148,61 @@ def test_eval_coupled_prints_the_acceptance_figures(tmp_path) -> None:
         assert key in row
     assert set(row["airframe_pitch_deg"]) == {"max_abs", "std"}
     assert (out / "summary.json").is_file()
+
+
+def test_paper_envs_train_beside_the_coupled_ones_and_a_symmetric_policy_exports(tmp_path):
+    """``paper_envs``: the last ranks are the paper's env, with the coupled env's observation;
+    the learning curve logs the coupled episodes only.  ``train.symmetric`` on the coupled
+    body's observation (extended+body) exports with its mirror."""
+    from dataclasses import replace
+
+    from legs.config import LegsConfig
+    from legs.env import PseudoLocomotionEnv
+    from legs.symmetry import mirror_for
+    from twin.config import load
+    from twin.envs.coupled import PseudoLocomotionCoupledEnv
+
+    tr = load_training(None, SMALL | {"n_envs": 2, "symmetric": True})
+    env = tr.legs.env.model_copy(update={"episode_steps": 20})
+    tr = replace(
+        tr,
+        coupled=tr.coupled.model_copy(update={"paper_envs": 1}),
+        legs=tr.legs.model_copy(update={"env": env}),
+    )
+    make = tr.make_env_factory(0)
+    coupled, paper = make(0), make(1)
+    assert isinstance(coupled, PseudoLocomotionCoupledEnv)
+    assert isinstance(paper, PseudoLocomotionEnv)
+    assert paper.observation_space == coupled.observation_space
+    assert paper.cfg == load(REPO / "configs" / "legs.yaml", LegsConfig)  # as written
+    run = tmp_path / "run"
+    run.mkdir()
+    train(
+        tr.legs,
+        run,
+        seed=0,
+        total_timesteps=128,
+        progress=False,
+        make_env=make,
+        score_key="episode_score",
+        extra_meta=tr.meta(),
+        observation=tr.meta()["observation"],
+    )
+    rows = list(csv.DictReader((run / "learning_curve.csv").open()))
+    assert len(rows) >= 64 // 20 and all(int(r["length"]) <= 20 for r in rows)
+    policy = NumpyPolicy.load(run / "policy.npz")
+    assert policy.meta["paper_envs"] == 1
+    assert policy.mirror == mirror_for("extended+body")
+
+
+def test_paper_envs_must_leave_a_coupled_env(tmp_path) -> None:
+    from twin.errors import InputError
+
+    text = (REPO / "configs" / "train_coupled.yaml").read_text()
+    cfg = tmp_path / "train_coupled.yaml"
+    cfg.write_text(
+        text.replace("twin: twin.yaml", f"twin: {REPO / 'configs' / 'twin.yaml'}")
+        + "paper_envs: 4\n"
+    )
+    with pytest.raises(InputError, match=r"paper_envs: 4 leaves none of train.n_envs \(4\)"):
+        load_training(cfg)

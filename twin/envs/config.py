@@ -104,6 +104,9 @@ class CoupledFile(_Strict):
     randomisation: RandomisationConfig
     reward_terms: RewardTermsConfig = RewardTermsConfig()
     reference_gait: ReferenceGaitConfig | None = None
+    # of train.n_envs, how many are the paper's own env (PseudoLocomotion-v0 on the legs file as
+    # written, the body state 0), trained beside the coupled ones (twin/envs/training.py)
+    paper_envs: Annotated[int, Field(ge=0)] = 0
     train: dict[str, Any] = {}  # overrides of the legs' train section (legs/config.py)
 
 

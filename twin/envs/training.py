@@ -8,9 +8,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from legs.config import LegsConfig, TrainConfig
-from twin.config import validate
+from legs.env import PseudoLocomotionEnv
+from twin.config import load, validate
 from twin.envs.config import CoupledFile, load_coupled
 from twin.envs.coupled import PseudoLocomotionCoupledEnv, observation_kind
+from twin.errors import InputError
 from twin.settings import Setup, load_setup
 
 
@@ -22,16 +24,26 @@ class CoupledTraining:
     setup: Setup
     legs: LegsConfig  # the twin's legs config with train_coupled.yaml's train overrides
     source: Path
+    paper_legs: LegsConfig  # the legs file as written (no servo override), for paper_envs
 
     def make_env_factory(
         self, seed: int, *, randomise: bool | None = None
     ) -> Callable[[int], PseudoLocomotionCoupledEnv]:
         """``make(rank)`` builds env ``rank``, with its own JSBSim turbulence seed (seed + rank:
         the rank, not a call count, so that envs built in subprocesses differ too);
-        observation and reward sampling from the train section."""
+        observation and reward sampling from the train section.  The last ``paper_envs`` ranks
+        of ``train.n_envs`` are the paper's env (``PseudoLocomotion-v0`` on the legs file as
+        written, with the same observation, its body state 0): the policy keeps the paper's
+        task (issue 9: 90 % of its maximum there) while it learns the coupled body's."""
         t = self.legs.train
+        paper_ranks = range(t.n_envs - self.coupled.paper_envs, t.n_envs)
+        kind = observation_kind(t.observation, self.coupled.env.body_state)
 
-        def make(rank: int = 0) -> PseudoLocomotionCoupledEnv:
+        def make(rank: int = 0) -> PseudoLocomotionCoupledEnv | PseudoLocomotionEnv:
+            if rank in paper_ranks:
+                return PseudoLocomotionEnv(
+                    config=self.paper_legs, observation=kind, reward_sampling=t.reward_sampling
+                )
             return PseudoLocomotionCoupledEnv(
                 config=self.coupled,
                 setup=self.setup,
@@ -53,6 +65,7 @@ class CoupledTraining:
             "randomisation": self.coupled.randomisation.enabled,
             "reward_terms": self.coupled.reward_terms.model_dump(),
             "weight_support": self.setup.twin.autopilot.weight_support.model_dump(),
+            "paper_envs": self.coupled.paper_envs,
         }
 
 
@@ -66,5 +79,11 @@ def load_training(path: Path | None = None, train_overrides: dict | None = None)
     train = validate(merged, TrainConfig, f"{src}: train")
     if train_overrides:
         train = validate(train.model_dump() | train_overrides, TrainConfig, "command line")
+    if coupled.paper_envs >= train.n_envs:
+        raise InputError(
+            f"{src}: paper_envs: {coupled.paper_envs} leaves none of train.n_envs "
+            f"({train.n_envs}) on the coupled body"
+        )
     legs = setup.legs.model_copy(update={"train": train})
-    return CoupledTraining(coupled, setup, legs, Path(src))
+    paper_legs = load(setup.source.parent / setup.twin.files.legs, LegsConfig)
+    return CoupledTraining(coupled, setup, legs, Path(src), paper_legs)
