@@ -65,8 +65,10 @@ reference_gait:
   press_m: 0.003
 # Of train.n_envs, how many are the paper's own env (PseudoLocomotion-v0 on the legs file as
 # written, with this env's observation, its body state 0), trained beside the coupled ones:
-# issue 9 asks the new policy to keep 90 % of the maximum return there.  Choice: 0, off.
-paper_envs: 0
+# issue 9 asks the new policy to keep 90 % of the maximum return there.  One of the four: from
+# the same symmetric start, 400k samples on soft servos, 89.4 % there against 82.0 % without,
+# and -0.6 % against +1.0 % on the coupled body (README, "A symmetric policy")
+paper_envs: 1
 # PPO: the legs' train section (configs/legs.yaml, paper Table I) with these overrides
 train:
   total_timesteps: 3000000     # issue 9: expect millions of samples (the toy: 500k for 62 % of the maximum)
@@ -80,3 +82,8 @@ train:
   # 15-90 steps, the hips' reactions beyond the 1.9 N m pitch authority), so the search starts
   # from a noise of e^-1 = 0.37 of the action range
   log_std_init: -1.0
+  # the left-right symmetric policy (legs/symmetric_policy.py): trained without it on the coupled
+  # body, PPO settled on a one-legged gait (the right foot down 58 % of the time at 0.5 m/s, the
+  # left 1 %) and stayed there for 1.7M samples; symmetrised, the same weights walk on both legs
+  # (README, "A symmetric policy")
+  symmetric: true

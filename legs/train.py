@@ -67,8 +67,16 @@ def make_ppo(
         from legs.symmetric_policy import SymmetricActorCriticPolicy
         from legs.symmetry import mirror_for
 
+        kind = observation or t.observation
+        mirror = mirror_for(kind)
+        n = venv.observation_space.shape[0]
+        if len(mirror.obs_perm) != n:
+            raise ValueError(
+                f"train.symmetric: the mirror of a {kind!r} observation has "
+                f"{len(mirror.obs_perm)} values, the env gives {n}"
+            )
         policy = SymmetricActorCriticPolicy
-        extra = {"mirror": mirror_for(observation or t.observation).to_meta()}
+        extra = {"mirror": mirror.to_meta()}
     model = PPO(
         policy,
         venv,

@@ -95,3 +95,14 @@ def test_plain_export_has_no_mirror(tmp_path):
     p = NumpyPolicy([np.eye(2)], [np.zeros(2)], "tanh", {"observation": "paper"})
     p.save(tmp_path / "p.npz")
     assert NumpyPolicy.load(tmp_path / "p.npz").mirror is None
+
+
+def test_a_mirror_of_another_observation_is_refused(legs_cfg):
+    train = legs_cfg.train.model_copy(update={"symmetric": True, "n_envs": 1})
+    cfg = legs_cfg.model_copy(update={"train": train})
+    venv = make_vec_env(cfg, seed=0)
+    with pytest.raises(
+        ValueError, match=r"'extended\+body' observation has 19 values, the env gives 13"
+    ):
+        make_ppo(cfg, venv, seed=0, log_dir=None, observation="extended+body")
+    venv.close()

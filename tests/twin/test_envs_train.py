@@ -31,9 +31,12 @@ def _twin(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 def test_a_short_training_run_exports_a_policy_that_acts_as_sb3(tmp_path) -> None:
+    from dataclasses import replace
+
     from stable_baselines3 import PPO
 
-    tr = load_training(None, SMALL)
+    tr = load_training(None, SMALL)  # one env: on the coupled body only
+    tr = replace(tr, coupled=tr.coupled.model_copy(update={"paper_envs": 0}))
     run = tmp_path / "run"
     run.mkdir()
     summary = train(
@@ -45,6 +48,7 @@ def test_a_short_training_run_exports_a_policy_that_acts_as_sb3(tmp_path) -> Non
         make_env=tr.make_env_factory(0),
         score_key="episode_score",
         extra_meta=tr.meta(),
+        observation=tr.meta()["observation"],
     )
     assert summary["samples"] == 256
     policy = NumpyPolicy.load(run / "policy.npz")
@@ -204,5 +208,6 @@ def test_paper_envs_must_leave_a_coupled_env(tmp_path) -> None:
         text.replace("twin: twin.yaml", f"twin: {REPO / 'configs' / 'twin.yaml'}")
         + "paper_envs: 4\n"
     )
+    tr = load_training(cfg)
     with pytest.raises(InputError, match=r"paper_envs: 4 leaves none of train.n_envs \(4\)"):
-        load_training(cfg)
+        tr.make_env_factory(0)

@@ -34,8 +34,14 @@ class CoupledTraining:
         observation and reward sampling from the train section.  The last ``paper_envs`` ranks
         of ``train.n_envs`` are the paper's env (``PseudoLocomotion-v0`` on the legs file as
         written, with the same observation, its body state 0): the policy keeps the paper's
-        task (issue 9: 90 % of its maximum there) while it learns the coupled body's."""
+        task (issue 9: 90 % of its maximum there) while it learns the coupled body's.
+        ``InputError`` if they would leave no coupled env."""
         t = self.legs.train
+        if self.coupled.paper_envs >= t.n_envs:
+            raise InputError(
+                f"{self.source}: paper_envs: {self.coupled.paper_envs} leaves none of "
+                f"train.n_envs ({t.n_envs}) on the coupled body"
+            )
         paper_ranks = range(t.n_envs - self.coupled.paper_envs, t.n_envs)
         kind = observation_kind(t.observation, self.coupled.env.body_state)
 
@@ -79,11 +85,6 @@ def load_training(path: Path | None = None, train_overrides: dict | None = None)
     train = validate(merged, TrainConfig, f"{src}: train")
     if train_overrides:
         train = validate(train.model_dump() | train_overrides, TrainConfig, "command line")
-    if coupled.paper_envs >= train.n_envs:
-        raise InputError(
-            f"{src}: paper_envs: {coupled.paper_envs} leaves none of train.n_envs "
-            f"({train.n_envs}) on the coupled body"
-        )
     legs = setup.legs.model_copy(update={"train": train})
     paper_legs = load(setup.source.parent / setup.twin.files.legs, LegsConfig)
     return CoupledTraining(coupled, setup, legs, Path(src), paper_legs)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import time
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -180,6 +181,8 @@ def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
 
     from legs.env import PseudoLocomotionEnv
 
+    # the coupled env alone: paper_envs trained beside it would count the paper's samples
+    training = replace(training, coupled=training.coupled.model_copy(update={"paper_envs": 0}))
     cfg = training.legs
     t = cfg.train
     steps = cfg.env.episode_steps
@@ -192,10 +195,12 @@ def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
     coupled = TimeLimit(training.make_env_factory(seed)(), max_episode_steps=steps)
     paper_env = _env_rate(paper, seconds, seed)
     coupled_env = _env_rate(coupled, seconds, seed)
-    # the paper env's PPO runs as legs.yaml trains it (its envs and vector env: on 2 cores a
-    # DummyVecEnv beats subprocesses for an env that fast), the coupled one as configured
+    # the paper env's PPO runs as legs.yaml trains it (its envs, vector env and policy: on 2
+    # cores a DummyVecEnv beats subprocesses for an env that fast), the coupled one as configured
     own = training.setup.legs.train
-    paper_train = t.model_copy(update={"n_envs": own.n_envs, "vec_env": own.vec_env})
+    paper_train = t.model_copy(
+        update={"n_envs": own.n_envs, "vec_env": own.vec_env, "symmetric": own.symmetric}
+    )
     paper_ppo = _ppo_rate(cfg.model_copy(update={"train": paper_train}), seed)
     coupled_ppo = _ppo_rate(
         cfg, seed, training.make_env_factory(seed), training.meta()["observation"]
