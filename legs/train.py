@@ -64,19 +64,7 @@ def make_ppo(
     act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[t.activation]
     policy, extra = "MlpPolicy", {}
     if t.symmetric:
-        from legs.symmetric_policy import SymmetricActorCriticPolicy
-        from legs.symmetry import mirror_for
-
-        kind = observation or t.observation
-        mirror = mirror_for(kind)
-        n = venv.observation_space.shape[0]
-        if len(mirror.obs_perm) != n:
-            raise ValueError(
-                f"train.symmetric: the mirror of a {kind!r} observation has "
-                f"{len(mirror.obs_perm)} values, the env gives {n}"
-            )
-        policy = SymmetricActorCriticPolicy
-        extra = {"mirror": mirror.to_meta()}
+        policy, extra = _symmetric(observation or t.observation, venv.observation_space)
     model = PPO(
         policy,
         venv,
@@ -103,6 +91,35 @@ def make_ppo(
 
         model.set_logger(configure(str(log_dir), ["csv", "tensorboard"]))
     return model
+
+
+# the train section's PPO settings that a fine-tune takes from its config (the network and its
+# noise come with the weights)
+_PPO_SETTINGS = (
+    "learning_rate",
+    "n_steps",
+    "batch_size",
+    "n_epochs",
+    "gamma",
+    "gae_lambda",
+    "clip_range",
+    "ent_coef",
+)
+
+
+def _symmetric(kind: str, observation_space) -> tuple[type, dict]:
+    """The symmetric policy's class and its ``mirror`` keyword for an env's observation."""
+    from legs.symmetric_policy import SymmetricActorCriticPolicy
+    from legs.symmetry import mirror_for
+
+    mirror = mirror_for(kind)
+    n = observation_space.shape[0]
+    if len(mirror.obs_perm) != n:
+        raise ValueError(
+            f"train.symmetric: the mirror of a {kind!r} observation has "
+            f"{len(mirror.obs_perm)} values, the env gives {n}"
+        )
+    return SymmetricActorCriticPolicy, {"mirror": mirror.to_meta()}
 
 
 def _episode_callback(curve_path: Path, score_key: str | None = None):
@@ -197,11 +214,12 @@ def train(
 ) -> dict:
     """Train (or resume) PPO; writes checkpoints, logs, the final model and its NumPy export.
 
-    ``resume`` continues a run (its sample count goes on); ``fine_tune`` starts a new run from
-    a trained model's weights (the count starts at 0).  ``make_env``, ``score_key``: another
-    task (:func:`make_vec_env`, :func:`_episode_callback`); ``extra_meta``: more provenance for the
-    export (its observation name, for one); ``observation``: the kind that task's env gives
-    (:func:`make_ppo`)."""
+    ``resume`` continues a run (its sample count goes on, its policy as saved); ``fine_tune``
+    starts a new run from a trained model's weights (the count starts at 0, the PPO settings
+    are the config's; with ``train.symmetric``, under the symmetric policy).  ``make_env``,
+    ``score_key``: another task (:func:`make_vec_env`, :func:`_episode_callback`);
+    ``extra_meta``: more provenance for the export (its observation name, for one);
+    ``observation``: the kind that task's env gives (:func:`make_ppo`)."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     if resume is not None and fine_tune is not None:
@@ -214,12 +232,21 @@ def train(
         import torch
 
         torch.set_num_threads(t.torch_threads)
-        load_for_resume(start_from, cfg, venv.observation_space, "the env")  # bad input: a line
+        saved = load_for_resume(start_from, cfg, venv.observation_space, "the env")
         from stable_baselines3 import PPO
 
+        custom = None
+        if fine_tune is not None:
+            # a new run: this config's PPO settings, not the ones saved with the model
+            custom = {k: getattr(t, k) for k in _PPO_SETTINGS}
+            if t.symmetric:
+                # the same weights under the symmetric policy (a plain model, the shipped one
+                # for one, becomes the mean of itself and its mirror image)
+                cls, extra = _symmetric(observation or t.observation, venv.observation_space)
+                custom |= {"policy_class": cls, "policy_kwargs": saved.policy_kwargs | extra}
         # loaded with the env: the run may use another number of envs than the model's (a
         # model saved from one env, fine-tuned on four); PPO.load rebuilds the rollout buffer
-        model = PPO.load(start_from, env=venv, device="cpu")
+        model = PPO.load(start_from, env=venv, device="cpu", custom_objects=custom)
         from stable_baselines3.common.logger import configure
 
         model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))

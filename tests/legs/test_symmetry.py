@@ -106,3 +106,30 @@ def test_a_mirror_of_another_observation_is_refused(legs_cfg):
     ):
         make_ppo(cfg, venv, seed=0, log_dir=None, observation="extended+body")
     venv.close()
+
+
+def test_fine_tuning_a_plain_model_symmetric_keeps_its_weights_under_the_mirror(legs_cfg, tmp_path):
+    from pathlib import Path
+
+    from stable_baselines3 import PPO
+
+    from legs.symmetric_policy import SymmetricActorCriticPolicy
+    from legs.train import train
+
+    shipped = Path(__file__).resolve().parents[2] / "legs" / "policies" / "walker_sb3.zip"
+    small = {"symmetric": True, "n_envs": 1, "n_steps": 64, "batch_size": 64, "n_epochs": 1}
+    cfg = legs_cfg.model_copy(update={"train": legs_cfg.train.model_copy(update=small)})
+    cfg = cfg.model_copy(update={"train": cfg.train.model_copy(update={"learning_rate": 1e-12})})
+    run = tmp_path / "ft"
+    run.mkdir()
+    train(cfg, run, seed=0, total_timesteps=64, fine_tune=shipped, progress=False)
+    model = PPO.load(run / "model.zip", device="cpu")
+    assert isinstance(model.policy, SymmetricActorCriticPolicy)
+    assert (model.n_steps, model.learning_rate) == (64, 1e-12)  # the config's, not the saved
+    # the plain policy's mean averaged with its mirror image (the learning rate ~0 keeps them)
+    plain = NumpyPolicy.load(shipped.with_name("walker.npz"))
+    sym = NumpyPolicy.load(run / "policy.npz")
+    m = mirror_for(cfg.train.observation)
+    obs = np.random.default_rng(1).uniform(-0.5, 0.5, size=(64, len(m.obs_perm)))
+    want = np.clip(0.5 * (plain._mean(obs) + m.act(plain._mean(m.obs(obs)))), -1.0, 1.0)
+    np.testing.assert_allclose(sym.act(obs), want, atol=1e-6)
