@@ -64,13 +64,16 @@ autopilot:
   # training env (PseudoLocomotionCoupled-v0), and by `twin fly` / `twin sitl` while the legs
   # walk with walk_mode: weight_support (below): a body-weight-support rig as in
   # gait rehabilitation.  The collective carries vehicle_share of the robot's weight and the legs
-  # the rest (choice: 15 % on the legs, from issue 9's toy study, where 0 % did not learn at all
-  # and 15-30 % learnt steadily); the height loop is a spring-damper without integrator (an
-  # integrator would take the legs' share back): natural frequency sqrt(7 * 14) = 9.9 rad/s
-  # (1.6 Hz, the toy's "height loop a quadrotor can fly"), damping ratio 14 / (2 * 9.9) = 0.71,
-  # i.e. 1.87 kg * 98 = 183 N/m and 26 N s/m; PX4's default (MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0)
-  # is 7.5 N/m, which let a stance push launch the toy's body 8-11 cm.
-  weight_support: {vehicle_share: 0.85, pos_p_z: 7.0, vel_p_z: 14.0}
+  # the rest; the height loop is a spring-damper without integrator (an integrator would take
+  # the legs' share back): natural frequency sqrt(pos_p_z * vel_p_z), damping ratio
+  # vel_p_z / (2 sqrt(pos_p_z * vel_p_z)).  Choice, measured (README, "A symmetric policy"):
+  # 25 % on the legs and sqrt(11.2 * 22) = 15.7 rad/s (2.5 Hz), damping 0.70, i.e. at 1.87 kg
+  # 461 N/m and 41 N s/m.  From the same policy on soft servos, 150k samples more: 15 % and
+  # 1.6 Hz (7, 14) scored -92 on Algorithm 1 (run S3), 25 % and 1.6 Hz -44 (S4); from S4, 2.5
+  # Hz rose to +69 by 850k (S5) where 4 Hz (18, 35) peaked at +31 and fell back to -14 (S6).  PX4's
+  # default (MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0) is 7.5 N/m, which let a stance push launch the
+  # toy's body 8-11 cm.
+  weight_support: {vehicle_share: 0.75, pos_p_z: 11.2, vel_p_z: 22.0}
   # How the twin's flights carry the robot while the legs walk: hold (the position hold; the body
   # the shipped policy, trained on the paper's body that cannot move, expects) or weight_support
   # (the walking mode above; for a policy trained on the coupled env, with policy.joint_angles:

@@ -229,7 +229,7 @@ def test_the_plant_mirrors_as_the_symmetric_policy_assumes(setup, coupled) -> No
     from legs.symmetry import mirror_for
 
     m = mirror_for("extended+body")
-    acts = np.clip(np.random.default_rng(0).normal(0.0, 0.3, (40, 4)), -1.0, 1.0)
+    acts = np.clip(np.random.default_rng(0).normal(0.0, 0.25, (40, 4)), -1.0, 1.0)
     runs = []
     for mirrored in (False, True):
         env = _env(setup, coupled, observation="extended", body_state=True)

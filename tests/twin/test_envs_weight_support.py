@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from aero.controller import Setpoint
+from aero.quadrotor import G0_MPS2 as G
 from twin.envs.config import load_coupled
 from twin.envs.coupled import PseudoLocomotionCoupledEnv
 from twin.settings import load_setup
@@ -25,12 +26,12 @@ def _standing(share: float) -> PseudoLocomotionCoupledEnv:
     return env
 
 
-@pytest.mark.parametrize("share", [0.85, 0.7])
+@pytest.mark.parametrize("share", [0.85, 0.75, 0.7])
 def test_the_vehicle_carries_its_share_and_the_legs_the_rest(share) -> None:
     env = _standing(share)
     env.reset(seed=0)
     hold = env.obs.targets_to_action(np.zeros(4))  # the zero posture
-    ground, thrust, margin = [], [], []
+    ground, thrust, margin, hip = [], [], [], []
     for i in range(40):  # 2 s
         _, _, terminated, _, info = env.step(hold)
         assert not terminated
@@ -39,13 +40,17 @@ def test_the_vehicle_carries_its_share_and_the_legs_the_rest(share) -> None:
             ground.append(info["ground_force_n"])
             thrust.append(info["thrust_n"])
             margin.append(info["thrust_margin"])
+            hip.append(info["hip_height_error_m"])
     w = env.plant.weight_n()
     # the legs carry the rest of the weight, within 10 % of their share; both feet down
     assert np.mean(ground) == pytest.approx((1 - share) * w, rel=0.10)
     assert info["contact"].all()
-    # thrust and ground together carry the robot, the thrust its share
+    # thrust and ground together carry the robot, the thrust its share and the height spring's
+    # pull at the hip's offset (the legs give a little under their load)
     assert np.mean(thrust) + np.mean(ground) == pytest.approx(w, rel=0.02)
-    assert np.mean(thrust) == pytest.approx(share * w, rel=0.02)
+    ws = load_setup().twin.autopilot.weight_support
+    spring_n = w / G * ws.pos_p_z * ws.vel_p_z * np.mean(hip)
+    assert np.mean(thrust) == pytest.approx(share * w - spring_n, rel=0.02)
     # the margin left: the rotors' ceiling (T/W 2.67 at the airframe's 1.28 kg, aero check)
     # is about 33.5 N against the share's 15.6 N
     assert 0.4 < np.mean(margin) < 0.7
