@@ -147,6 +147,9 @@ class Setup:
     scenario: Scenario
     policy_path: Path
     source: Path  # the twin's config file
+    # the legs file as written, without the robot's servo settings: the paper's env
+    # (`twin legs eval`, `twin legs check`'s paper env, training's paper_envs)
+    paper_legs: LegsConfig
 
     @property
     def dt_us(self) -> int:
@@ -165,7 +168,7 @@ def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Set
     base = path.parent
     files = twin_cfg.files
     aero_file = load(base / files.aero, AeroFile)
-    legs_cfg = load(base / files.legs, LegsConfig)
+    paper_legs = legs_cfg = load(base / files.legs, LegsConfig)
     estimation = load_estimation(base / files.estimation)
     scenario_path = Path(scenario) if scenario is not None else base / files.scenario
     scen = load(scenario_path, Scenario)
@@ -201,7 +204,7 @@ def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Set
             f"the quadrotor's physics step {aero.dt_us} us ({base / files.aero}: "
             "vehicle.physics_rate_hz); the engines run in lockstep"
         )
-    setup = Setup(twin_cfg, aero, legs_cfg, estimation, scen, policy, path)
+    setup = Setup(twin_cfg, aero, legs_cfg, estimation, scen, policy, path, paper_legs)
     return setup
 
 

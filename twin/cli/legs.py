@@ -570,9 +570,7 @@ def check_cmd(
 
     # the paper's env as `twin legs eval` has it: the legs' file as written, without the
     # twin's servo settings (those are the robot's, not the paper's body)
-    from legs.config import LegsConfig
-
-    paper_legs = load(setup.source.parent / setup.twin.files.legs, LegsConfig)
+    paper_legs = setup.paper_legs
 
     def paper_eval() -> dict:
         summary, _ = evaluate(

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from legs.config import LegsConfig, TrainConfig
 from legs.env import PseudoLocomotionEnv
-from twin.config import load, validate
+from twin.config import validate
 from twin.envs.config import CoupledFile, load_coupled
 from twin.envs.coupled import PseudoLocomotionCoupledEnv, observation_kind
 from twin.errors import InputError
@@ -24,7 +24,6 @@ class CoupledTraining:
     setup: Setup
     legs: LegsConfig  # the twin's legs config with train_coupled.yaml's train overrides
     source: Path
-    paper_legs: LegsConfig  # the legs file as written (no servo override), for paper_envs
 
     def make_env_factory(
         self, seed: int, *, randomise: bool | None = None
@@ -48,7 +47,9 @@ class CoupledTraining:
         def make(rank: int = 0) -> PseudoLocomotionCoupledEnv | PseudoLocomotionEnv:
             if rank in paper_ranks:
                 return PseudoLocomotionEnv(
-                    config=self.paper_legs, observation=kind, reward_sampling=t.reward_sampling
+                    config=self.setup.paper_legs,
+                    observation=kind,
+                    reward_sampling=t.reward_sampling,
                 )
             return PseudoLocomotionCoupledEnv(
                 config=self.coupled,
@@ -86,5 +87,4 @@ def load_training(path: Path | None = None, train_overrides: dict | None = None)
     if train_overrides:
         train = validate(train.model_dump() | train_overrides, TrainConfig, "command line")
     legs = setup.legs.model_copy(update={"train": train})
-    paper_legs = load(setup.source.parent / setup.twin.files.legs, LegsConfig)
-    return CoupledTraining(coupled, setup, legs, Path(src), paper_legs)
+    return CoupledTraining(coupled, setup, legs, Path(src))
