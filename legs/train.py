@@ -155,10 +155,13 @@ def _episode_callback(curve_path: Path, score_key: str | None = None):
     return EpisodeLog()
 
 
-def load_for_resume(path: Path, cfg: LegsConfig, observation_space=None, what: str = ""):
+def load_for_resume(
+    path: Path, cfg: LegsConfig, observation_space=None, what: str = "", widen: bool = False
+):
     """An SB3 PPO model to continue training; ``ValueError`` (one line) if it cannot be.
     ``observation_space``: the env's it will train on (default the paper env's from ``cfg``),
-    ``what`` names that observation in the message."""
+    ``what`` names that observation in the message; ``widen``: a model whose observation is
+    the first values of the env's will do (a fine-tune, :func:`widen_into`)."""
     from stable_baselines3 import PPO
 
     try:
@@ -170,9 +173,45 @@ def load_for_resume(path: Path, cfg: LegsConfig, observation_space=None, what: s
         observation_space = env.observation_space
         what = f"train.observation {cfg.train.observation!r}"
     got, want = model.observation_space.shape, observation_space.shape
+    if widen and _is_prefix(model.observation_space, observation_space):
+        return model
     if got != want:
         raise ValueError(f"takes observations of shape {got}, {what} gives {want}")
     return model
+
+
+def _is_prefix(saved, space) -> bool:
+    """Whether the observation ``saved`` is the first values of ``space`` (same bounds)."""
+    (n,), (m,) = saved.shape, space.shape
+    return n < m and bool(
+        np.array_equal(saved.low, space.low[:n]) and np.array_equal(saved.high, space.high[:n])
+    )
+
+
+def widen_into(saved, model) -> None:
+    """Copy the PPO model ``saved`` into ``model``, whose observation appends values to the
+    saved one's (``extended`` to ``extended+body``): each first layer's new input columns
+    start at zero, so ``model`` acts and values exactly as ``saved`` until training teaches it
+    to use them (function-preserving widening, Chen et al., Net2Net, ICLR 2016)."""
+    import torch
+
+    new = model.policy.state_dict()
+    old = saved.policy.state_dict()
+    if set(new) != set(old):
+        raise ValueError("the saved policy's network is not this config's (train.net_arch)")
+    for k, w in new.items():
+        o = old[k]
+        if o.shape == w.shape:
+            new[k] = o.clone()
+        elif o.dim() == 2 and o.shape[0] == w.shape[0] and o.shape[1] < w.shape[1]:
+            wide = torch.zeros_like(w)
+            wide[:, : o.shape[1]] = o
+            new[k] = wide
+        else:
+            raise ValueError(
+                f"the saved policy's {k} is {tuple(o.shape)}, this config's {tuple(w.shape)}"
+            )
+    model.policy.load_state_dict(new)
 
 
 def _progress_callback(total: int):
@@ -232,7 +271,9 @@ def train(
         import torch
 
         torch.set_num_threads(t.torch_threads)
-        saved = load_for_resume(start_from, cfg, venv.observation_space, "the env")
+        saved = load_for_resume(
+            start_from, cfg, venv.observation_space, "the env", widen=fine_tune is not None
+        )
         from stable_baselines3 import PPO
 
         custom = None
@@ -244,12 +285,18 @@ def train(
                 # for one, becomes the mean of itself and its mirror image)
                 cls, extra = _symmetric(observation or t.observation, venv.observation_space)
                 custom |= {"policy_class": cls, "policy_kwargs": saved.policy_kwargs | extra}
-        # loaded with the env: the run may use another number of envs than the model's (a
-        # model saved from one env, fine-tuned on four); PPO.load rebuilds the rollout buffer
-        model = PPO.load(start_from, env=venv, device="cpu", custom_objects=custom)
-        from stable_baselines3.common.logger import configure
+        if saved.observation_space.shape != venv.observation_space.shape:
+            # a fine-tune onto a wider observation (the shipped policy onto +body): a new model
+            # of this config that starts as the saved one
+            model = make_ppo(cfg, venv, seed, run_dir / "logs", observation)
+            widen_into(saved, model)
+        else:
+            # loaded with the env: the run may use another number of envs than the model's (a
+            # model saved from one env, fine-tuned on four); PPO.load rebuilds the rollout buffer
+            model = PPO.load(start_from, env=venv, device="cpu", custom_objects=custom)
+            from stable_baselines3.common.logger import configure
 
-        model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
+            model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
     else:
         model = make_ppo(cfg, venv, seed, run_dir / "logs", observation)
     ckpt = CheckpointCallback(

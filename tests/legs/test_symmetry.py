@@ -133,3 +133,36 @@ def test_fine_tuning_a_plain_model_symmetric_keeps_its_weights_under_the_mirror(
     obs = np.random.default_rng(1).uniform(-0.5, 0.5, size=(64, len(m.obs_perm)))
     want = np.clip(0.5 * (plain._mean(obs) + m.act(plain._mean(m.obs(obs)))), -1.0, 1.0)
     np.testing.assert_allclose(sym.act(obs), want, atol=1e-6)
+
+
+def test_fine_tuning_onto_a_wider_observation_starts_as_the_saved_policy(legs_cfg, tmp_path):
+    """The shipped policy (``extended``) fine-tuned onto ``extended+body``: the body state's
+    inputs start at zero weight, so the new policy acts as the symmetrised shipped one whatever
+    the body state, and learns from there."""
+    from pathlib import Path
+
+    from legs.env import PseudoLocomotionEnv
+    from legs.train import train
+
+    shipped = Path(__file__).resolve().parents[2] / "legs" / "policies" / "walker_sb3.zip"
+    small = {"symmetric": True, "n_envs": 1, "n_steps": 64, "batch_size": 64, "n_epochs": 1}
+    small |= {"learning_rate": 1e-12}
+    cfg = legs_cfg.model_copy(update={"train": legs_cfg.train.model_copy(update=small)})
+    run = tmp_path / "wide"
+    run.mkdir()
+
+    def make(rank: int = 0):
+        return PseudoLocomotionEnv(config=cfg, observation="extended+body")
+
+    train(
+        cfg, run, seed=0, total_timesteps=64, fine_tune=shipped, progress=False,
+        make_env=make, observation="extended+body",
+    )  # fmt: skip
+    plain = NumpyPolicy.load(shipped.with_name("walker.npz"))
+    wide = NumpyPolicy.load(run / "policy.npz")
+    m, m_wide = mirror_for("extended"), mirror_for("extended+body")
+    rng = np.random.default_rng(2)
+    obs = rng.uniform(-0.5, 0.5, size=(64, len(m_wide.obs_perm)))
+    base = obs[:, : len(m.obs_perm)]
+    want = np.clip(0.5 * (plain._mean(base) + m.act(plain._mean(m.obs(base)))), -1.0, 1.0)
+    np.testing.assert_allclose(wide.act(obs), want, atol=1e-6)

@@ -88,15 +88,21 @@ def test_a_short_training_run_exports_a_policy_that_acts_as_sb3(tmp_path) -> Non
 
 
 def test_train_coupled_refuses_a_model_of_another_observation(tmp_path) -> None:
+    """A model whose observation is not the first values of the env's (here Acrobot's six)
+    cannot start a run; the shipped policy's (the first 13 of the 19) can (train.widen_into)."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
     from twin.cli.legs import _train_coupled
     from twin.errors import InputError
 
-    shipped = REPO / "legs" / "policies" / "walker_sb3.zip"
+    other = tmp_path / "acrobot.zip"
+    PPO("MlpPolicy", gym.make("Acrobot-v1"), n_steps=16, batch_size=16, device="cpu").save(other)
     out = tmp_path / "t"
     with pytest.raises(InputError) as err:
-        _train_coupled(None, out, 0, False, None, {}, None, shipped)
+        _train_coupled(None, out, 0, False, None, {}, None, other)
     line = str(err.value)
-    assert "--fine-tune" in line and "(13,)" in line and "(19,)" in line
+    assert "--fine-tune" in line and "(6,)" in line and "(19,)" in line
     assert "\n" not in line
     assert not out.exists()  # checked before the run folder is made
     res = _twin("legs", "train", "--env", "walking", cwd=tmp_path)

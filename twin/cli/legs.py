@@ -121,13 +121,15 @@ def train_cmd(
 
 
 def _check_start(path: Path, flag: str, cfg, observation_space) -> None:
-    """Bad input unless ``path`` is a PPO model that takes the env's observations."""
+    """Bad input unless ``path`` is a PPO model that takes the env's observations (or, to
+    fine-tune, their first values)."""
     from legs.train import load_for_resume
 
     if not path.is_file():
         raise InputError(f"{flag}: {path}: no such file")
     try:
-        load_for_resume(path, cfg, observation_space, "the env's observation")
+        widen = flag == "--fine-tune"
+        load_for_resume(path, cfg, observation_space, "the env's observation", widen=widen)
     except ValueError as exc:
         raise InputError(f"{flag}: {path}: {exc}") from None
 
