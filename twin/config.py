@@ -27,9 +27,34 @@ def default_config(name: str) -> Path:
     return CONFIG_DIR / name
 
 
-def read_yaml(path: Path) -> dict[str, Any]:
-    """Read a YAML mapping, or raise ``InputError`` naming the file and the problem."""
+def read_yaml(path: Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """Read a YAML mapping, or raise ``InputError`` naming the file and the problem.
+
+    A file whose top level has ``base: other.yaml`` (relative to it) is that file with this
+    one's keys over it, mapping by mapping (a value that is not a mapping replaces the
+    base's).  Relative paths in either are read from the derived file's folder, so keep it
+    beside its base."""
     path = Path(path)
+    data = _read_one(path)
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise InputError(f"{path}: base: must be a file name, not {type(base).__name__}")
+    base_path = path.parent / base
+    if base_path.resolve() in _seen or base_path.resolve() == path.resolve():
+        raise InputError(f"{path}: base: {base} includes itself")
+    return _merged(read_yaml(base_path, (*_seen, path.resolve())), data)
+
+
+def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _read_one(path: Path) -> dict[str, Any]:
     if not path.is_file():
         raise InputError(f"{path}: config file not found")
     try:

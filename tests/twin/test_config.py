@@ -56,3 +56,36 @@ def test_missing_file_and_bad_yaml(tmp_path):
         load(_write(tmp_path, "model:\n  a: [1, 2\n"), LegsConfig)
     with pytest.raises(InputError, match="mapping"):
         load(_write(tmp_path, "- 1\n- 2\n"), LegsConfig)
+
+
+def test_a_file_with_a_base_is_its_base_with_its_own_keys_over_it(tmp_path):
+    from twin.config import read_yaml
+
+    (tmp_path / "a.yaml").write_text("x: 1\nservo: {kp: 56, lag: 0.005}\nlist: [1, 2]\n")
+    (tmp_path / "b.yaml").write_text("base: a.yaml\nservo: {kp: 10}\nlist: [3]\n")
+    (tmp_path / "c.yaml").write_text("base: b.yaml\ny: 2\n")
+    assert read_yaml(tmp_path / "c.yaml") == {
+        "x": 1,
+        "servo": {"kp": 10, "lag": 0.005},  # mappings merge key by key
+        "list": [3],  # anything else replaces
+        "y": 2,
+    }
+
+
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        ("base: b.yaml\n", "includes itself"),  # b names a, a names b
+        ("base: [a.yaml]\n", "must be a file name"),
+        ("base: none.yaml\n", "config file not found"),
+    ],
+)
+def test_a_bad_base_is_one_line_naming_the_file(tmp_path, text, reason):
+    from twin.config import read_yaml
+
+    (tmp_path / "a.yaml").write_text(text)
+    (tmp_path / "b.yaml").write_text("base: a.yaml\n")
+    with pytest.raises(InputError) as err:
+        read_yaml(tmp_path / "a.yaml")
+    line = str(err.value)
+    assert reason in line and ".yaml" in line and "\n" not in line

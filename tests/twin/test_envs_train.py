@@ -217,3 +217,18 @@ def test_paper_envs_must_leave_a_coupled_env(tmp_path) -> None:
     tr = load_training(cfg)
     with pytest.raises(InputError, match=r"paper_envs: 4 leaves none of train.n_envs \(4\)"):
         tr.make_env_factory(0)
+
+
+def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> None:
+    from twin.envs.training import load_training
+
+    base = load_training(REPO / "configs" / "train_coupled.yaml")
+    walking = load_training(REPO / "configs" / "train_walking.yaml")
+    assert walking.setup.legs.servo.kp_nm_per_rad == 10.0
+    terms = walking.coupled.reward_terms
+    assert (terms.hip_torque, terms.ground_force, terms.action_rate, terms.pitch_rate) == (
+        0.5, 0.5, 0.02, 0.05,
+    )  # fmt: skip
+    same = {"twin": base.coupled.twin, "reward_terms": base.coupled.reward_terms}
+    assert walking.coupled.model_copy(update=same) == base.coupled
+    assert walking.legs == base.legs.model_copy(update={"servo": walking.legs.servo})

@@ -88,3 +88,21 @@ def test_bad_servo_settings_are_one_line(tmp_path, servo, says) -> None:
     path = write_twin_config(tmp_path, lambda d: d.update(servo=servo))
     with pytest.raises(InputError, match=says):
         load_setup(path)
+
+
+def test_the_walking_robot_is_the_twin_with_soft_servos_and_the_walking_mode() -> None:
+    """configs/twin_walking.yaml (base: twin.yaml) differs from the twin only where it says."""
+    twin = load_setup()
+    walking = load_setup(REPO / "configs" / "twin_walking.yaml")
+    assert walking.legs.servo.kp_nm_per_rad == 10.0
+    assert walking.twin.autopilot.walk_mode == "weight_support"
+    assert walking.twin.policy.joint_angles == "measured"
+    back = walking.twin.model_copy(
+        update={
+            "servo": twin.twin.servo,
+            "autopilot": walking.twin.autopilot.model_copy(update={"walk_mode": "hold"}),
+            "policy": walking.twin.policy.model_copy(update={"joint_angles": "shadow"}),
+        }
+    )
+    assert back == twin.twin
+    assert walking.aero == twin.aero and walking.estimation == twin.estimation
