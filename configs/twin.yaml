@@ -22,6 +22,10 @@ policy:
   # body that cannot move, stands by pressing its legs into the ground at stall torque; on the
   # twin's thrust-held body that lifts and pitches the airframe (see README, twin fly).
   joint_angles: shadow
+  # standing: zero_pose (the legs held in their zero posture, the policy idle) or policy (the
+  # policy stands them, as the coupled env trains it to in Algorithm 2's standing phases,
+  # where Algorithm 1 asks both feet down; the measured loop only)
+  stand: zero_pose
 # The quadrotor's controller as the twin flies it: aero.yaml's gains but for the height loop,
 # which is back at the PX4 defaults (MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0, MPC_Z_VEL_I_ACC 2.0).
 # aero.yaml raises them for issue 3's 5 N load-step bar; with the feet on the ground that stiff

@@ -56,6 +56,9 @@ class PolicyLoopConfig(_Strict):
     """
 
     joint_angles: Literal["measured", "shadow"]
+    # standing, the legs hold the zero posture (zero_pose) or the policy stands them itself, as
+    # in the coupled env's standing phases (policy; the measured loop only)
+    stand: Literal["zero_pose", "policy"]
 
 
 class WeightSupportConfig(_Strict):

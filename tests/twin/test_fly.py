@@ -12,6 +12,7 @@ import pytest
 import yaml
 from flights import SHORT, fly_short, run_twin
 
+from legs.export import NumpyPolicy
 from legs.metrics import gait_metrics
 
 REPO = Path(__file__).resolve().parents[2]
@@ -200,6 +201,59 @@ def test_a_body_state_policy_flies_in_the_measured_loop_on_the_autopilots_readin
             hips.append(float(twin.onboard._targets[0]))
     np.testing.assert_allclose(hips, want, atol=1e-6)  # the observation is float32
     assert np.ptp(hips) > 0.01  # the airframe pitched and the hips followed
+
+
+def test_a_policy_that_stands_runs_through_the_stand_on_the_estimate() -> None:
+    """``policy.stand: policy``: standing, the legs are the policy's, fed the estimator's
+    speed as walking (the coupled env's standing phases); ``zero_pose`` holds them still."""
+    import tempfile
+
+    from twin.flights.robot import Twin
+    from twin.flights.scenario import reference
+    from twin.settings import load_setup
+
+    knees = {}
+    for stand in ("policy", "zero_pose"):
+        with tempfile.TemporaryDirectory() as tmp:
+            path = _body_policy_config(Path(tmp), "measured")
+            cfg = yaml.safe_load(path.read_text())
+            w = np.zeros((4, 19))
+            w[1, 0] = w[3, 0] = 50.0  # both knees: 50 x the observed speed (m/s), clipped
+            NumpyPolicy([w], [np.zeros(4)], "tanh", {"observation": "extended+body"}).save(
+                cfg["files"]["policy"]
+            )
+            cfg["policy"]["stand"] = stand
+            path.write_text(yaml.safe_dump(cfg))
+            setup = load_setup(path)
+            twin = Twin(setup, seed=0)
+        ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, twin.dt_s)
+        step = twin.follow(ref)
+        start = int(np.flatnonzero(~ref.stand)[0])
+        got, want = [], []
+        for k in range(start):
+            step(k)
+            if k % twin.policy_ticks == 0:
+                obs = twin.onboard.obs  # the observation clips the speed to its range
+                v = np.clip(np.float32(twin.onboard.v_forward_est), obs.low[0], obs.high[0])
+                want.append(obs.action_to_targets(np.clip(50.0 * v, -1, 1))[1])
+                got.append(float(twin.onboard._targets[1]))
+        knees[stand] = (np.array(got), np.array(want))
+    got, want = knees["policy"]
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    assert np.ptp(got) > 0.01  # the estimate's noise moves them: the policy runs
+    np.testing.assert_array_equal(knees["zero_pose"][0], 0.0)
+
+
+def test_a_policy_that_stands_in_the_shadow_loop_is_one_line_exit_2(tmp_path) -> None:
+    config = _body_policy_config(tmp_path, "measured")
+    cfg = yaml.safe_load(config.read_text())
+    cfg["policy"] |= {"joint_angles": "shadow", "stand": "policy"}
+    cfg["files"]["policy"] = str(REPO / "legs" / "policies" / "walker.npz")
+    config.write_text(yaml.safe_dump(cfg))
+    res = run_twin("fly", "--config", str(config), "--out", str(tmp_path / "r"), cwd=tmp_path)
+    assert res.returncode == 2, res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "policy.stand" in lines[0] and "measured" in lines[0]
 
 
 def test_body_state_from_readings() -> None:

@@ -86,6 +86,11 @@ class Twin:
                 f"state ({self.policy.observation!r}): it runs in the measured loop (the "
                 "shadow's body cannot move)"
             )
+        if setup.twin.policy.stand == "policy" and loop != "measured":
+            raise InputError(
+                f"{setup.source}: policy.stand: 'policy' runs in the measured loop, not {loop!r}"
+                " (policy.joint_angles)"
+            )
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
         self.onboard = Onboard(
@@ -97,6 +102,7 @@ class Twin:
             joint_sensors=plant.legs,
             lever_m=plant.lever_m,
             ride_height_m=setup.twin.coupling.ride_height_m,
+            stand=setup.twin.policy.stand,
         )
         # the accelerometer's readings since the estimator last needed them (at a frame or a
         # policy step), a row per physics step: one copy a step, the noise added per block

@@ -21,7 +21,10 @@ LOOPS = ("measured", "shadow")
 
 
 def _with_loop(setup: Setup, loop: str) -> Setup:
-    pol = setup.twin.policy.model_copy(update={"joint_angles": loop})
+    """``setup`` in ``loop``; a policy that stands the legs does so in the measured loop only
+    (the shadow stands in the zero posture)."""
+    stand = setup.twin.policy.stand if loop == "measured" else "zero_pose"
+    pol = setup.twin.policy.model_copy(update={"joint_angles": loop, "stand": stand})
     return dataclasses.replace(setup, twin=setup.twin.model_copy(update={"policy": pol}))
 
 

@@ -64,11 +64,18 @@ class Onboard:
         joint_sensors: LegModel | None = None,
         lever_m: float | None = None,
         ride_height_m: float | None = None,
+        stand: str = "zero_pose",
     ):
         """``lever_m``, ``ride_height_m``: the CG's height above the hip and the hip's ride
-        height, for a ``+body`` policy's body state."""
+        height, for a ``+body`` policy's body state; ``stand``: how the legs stand
+        (``configs/twin.yaml``, ``policy.stand``)."""
         if loop not in ("shadow", "measured"):
             raise ValueError(f"loop must be 'shadow' or 'measured', not {loop!r}")
+        if stand not in ("zero_pose", "policy"):
+            raise ValueError(f"stand must be 'zero_pose' or 'policy', not {stand!r}")
+        if stand == "policy" and loop != "measured":
+            raise ValueError("a policy that stands the legs runs in the measured loop")
+        self.policy_stands = stand == "policy"
         if loop == "measured" and joint_sensors is None:
             raise ValueError("the measured loop needs the robot's joint sensors")
         self.needs_body = policy.observation.endswith("+body")
@@ -136,7 +143,9 @@ class Onboard:
         IMU-aided estimator; taken before the frames), or the block of readings since the last
         tick that brought one; ``readings``: the autopilot's now and ``yaw_ref_rad`` the heading
         it holds (NED), for a ``+body`` policy's body state (:func:`body_state`); returns the
-        four servo targets (rad), a view valid until the next tick."""
+        four servo targets (rad), a view valid until the next tick.  With ``stand="policy"``
+        the policy runs standing too, on the same observation (the coupled env's standing
+        phases)."""
         est = self.estimator
         if imu is not None:
             if isinstance(imu, ImuBlock):
@@ -153,7 +162,7 @@ class Onboard:
             self.v_forward_est = e.forward_velocity() if e.initialised else 0.0
             self.v_forward_std = e.forward_velocity_std() if e.initialised else 0.0
             self.v_forward_stale = e.stale
-            if stand:
+            if stand and not self.policy_stands:
                 self._targets[:] = self.zero_pose
                 self.prev_action = self.obs.targets_to_action(self.zero_pose)
             else:
@@ -163,6 +172,7 @@ class Onboard:
                     if readings is None:
                         raise ValueError("a +body policy needs the autopilot's readings")
                     body = body_state(readings, self._lever_m, self._ride_height_m, yaw_ref_rad)
+                # standing too, the estimate: what the coupled env's standing phases observe
                 obs = self.obs.build(self.v_forward_est, self.prev_action, body)
                 self.prev_action = self.policy.act(obs)
                 self._targets[:] = self.obs.action_to_targets(self.prev_action)
