@@ -26,6 +26,12 @@ policy:
   # policy stands them, as the coupled env trains it to in Algorithm 2's standing phases,
   # where Algorithm 1 asks both feet down; the measured loop only)
   stand: zero_pose
+  # the servo targets between policy steps: hold (each policy step's held for its 50 ms, the
+  # paper's 20 Hz commands) or ramp (the onboard computer streams every physics step a target
+  # ramped linearly from the last step's to the new, as the shadow loop streams its model's
+  # joints; a first-order hold that turns each step's jump into a 50 ms slew; the measured loop
+  # only; the coupled env trains with it)
+  targets: hold
 # The quadrotor's controller as the twin flies it: aero.yaml's gains but for the height loop,
 # which is back at the PX4 defaults (MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0, MPC_Z_VEL_I_ACC 2.0).
 # aero.yaml raises them for issue 3's 5 N load-step bar; with the feet on the ground that stiff

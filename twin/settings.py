@@ -59,6 +59,9 @@ class PolicyLoopConfig(_Strict):
     # standing, the legs hold the zero posture (zero_pose) or the policy stands them itself, as
     # in the coupled env's standing phases (policy; the measured loop only)
     stand: Literal["zero_pose", "policy"]
+    # between policy steps the servo targets are held (hold) or ramped linearly from the last
+    # step's to the new over the policy period (ramp; the measured loop only)
+    targets: Literal["hold", "ramp"]
 
 
 class WeightSupportConfig(_Strict):

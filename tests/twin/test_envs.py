@@ -244,3 +244,36 @@ def test_the_plant_mirrors_as_the_symmetric_policy_assumes(setup, coupled) -> No
     off = np.abs(m.obs(runs[0]) - runs[1]).max(axis=0)
     assert excursion.min() > 0.05  # every joint and body value moved
     np.testing.assert_array_less(off, 0.15 * excursion)
+
+
+def test_ramped_targets_slew_to_each_step_s_over_its_period(setup, coupled) -> None:
+    """``policy.targets: ramp``: each physics step's servo targets lie on the line from the last
+    policy step's to the new, reached at the step's end; ``hold`` holds the new from the first."""
+    import dataclasses
+
+    seen = {}
+    for mode in ("hold", "ramp"):
+        pol = setup.twin.policy.model_copy(update={"targets": mode})
+        s = dataclasses.replace(setup, twin=setup.twin.model_copy(update={"policy": pol}))
+        env = _env(s, coupled)
+        env.reset(seed=0)
+        got = []
+
+        def recording(duties, targets, got=got, step=env.plant.step):
+            got.append(np.array(targets))
+            return step(duties, targets)
+
+        env.plant.step = recording
+        a1, a2 = np.array([0.5, -0.5, 0.2, 0.1]), np.array([-0.5, 0.5, 0.0, -0.3])
+        env.step(a1)
+        env.step(a2)
+        seen[mode] = (np.array(got), env.obs.action_to_targets(a1), env.obs.action_to_targets(a2))
+    n = _env(setup, coupled).frame_skip
+    got, t1, t2 = seen["hold"]
+    np.testing.assert_allclose(got[:n], np.tile(t1, (n, 1)))
+    np.testing.assert_allclose(got[n:], np.tile(t2, (n, 1)))
+    got, t1, t2 = seen["ramp"]
+    f = (np.arange(1, n + 1) / n)[:, None]
+    np.testing.assert_allclose(got[n:], t1 + f * (t2 - t1))
+    np.testing.assert_allclose(got[n - 1], t1)
+    assert np.all(np.abs(np.diff(got[n:], axis=0)) <= np.abs(t2 - t1) / n + 1e-12)

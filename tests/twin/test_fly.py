@@ -244,16 +244,53 @@ def test_a_policy_that_stands_runs_through_the_stand_on_the_estimate() -> None:
     np.testing.assert_array_equal(knees["zero_pose"][0], 0.0)
 
 
-def test_a_policy_that_stands_in_the_shadow_loop_is_one_line_exit_2(tmp_path) -> None:
+@pytest.mark.parametrize(("key", "value"), [("stand", "policy"), ("targets", "ramp")])
+def test_measured_loop_options_in_the_shadow_loop_are_one_line_exit_2(tmp_path, key, value):
     config = _body_policy_config(tmp_path, "measured")
     cfg = yaml.safe_load(config.read_text())
-    cfg["policy"] |= {"joint_angles": "shadow", "stand": "policy"}
+    cfg["policy"] |= {"joint_angles": "shadow", key: value}
     cfg["files"]["policy"] = str(REPO / "legs" / "policies" / "walker.npz")
     config.write_text(yaml.safe_dump(cfg))
     res = run_twin("fly", "--config", str(config), "--out", str(tmp_path / "r"), cwd=tmp_path)
     assert res.returncode == 2, res.stderr
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "policy.stand" in lines[0] and "measured" in lines[0]
+    assert len(lines) == 1 and f"policy.{key}" in lines[0] and "measured" in lines[0]
+
+
+def test_ramped_targets_slew_from_the_servos_last_to_the_policys_new() -> None:
+    """``policy.targets: ramp`` in the twin's onboard loop: within each policy period the
+    servos' targets go in equal steps from where they were to the policy's new targets, as the
+    coupled env trains (tests/twin/test_envs.py)."""
+    import tempfile
+
+    from twin.flights.robot import Twin
+    from twin.flights.scenario import reference
+    from twin.settings import load_setup
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _body_policy_config(Path(tmp), "measured")
+        cfg = yaml.safe_load(path.read_text())
+        cfg["policy"]["targets"] = "ramp"
+        path.write_text(yaml.safe_dump(cfg))
+        setup = load_setup(path)
+        twin = Twin(setup, seed=0)
+    ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, twin.dt_s)
+    step = twin.follow(ref)
+    start = int(np.flatnonzero(~ref.stand)[0])
+    n = twin.policy_ticks
+    servos, goals = [], []
+    for k in range(start + 40 * n):
+        step(k)
+        servos.append(twin.servos.copy())
+        goals.append(twin.onboard._targets.copy())
+    servos, goals = np.array(servos), np.array(goals)
+    f = (np.arange(1, n + 1) / n)[:, None]
+    moved = 0.0
+    for p in range(start + n - start % n, len(servos) - n, n):
+        was, goal = servos[p - 1], goals[p]
+        np.testing.assert_allclose(servos[p : p + n], was + f * (goal - was), atol=1e-12)
+        moved = max(moved, float(np.abs(goal - was).max()))
+    assert moved > 0.01  # the policy's targets moved, and the servos ramped to them
 
 
 def test_body_state_from_readings() -> None:

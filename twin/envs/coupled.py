@@ -172,6 +172,13 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self.sp = Setpoint(mode=Mode.POSITION, weight_support=True, yaw_rad=0.0)
 
         self.frame_skip = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
+        # the onboard loop's servo targets between policy steps (configs/twin.yaml,
+        # policy.targets): held, or ramped from the last step's, reached at the step's end
+        self._ramp = (
+            None
+            if setup.twin.policy.targets == "hold"
+            else np.arange(1, self.frame_skip + 1)[:, None] / self.frame_skip
+        )
         self.dt = self.frame_skip * plant.dt_s
         if abs(self.dt - legs_cfg.sim.policy_dt_s) > 1e-9:
             raise ValueError(
@@ -399,10 +406,17 @@ class PseudoLocomotionCoupledEnv(gym.Env):
 
     def step(self, action: np.ndarray):
         action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        self._targets = self.obs.action_to_targets(action)
+        goal = self.obs.action_to_targets(action)
         self._thrust_peak = 0.0
-        for i in range(self.frame_skip):
-            self._physics_tick(i)
+        if self._ramp is None:
+            self._targets = goal
+            for i in range(self.frame_skip):
+                self._physics_tick(i)
+        else:
+            ramp = self._targets + self._ramp * (goal - self._targets)
+            for i in range(self.frame_skip):
+                self._targets = ramp[i]
+                self._physics_tick(i)
         r = self._readings()
         margin = 1.0 - self._thrust_peak / self.fc.max_collective_thrust_n(r[12], r[13])
         # the task's phase: Algorithm 1's v_body is the setpoint the step ends at

@@ -86,11 +86,12 @@ class Twin:
                 f"state ({self.policy.observation!r}): it runs in the measured loop (the "
                 "shadow's body cannot move)"
             )
-        if setup.twin.policy.stand == "policy" and loop != "measured":
-            raise InputError(
-                f"{setup.source}: policy.stand: 'policy' runs in the measured loop, not {loop!r}"
-                " (policy.joint_angles)"
-            )
+        for key, value in (("stand", "policy"), ("targets", "ramp")):
+            if getattr(setup.twin.policy, key) == value and loop != "measured":
+                raise InputError(
+                    f"{setup.source}: policy.{key}: {value!r} runs in the measured loop, not"
+                    f" {loop!r} (policy.joint_angles)"
+                )
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
         self.onboard = Onboard(
@@ -103,6 +104,7 @@ class Twin:
             lever_m=plant.lever_m,
             ride_height_m=setup.twin.coupling.ride_height_m,
             stand=setup.twin.policy.stand,
+            targets=setup.twin.policy.targets,
         )
         # the accelerometer's readings since the estimator last needed them (at a frame or a
         # policy step), a row per physics step: one copy a step, the noise added per block

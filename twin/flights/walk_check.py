@@ -21,10 +21,12 @@ LOOPS = ("measured", "shadow")
 
 
 def _with_loop(setup: Setup, loop: str) -> Setup:
-    """``setup`` in ``loop``; a policy that stands the legs does so in the measured loop only
-    (the shadow stands in the zero posture)."""
-    stand = setup.twin.policy.stand if loop == "measured" else "zero_pose"
-    pol = setup.twin.policy.model_copy(update={"joint_angles": loop, "stand": stand})
+    """``setup`` in ``loop``; a policy that stands the legs, and ramped targets, run in the
+    measured loop only (the shadow stands in the zero posture and streams its own joints)."""
+    pol = setup.twin.policy
+    if loop != "measured":
+        pol = pol.model_copy(update={"stand": "zero_pose", "targets": "hold"})
+    pol = pol.model_copy(update={"joint_angles": loop})
     return dataclasses.replace(setup, twin=setup.twin.model_copy(update={"policy": pol}))
 
 

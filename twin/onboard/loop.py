@@ -65,10 +65,12 @@ class Onboard:
         lever_m: float | None = None,
         ride_height_m: float | None = None,
         stand: str = "zero_pose",
+        targets: str = "hold",
     ):
         """``lever_m``, ``ride_height_m``: the CG's height above the hip and the hip's ride
-        height, for a ``+body`` policy's body state; ``stand``: how the legs stand
-        (``configs/twin.yaml``, ``policy.stand``)."""
+        height, for a ``+body`` policy's body state; ``stand``: how the legs stand,
+        ``targets``: how the servo targets go between policy steps (``configs/twin.yaml``,
+        ``policy.stand``, ``policy.targets``)."""
         if loop not in ("shadow", "measured"):
             raise ValueError(f"loop must be 'shadow' or 'measured', not {loop!r}")
         if stand not in ("zero_pose", "policy"):
@@ -76,6 +78,11 @@ class Onboard:
         if stand == "policy" and loop != "measured":
             raise ValueError("a policy that stands the legs runs in the measured loop")
         self.policy_stands = stand == "policy"
+        if targets not in ("hold", "ramp"):
+            raise ValueError(f"targets must be 'hold' or 'ramp', not {targets!r}")
+        if targets == "ramp" and loop != "measured":
+            raise ValueError("ramped servo targets run in the measured loop")
+        self.ramp = targets == "ramp"
         if loop == "measured" and joint_sensors is None:
             raise ValueError("the measured loop needs the robot's joint sensors")
         self.needs_body = policy.observation.endswith("+body")
@@ -103,6 +110,9 @@ class Onboard:
             )
         self.zero_pose = np.zeros(len(JOINTS))
         self._targets = np.zeros(len(JOINTS))
+        # ramped: the targets the servos have now, from the last policy step's toward _targets
+        self._ramp_from = np.zeros(len(JOINTS))
+        self._out = np.zeros(len(JOINTS))
         self._shadow_step = mujoco.mj_step
         if self.shadow is not None:
             # the shadow's joint angles as a view into its qpos (its joints are consecutive)
@@ -119,6 +129,7 @@ class Onboard:
             self.shadow.reset(self.zero_pose)
         self.prev_action = self.obs.targets_to_action(self.zero_pose)
         self._targets[:] = self.zero_pose
+        self._out[:] = self.zero_pose
         self.v_forward_est = 0.0
         self.v_forward_std = float("inf")
         self.v_forward_stale = True
@@ -156,7 +167,10 @@ class Onboard:
             for frame in frames:
                 est.update(frame)
         shadow = self.shadow
-        if self.policy_due:
+        due = self.policy_due
+        if due and self.ramp:
+            self._ramp_from[:] = self._out  # where the servos are asked to be now
+        if due:
             e = est.estimate(time_us)
             # along the heading now (the IMU's attitude when aided, else the last mocap yaw)
             self.v_forward_est = e.forward_velocity() if e.initialised else 0.0
@@ -181,9 +195,16 @@ class Onboard:
                 # step, and the estimate's noise does not drag them
                 shadow.data.ctrl[:] = self._targets
                 shadow.set_body_velocity(0.0 if stand else max(self.v_forward_est, 0.0))
+        phase = self.tick_count % self.policy_ticks
         self.tick_count += 1
         if shadow is not None and not stand:
             # the servos follow the shadow's joint angles, streamed every tick
             self._shadow_step(shadow.model, shadow.data)
             return self._shadow_joints
+        if self.ramp:
+            # a first-order hold: the new targets reached at the policy period's last tick
+            f = (phase + 1) / self.policy_ticks
+            np.multiply(self._targets - self._ramp_from, f, out=self._out)
+            self._out += self._ramp_from
+            return self._out
         return self._targets
