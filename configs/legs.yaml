@@ -100,6 +100,10 @@ train:                           # Stable-Baselines3 PPO
   # A policy left-right symmetric by construction (legs/symmetric_policy.py): off, the paper's
   # MLP; the shipped walker alternates its legs without it
   symmetric: false
+  # The untrained policy's mean action: range_mid (SB3's zero output bias: the middle of each
+  # joint's range, 0.25 rad on every joint, as the shipped policy started) or zero_pose (the
+  # legs' zero posture, legged_gym's default joint positions)
+  start_posture: range_mid
   checkpoint_every: 100000       # samples
   # The shipped policy (legs/policies/walker.*): the paper's observation plus joint velocities
   # and the previous action, and the paper's reward averaged over each policy step's physics

@@ -165,6 +165,9 @@ class TrainConfig(_Strict):
     ent_coef: float = Field(ge=0)
     log_std_init: float
     symmetric: bool  # the left-right symmetric policy (legs.symmetric_policy)
+    # the untrained policy's mean action: the middle of each joint's range (SB3's zero output
+    # bias) or the legs' zero posture (legged_gym's default joint positions)
+    start_posture: Literal["range_mid", "zero_pose"]
     checkpoint_every: int = Field(ge=1)
     observation: Literal["paper", "extended"]
     reward_sampling: Literal["instant", "interval"]

@@ -86,6 +86,16 @@ def make_ppo(
         device="cpu",
         verbose=0,
     )
+    if t.start_posture == "zero_pose":
+        # the action net's output bias: the zero posture's normalised action (its weights stay
+        # SB3's orthogonal init at gain 0.01, so the mean is that posture to within a few %)
+        from legs.model import LegModel
+
+        legs = LegModel(cfg)
+        lo, hi = legs.joint_low, legs.joint_high
+        zero = (0.0 - (hi + lo) / 2) / ((hi - lo) / 2)
+        with torch.no_grad():
+            model.policy.action_net.bias.copy_(torch.as_tensor(zero, dtype=torch.float32))
     if log_dir is not None:
         from stable_baselines3.common.logger import configure
 

@@ -166,3 +166,23 @@ def test_fine_tuning_onto_a_wider_observation_starts_as_the_saved_policy(legs_cf
     base = obs[:, : len(m.obs_perm)]
     want = np.clip(0.5 * (plain._mean(base) + m.act(plain._mean(m.obs(base)))), -1.0, 1.0)
     np.testing.assert_allclose(wide.act(obs), want, atol=1e-6)
+
+
+@pytest.mark.parametrize("symmetric", [False, True])
+def test_an_untrained_policy_starts_in_the_zero_posture_when_asked(legs_cfg, symmetric):
+    """``train.start_posture: zero_pose``: before training the policy's mean action commands the
+    legs' zero posture (their standing posture); ``range_mid`` the middle of the joints' ranges."""
+    env = PseudoLocomotionEnv(config=legs_cfg, observation=legs_cfg.train.observation)
+    zero = env.obs.targets_to_action(np.zeros(4))
+    obs = np.random.default_rng(3).uniform(-0.5, 0.5, size=(32, env.observation_space.shape[0]))
+    for posture, want in (("zero_pose", zero), ("range_mid", np.zeros(4))):
+        t = legs_cfg.train.model_copy(
+            update={"start_posture": posture, "symmetric": symmetric, "n_envs": 1}
+        )
+        cfg = legs_cfg.model_copy(update={"train": t})
+        venv = make_vec_env(cfg, 0)
+        model = make_ppo(cfg, venv, seed=0, log_dir=None)
+        act, _ = model.predict(obs.astype(np.float32), deterministic=True)
+        venv.close()
+        np.testing.assert_allclose(act, np.tile(want, (32, 1)), atol=0.05)
+    assert np.all(np.abs(zero) > 0.1)  # the two start apart
