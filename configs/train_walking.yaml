@@ -10,3 +10,11 @@ reward_terms:
   ground_force: 0.5
   action_rate: 0.02
   pitch_rate: 0.05
+# From scratch: the untrained policy commands the legs' zero posture, with a noise of e^-2 =
+# 0.14 of the half-range (train_coupled.yaml's e^-1 saturates the rotors' yaw torque and the
+# heading falls).  With the ramped targets of twin_walking.yaml, Algorithm 1's score after 100k
+# samples: -259 against -475 with neither (R6 against R1), -425 with the noise alone (R7), -462
+# with the posture alone (R5); README, "Training from scratch in a session"
+train:
+  start_posture: zero_pose
+  log_std_init: -2.0

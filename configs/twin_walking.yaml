@@ -1,5 +1,6 @@
 # The robot as a policy trained on the coupled body flies it (issue 9): twin.yaml with the
-# servos set soft, the walking mode while the legs walk and the loop that reads the joints.
+# servos set soft, the walking mode while the legs walk, the loop that reads the joints and
+# the servo targets ramped between policy steps.
 # `twin fly --config configs/twin_walking.yaml --policy <a coupled-trained policy.npz>`;
 # configs/train_walking.yaml trains on this robot.
 base: twin.yaml
@@ -11,3 +12,6 @@ autopilot:
   walk_mode: weight_support
 policy:
   joint_angles: measured
+  # from scratch with the zero posture and a noise of e^-2, ramped targets scored -85 after 250k
+  # samples against -189 held (runs R6, R8; README, "Training from scratch in a session")
+  targets: ramp

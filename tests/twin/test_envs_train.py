@@ -229,6 +229,17 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
     assert (terms.hip_torque, terms.ground_force, terms.action_rate, terms.pitch_rate) == (
         0.5, 0.5, 0.02, 0.05,
     )  # fmt: skip
-    same = {"twin": base.coupled.twin, "reward_terms": base.coupled.reward_terms}
+    assert (walking.legs.train.start_posture, walking.legs.train.log_std_init) == ("zero_pose", -2)
+    assert walking.setup.twin.policy.targets == "ramp"
+    start = {"start_posture": "zero_pose", "log_std_init": -2.0}
+    assert walking.coupled.train == base.coupled.train | start
+    same = {
+        "twin": base.coupled.twin,
+        "reward_terms": base.coupled.reward_terms,
+        "train": base.coupled.train,
+    }
     assert walking.coupled.model_copy(update=same) == base.coupled
-    assert walking.legs == base.legs.model_copy(update={"servo": walking.legs.servo})
+    want = base.legs.model_copy(
+        update={"servo": walking.legs.servo, "train": base.legs.train.model_copy(update=start)}
+    )
+    assert walking.legs == want

@@ -97,11 +97,14 @@ def test_the_walking_robot_is_the_twin_with_soft_servos_and_the_walking_mode() -
     assert walking.legs.servo.kp_nm_per_rad == 10.0
     assert walking.twin.autopilot.walk_mode == "weight_support"
     assert walking.twin.policy.joint_angles == "measured"
+    assert walking.twin.policy.targets == "ramp"
     back = walking.twin.model_copy(
         update={
             "servo": twin.twin.servo,
             "autopilot": walking.twin.autopilot.model_copy(update={"walk_mode": "hold"}),
-            "policy": walking.twin.policy.model_copy(update={"joint_angles": "shadow"}),
+            "policy": walking.twin.policy.model_copy(
+                update={"joint_angles": "shadow", "targets": "hold"}
+            ),
         }
     )
     assert back == twin.twin
