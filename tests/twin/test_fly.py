@@ -203,32 +203,41 @@ def test_a_body_state_policy_flies_in_the_measured_loop_on_the_autopilots_readin
     assert np.ptp(hips) > 0.01  # the airframe pitched and the hips followed
 
 
-def test_a_policy_that_stands_runs_through_the_stand_on_the_estimate() -> None:
-    """``policy.stand: policy``: standing, the legs are the policy's, fed the estimator's
-    speed as walking (the coupled env's standing phases); ``zero_pose`` holds them still."""
+def _flying(edit):
+    """A ``Twin`` on ``_body_policy_config`` in the measured loop after ``edit(cfg)`` changed
+    its YAML (inside the config's folder), with the default scenario's reference: the twin, the
+    function that steps it, and the first walking step."""
     import tempfile
 
     from twin.flights.robot import Twin
     from twin.flights.scenario import reference
     from twin.settings import load_setup
 
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _body_policy_config(Path(tmp), "measured")
+        cfg = yaml.safe_load(path.read_text())
+        edit(cfg)
+        path.write_text(yaml.safe_dump(cfg))
+        twin = Twin(load_setup(path), seed=0)
+    ref = reference(twin.setup.scenario, twin.setup.twin.coupling.ride_height_m, twin.dt_s)
+    return twin, twin.follow(ref), int(np.flatnonzero(~ref.stand)[0])
+
+
+def test_a_policy_that_stands_runs_through_the_stand_on_the_estimate() -> None:
+    """``policy.stand: policy``: standing, the legs are the policy's, fed the estimator's
+    speed as walking (the coupled env's standing phases); ``zero_pose`` holds them still."""
     knees = {}
     for stand in ("policy", "zero_pose"):
-        with tempfile.TemporaryDirectory() as tmp:
-            path = _body_policy_config(Path(tmp), "measured")
-            cfg = yaml.safe_load(path.read_text())
+
+        def edit(cfg, stand=stand):
             w = np.zeros((4, 19))
             w[1, 0] = w[3, 0] = 50.0  # both knees: 50 x the observed speed (m/s), clipped
             NumpyPolicy([w], [np.zeros(4)], "tanh", {"observation": "extended+body"}).save(
                 cfg["files"]["policy"]
             )
             cfg["policy"]["stand"] = stand
-            path.write_text(yaml.safe_dump(cfg))
-            setup = load_setup(path)
-            twin = Twin(setup, seed=0)
-        ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, twin.dt_s)
-        step = twin.follow(ref)
-        start = int(np.flatnonzero(~ref.stand)[0])
+
+        twin, step, start = _flying(edit)
         got, want = [], []
         for k in range(start):
             step(k)
@@ -261,22 +270,7 @@ def test_ramped_targets_slew_from_the_servos_last_to_the_policys_new() -> None:
     """``policy.targets: ramp`` in the twin's onboard loop: within each policy period the
     servos' targets go in equal steps from where they were to the policy's new targets, as the
     coupled env trains (tests/twin/test_envs.py)."""
-    import tempfile
-
-    from twin.flights.robot import Twin
-    from twin.flights.scenario import reference
-    from twin.settings import load_setup
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = _body_policy_config(Path(tmp), "measured")
-        cfg = yaml.safe_load(path.read_text())
-        cfg["policy"]["targets"] = "ramp"
-        path.write_text(yaml.safe_dump(cfg))
-        setup = load_setup(path)
-        twin = Twin(setup, seed=0)
-    ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, twin.dt_s)
-    step = twin.follow(ref)
-    start = int(np.flatnonzero(~ref.stand)[0])
+    twin, step, start = _flying(lambda cfg: cfg["policy"].update(targets="ramp"))
     n = twin.policy_ticks
     servos, goals = [], []
     for k in range(start + 40 * n):
