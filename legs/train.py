@@ -89,11 +89,11 @@ def make_ppo(
     if t.start_posture == "zero_pose":
         # the action net's output bias: the zero posture's normalised action (its weights stay
         # SB3's orthogonal init at gain 0.01, so the mean is that posture to within a few %)
-        from legs.model import LegModel
+        from legs.env import Observation
+        from legs.model import JOINTS, LegModel
 
-        legs = LegModel(cfg)
-        lo, hi = legs.joint_low, legs.joint_high
-        zero = (0.0 - (hi + lo) / 2) / ((hi - lo) / 2)
+        obs = Observation(cfg, t.observation, LegModel(cfg))
+        zero = obs.targets_to_action(np.zeros(len(JOINTS)))
         with torch.no_grad():
             model.policy.action_net.bias.copy_(torch.as_tensor(zero, dtype=torch.float32))
     if log_dir is not None:

@@ -167,10 +167,9 @@ class Onboard:
             for frame in frames:
                 est.update(frame)
         shadow = self.shadow
-        due = self.policy_due
-        if due and self.ramp:
-            self._ramp_from[:] = self._out  # where the servos are asked to be now
-        if due:
+        if self.policy_due:
+            if self.ramp:
+                self._ramp_from[:] = self._out  # where the servos are asked to be now
             e = est.estimate(time_us)
             # along the heading now (the IMU's attitude when aided, else the last mocap yaw)
             self.v_forward_est = e.forward_velocity() if e.initialised else 0.0
