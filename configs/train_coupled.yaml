@@ -53,6 +53,7 @@ reward_terms:
   action_rate: 0.0
   pitch_rate: 0.0
   pitch: 0.0
+  flight: 0.0
 # The scripted reference gait (`twin legs eval --env coupled --policy reference`): two-link
 # inverse kinematics at the policy's 20 Hz with the plant's state in hand (the hip, the planted
 # feet), the swing foot on a half-sine.  Every figure a choice: a stride of 0.67 s (1.5 Hz, the

@@ -49,7 +49,7 @@ def test_gymnasiums_env_checker_passes(setup, coupled) -> None:
 def test_reward_is_the_sum_of_the_terms_in_info_and_the_score_algorithm_1s(setup, coupled):
     weights = {
         "hip_torque": 0.1, "ground_force": 0.2, "action_rate": 0.05, "pitch_rate": 0.01,
-        "pitch": 1.0,
+        "pitch": 1.0, "flight": 2.0,
     }  # fmt: skip
     cfg = coupled.model_copy(
         update={"reward_terms": coupled.reward_terms.model_copy(update=weights)}
@@ -71,6 +71,23 @@ def test_reward_is_the_sum_of_the_terms_in_info_and_the_score_algorithm_1s(setup
     assert info["hip_torque"] < 0 and info["pitch_rate"] < 0 and info["action_rate"] < 0
     assert info["pitch"] == pytest.approx(-(math.radians(info["pitch_deg"]) ** 2), rel=1e-9)
     assert info["pitch"] < 0
+    assert info["flight"] == pytest.approx(-2.0 * info["flight_cost"], abs=1e-12)
+
+
+def test_flight_term_is_the_share_of_the_step_with_both_feet_off(setup, coupled) -> None:
+    env = _env(setup, coupled, record_substeps=True)
+    env.reset(seed=2)
+    rng = np.random.default_rng(4)
+    shares = []
+    for _ in range(40):
+        _, _, terminated, _, info = env.step(rng.uniform(-1.0, 1.0, 4))
+        off = ~info["substeps"]["contact"].any(axis=1)
+        assert info["flight_cost"] == pytest.approx(float(np.mean(off)), abs=1e-12)
+        shares.append(info["flight_cost"])
+        if terminated:
+            break
+    # thrashing legs leave the ground for part of some steps, and stand through others
+    assert max(shares) > 0.0 and min(shares) < 1.0
 
 
 def test_optional_terms_are_off_by_default(setup, coupled) -> None:

@@ -69,6 +69,7 @@ class RewardTermsConfig(_Strict):
     action_rate: _NonNeg = 0.0  # per squared norm of the change of the normalised action
     pitch_rate: _NonNeg = 0.0  # per (airframe pitch rate, rad/s)^2
     pitch: _NonNeg = 0.0  # per (airframe pitch, rad)^2
+    flight: _NonNeg = 0.0  # per fraction of the step with neither foot on the ground
 
 
 class CoupledTaskConfig(_Strict):

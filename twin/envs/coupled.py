@@ -31,7 +31,7 @@ from twin.onboard.loop import body_state
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup, load_setup
 
-EXTRA_TERMS = ("hip_torque", "ground_force", "action_rate", "pitch_rate", "pitch")
+EXTRA_TERMS = ("hip_torque", "ground_force", "action_rate", "pitch_rate", "pitch", "flight")
 
 
 def observation_kind(base: str, body_state: bool) -> str:
@@ -478,6 +478,9 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             # the airframe's pitch at the step's end: a gait whose stance legs tow the body
             # (the servos pulling the hip back over a planted foot) tilts it to fly on
             "pitch": float(r[7]) ** 2,
+            # a flight phase, both feet off: Algorithm 1 pays it as a step without support
+            # (-beta) when the body moves; the term weighs it beyond that, stopped or moving
+            "flight": float(np.mean(~touch.any(axis=1))),
         }
         for k, c in self._costs.items():
             terms[k] = -getattr(w, k) * c
