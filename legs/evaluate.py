@@ -30,6 +30,12 @@ class SpeedRecording:
     foot_vel_mps: np.ndarray
     contact: np.ndarray
 
+    @property
+    def hip_pos_m(self) -> np.ndarray:
+        """(n, 3): the hips sit over the body's slide (the paper's body moves along x only)."""
+        z = np.zeros_like(self.body_x_m)
+        return np.column_stack([self.body_x_m, z, z])
+
 
 def run_constant_speed(
     policy: NumpyPolicy, cfg: LegsConfig, speed_mps: float, seed: int
@@ -127,6 +133,7 @@ def evaluate(
             rec.foot_vel_mps,
             cfg.sim.physics_dt_s,
             midstance_trim_s=cfg.eval.midstance_trim_s,
+            hip_pos_m=rec.hip_pos_m,
         )
         recs.append(rec)
         on_recording(rec)

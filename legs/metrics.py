@@ -23,8 +23,9 @@ def gait_metrics(
     dt_s: float,
     *,
     midstance_trim_s: float,
+    hip_pos_m: np.ndarray | None = None,
 ) -> dict[str, float]:
-    """Stance-foot speed, slip, stride, cadence, duty factor and airborne time.
+    """Stance-foot speed, slip, stride, cadence, duty factor, airborne time, foot placement.
 
     - stance-foot speed: the speed of each foot while it touches the ground, at every sample,
       pooled over both feet (mean, median, 95th percentile);
@@ -39,7 +40,12 @@ def gait_metrics(
       over both feet, and the mean of each foot: a limping gait shows there); cadence: steps
       of either foot per second; duty factor: fraction of time a foot is down (mean of both feet,
       and each foot's: a one-legged gait shows there); airborne fraction: fraction of time with
-      no foot down.
+      no foot down;
+    - foot placement (with ``hip_pos_m``, (n, 3), the hip in the same frame): how far ahead of
+      the hip a foot lands and lifts off, along the hip's horizontal travel over that step
+      (median over steps that lie wholly inside the recording; negative: behind the hip). A
+      walk that lands ahead and lifts behind sweeps the stance under the body; a shuffle that
+      lands and lifts behind it keeps short stances that cannot overlap at speed.
     """
     contact = np.asarray(contact, dtype=bool)
     speed = np.linalg.norm(foot_vel_mps, axis=2)
@@ -47,6 +53,8 @@ def gait_metrics(
     trim = int(round(midstance_trim_s / dt_s))
     stance = speed[contact]
     mid, slips, strides, touchdowns = [], [], [], []
+    ahead_td: list[float] = []
+    ahead_lo: list[float] = []
     stride_per_foot: list[float] = []
     for foot in range(2):
         tds = []
@@ -56,6 +64,10 @@ def gait_metrics(
                 if a > 0 and b < n:
                     v_xy = np.linalg.norm(foot_vel_mps[a:b, foot, :2], axis=1)
                     slips.append(float(v_xy.sum() * dt_s))
+                    if hip_pos_m is not None:
+                        td, lo = _placement(foot_pos_m[a:b, foot], hip_pos_m[a:b])
+                        ahead_td.append(td)
+                        ahead_lo.append(lo)
                 if a > 0:
                     tds.append(a)
         touchdowns += tds
@@ -85,4 +97,16 @@ def gait_metrics(
         "duty_right": float(contact[:, 1].mean()) if n else float("nan"),
         "airborne_frac": float((~contact.any(axis=1)).mean()) if n else float("nan"),
         "steps": len(touchdowns),
+        "touchdown_ahead_m": stat(np.median, np.array(ahead_td)),
+        "liftoff_ahead_m": stat(np.median, np.array(ahead_lo)),
     }
+
+
+def _placement(foot: np.ndarray, hip: np.ndarray) -> tuple[float, float]:
+    """The foot's offset ahead of the hip at the first and the last sample of a step, along the
+    hip's horizontal travel over it (world x when the hip did not move)."""
+    travel = hip[-1, :2] - hip[0, :2]
+    norm = float(np.hypot(*travel))
+    u = travel / norm if norm > 0.0 else np.array([1.0, 0.0])
+    rel = foot[:, :2] - hip[:, :2]
+    return float(rel[0] @ u), float(rel[-1] @ u)

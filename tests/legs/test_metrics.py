@@ -80,3 +80,31 @@ def test_empty_recording_gives_nan_not_an_error():
     z = np.zeros((10, 2), dtype=bool)
     m = gait_metrics(z, np.zeros((10, 2, 3)), np.zeros((10, 2, 3)), DT, midstance_trim_s=0.025)
     assert np.isnan(m["stance_foot_speed_mean_mps"]) and m["airborne_frac"] == 1.0
+
+
+def _planted_step(heading_rad: float):
+    """The hip walks at 0.5 m/s along ``heading_rad`` over a left foot planted 0.1 m ahead of
+    where the hip was at touchdown; the stance lasts 0.4 s (the hip travels 0.2 m)."""
+    n = 600
+    t = np.arange(n) * DT
+    u = np.array([np.cos(heading_rad), np.sin(heading_rad), 0.0])
+    hip = (0.5 * (t - 0.1))[:, None] * u + [0.0, 0.0, 0.47]
+    contact = np.zeros((n, 2), dtype=bool)
+    contact[100:500, 0] = True
+    pos = np.zeros((n, 2, 3))
+    pos[:, 0] = hip + 0.1 * u  # a swinging foot keeps 0.1 m ahead of the hip
+    pos[100:500, 0] = 0.1 * u  # until it is planted
+    pos[:, :, 2] = 0.0
+    return contact, pos, np.zeros((n, 2, 3)), hip
+
+
+@pytest.mark.parametrize("heading_rad", [0.0, np.pi / 2, -2.5])
+def test_foot_placement_is_along_the_hips_travel(heading_rad):
+    contact, pos, vel, hip = _planted_step(heading_rad)
+    m = gait_metrics(contact, pos, vel, DT, midstance_trim_s=0.025, hip_pos_m=hip)
+    assert m["touchdown_ahead_m"] == pytest.approx(0.1, abs=1e-9)
+    # the hip passed over the foot: it lifts 0.1 m behind
+    assert m["liftoff_ahead_m"] == pytest.approx(0.1 - 0.5 * 399 * DT, abs=1e-9)
+    # without the hip there is nothing to place the foot against
+    bare = gait_metrics(contact, pos, vel, DT, midstance_trim_s=0.025)
+    assert np.isnan(bare["touchdown_ahead_m"]) and np.isnan(bare["liftoff_ahead_m"])

@@ -31,6 +31,8 @@ def _segment(name: str, speed: float, stride: float) -> dict:
         "duty_left": 0.6,
         "duty_right": 0.6,
         "stride_m": stride,
+        "touchdown_ahead_m": 0.05,
+        "liftoff_ahead_m": -0.08,
         "airframe_pitch_deg": {"max_abs": 2.0, "std": 0.5},
         "hip_height_error_m": {"p95": 0.01},
         "velocity_rmse_mps": 0.004,

@@ -461,7 +461,8 @@ def _check_table(s: dict) -> str:
     """The measured and shadow loops' flights, a row per seed and walking segment."""
     head = (
         f"{'loop':>8} {'seed':>4} {'segment':>10} {'median':>7} {'mid':>7} {'mean':>7} "
-        f"{'off':>5} {'L/R on':>9} {'stride':>6} {'pitch':>6} {'hip p95':>7} {'v RMSE':>7}"
+        f"{'off':>5} {'L/R on':>9} {'stride':>6} {'land/lift':>11} {'pitch':>6} {'hip p95':>7} "
+        f"{'v RMSE':>7}"
     )
     lines = [head]
     for loop, runs in s["flights"].items():
@@ -481,6 +482,7 @@ def _check_table(s: dict) -> str:
                     f"{g['midstance_foot_speed_mean_mps']:7.3f} "
                     f"{g['stance_foot_speed_mean_mps']:7.3f} {g['airborne_frac']:5.2f} "
                     f"{g['duty_left']:4.2f}/{g['duty_right']:4.2f} {g['stride_m']:6.3f} "
+                    f"{g['touchdown_ahead_m']:+5.3f}/{g['liftoff_ahead_m']:+5.3f} "
                     f"{g['airframe_pitch_max_abs_deg']:6.1f} "
                     f"{g['hip_height_error_p95_m']:7.3f} {g['velocity_rmse_mps']:7.4f}"
                 )

@@ -81,7 +81,7 @@ def run_constant_speed(
     stall = legs.servo.stall_torque_nm
     m = gait_metrics(
         cat["contact"], cat["foot_pos_m"], cat["foot_vel_mps"], dt,
-        midstance_trim_s=ev.midstance_trim_s,
+        midstance_trim_s=ev.midstance_trim_s, hip_pos_m=cat["hip_pos_m"],
     )  # fmt: skip
     pitch = np.degrees(cat["pitch_rad"])
     hip_err = cat["hip_pos_m"][:, 2] - training.setup.twin.coupling.ride_height_m

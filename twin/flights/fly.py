@@ -267,6 +267,7 @@ def _figures(rec: FlightRecord, mask: np.ndarray, trim_s: float) -> dict[str, An
         rec.foot_vel_mps[mask],
         rec.dt_s,
         midstance_trim_s=trim_s,
+        hip_pos_m=rec.hip_pos_m[mask],
     )
     pmask = mask[rec.policy_tick]
     err = rec.v_est_mps[pmask] - rec.v_true_mps[pmask]
@@ -321,8 +322,9 @@ def summarise(
             if v not in legs_eval:
                 r = run_constant_speed(twin.policy, setup.legs, v, seed)
                 legs_eval[v] = gait_metrics(
-                    r.contact, r.foot_pos_m, r.foot_vel_mps, rec.dt_s, midstance_trim_s=trim
-                )
+                    r.contact, r.foot_pos_m, r.foot_vel_mps, rec.dt_s, midstance_trim_s=trim,
+                    hip_pos_m=r.hip_pos_m,
+                )  # fmt: skip
             row["legs_eval"] = legs_eval[v]  # the same keys, for the same policy
         segments.append(row)
     walking = ~ref.stand

@@ -87,6 +87,8 @@ def _row(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, Any]:
         "duty_left",
         "duty_right",
         "stride_m",
+        "touchdown_ahead_m",
+        "liftoff_ahead_m",
         "velocity_rmse_mps",
     )
     walking = {}
