@@ -15,6 +15,11 @@ reward_terms:
   # (pitch max 5.7-6.4 deg, peak tether 1.25-1.71 weights), without 62 (6.5-10.4 deg, 1.37-2.39
   # weights); 20 instead of 10 from 1.3M, 69 against 70 at 1.5M (README, "The pitch term")
   pitch: 10.0
+  # a flight phase (both feet off), beyond what Algorithm 1 already scores: from R6p at 2.2M,
+  # at 2.55M 79 of 93 bars with it against 75 without (the same start and samples; pitch and
+  # tether lower, both feet off 0.27-0.29 / 0.36-0.38 at 0.75 / 1.0 m/s against 0.29-0.31 /
+  # 0.39-0.42); four times it (8) had not moved the flight after 150k (README, "The flight term")
+  flight: 2.0
 # From scratch: the untrained policy commands the legs' zero posture, with a noise of e^-2 =
 # 0.14 of the half-range (train_coupled.yaml's e^-1 saturates the rotors' yaw torque and the
 # heading falls).  With the ramped targets of twin_walking.yaml, Algorithm 1's score after 100k
