@@ -5,6 +5,7 @@ twin: twin.yaml
 env:
   velocity_source: estimator   # the policy sees the Kalman estimate from the mocap model (truth: the plant's own)
   body_state: true             # issue 9: add hip height error, vertical speed, pitch, pitch rate, heading error, yaw rate (mocap and telemetry give them)
+  clock: false                 # add the gait clock (legs.yaml env.gait_clock), counted on the robot's computer
   # The velocity setpoint follows Algorithm 2 at this rate: the rate `twin fly`'s scenario and
   # `twin legs eval` ramp at (configs/scenarios/walk.yaml, legs.yaml eval.ramp_accel_mps2),
   # 0.5 m/s^2, a tilt of 3 deg, well inside the autopilot's 5 m/s^2 (aero.yaml limits).
@@ -54,6 +55,8 @@ reward_terms:
   pitch_rate: 0.0
   pitch: 0.0
   flight: 0.0
+  feet_off: 0.0
+  clock: 0.0
 # The scripted reference gait (`twin legs eval --env coupled --policy reference`): two-link
 # inverse kinematics at the policy's 20 Hz with the plant's state in hand (the hip, the planted
 # feet), the swing foot on a half-sine.  Every figure a choice: a stride of 0.67 s (1.5 Hz, the

@@ -138,6 +138,16 @@ class PaperMotionConfig(_Strict):
         return v
 
 
+class GaitClockConfig(_Strict):
+    """The gait clock a ``+clock`` policy observes (``legs.env.Observation``): a phase that
+    runs at ``frequency_hz`` from the policy's first step, the left foot's stance the first
+    ``duty`` of each cycle and the right foot's the same half a cycle later (the coupled env's
+    ``clock`` term asks for that pattern)."""
+
+    frequency_hz: float = Field(gt=0)
+    duty: float = Field(gt=0, lt=1)
+
+
 class EnvConfig(_Strict):
     episode_steps: int = Field(ge=1)
     observation: Literal["paper", "extended"]
@@ -145,6 +155,7 @@ class EnvConfig(_Strict):
     reward: RewardConfig
     body_motion: PaperMotionConfig
     reset_noise_rad: float = Field(ge=0)
+    gait_clock: GaitClockConfig | None = None  # needed by a +clock observation only
 
 
 class TrainConfig(_Strict):

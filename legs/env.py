@@ -45,7 +45,43 @@ BODY_STATE = (
 )
 BODY_LOW = np.array([-0.3, -2.0, -np.pi / 2, -10.0, -np.pi, -10.0], dtype=np.float32)
 BODY_HIGH = -BODY_LOW
-OBSERVATIONS = ("paper", "extended", "paper+body", "extended+body")
+# the gait clock a policy may observe (``+clock``): the sine and cosine of its phase
+# (configs/legs.yaml, env.gait_clock), a cycle a turn
+CLOCK = ("clock_sin", "clock_cos")
+OBSERVATIONS = tuple(
+    f"{base}{body}{clock}"
+    for clock in ("", "+clock")
+    for body in ("", "+body")
+    for base in ("paper", "extended")
+)
+
+
+def observation_parts(kind: str) -> tuple[str, bool, bool]:
+    """An observation kind (:data:`OBSERVATIONS`) as its base (``paper`` or ``extended``),
+    whether it has the body state (``+body``) and whether it has the gait clock (``+clock``)."""
+    if kind not in OBSERVATIONS:
+        raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not {kind!r}")
+    base, *extra = kind.split("+")
+    return base, "body" in extra, "clock" in extra
+
+
+def observation_name(base: str, body_state: bool, clock: bool = False) -> str:
+    """The kind :func:`observation_parts` splits (``extended+body+clock``, ...)."""
+    return f"{base}{'+body' if body_state else ''}{'+clock' if clock else ''}"
+
+
+def check_policy_clock(meta: dict, cfg: LegsConfig) -> None:
+    """``ValueError`` (one line) if a policy's export meta records a gait clock
+    (``gait_clock``) other than the legs config's ``env.gait_clock``, which would run it."""
+    theirs = meta.get("gait_clock")
+    if theirs is None or not observation_parts(meta.get("observation", "paper"))[2]:
+        return
+    ours = cfg.env.gait_clock
+    if ours is None or ours.model_dump() != theirs:
+        raise ValueError(
+            f"the policy was trained on the gait clock {theirs}, the legs config's "
+            f"env.gait_clock is {None if ours is None else ours.model_dump()}"
+        )
 
 
 class Observation:
@@ -56,7 +92,9 @@ class Observation:
     velocities over the servo's no-load speed and the previous action.  ``+body`` appends the
     body state (:data:`BODY_STATE`), which the caller must give: the coupled env
     (``PseudoLocomotionCoupled-v0``) measures it; in this env's body, at constant height and
-    level, it is zero.  Values are clipped to ``low``/``high``.
+    level, it is zero.  ``+clock`` appends the gait clock (:data:`CLOCK`) at the policy step
+    the caller gives, counted from its first (:meth:`clock_phase`).  Values are clipped to
+    ``low``/``high``.
 
     The joint angles are read as the servos report them: with the servos' position noise
     (``servo.position_noise_rad``) drawn from ``rng`` when one is set (the owner's seeded
@@ -64,16 +102,20 @@ class Observation:
     """
 
     def __init__(self, cfg: LegsConfig, kind: str, legs: LegModel):
-        if kind not in OBSERVATIONS:
-            raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, not {kind!r}")
+        base, self.body_state, self.clock = observation_parts(kind)
         self.kind = kind
-        self.body_state = kind.endswith("+body")
+        self.clock_hz = 0.0
+        if self.clock:
+            if cfg.env.gait_clock is None:
+                raise ValueError(f"a {kind!r} observation needs the legs' env.gait_clock")
+            self.clock_hz = cfg.env.gait_clock.frequency_hz
+        self._policy_dt_s = cfg.sim.policy_dt_s
         self.legs = legs
         lo, hi = legs.joint_low, legs.joint_high
         self._act_mid, self._act_half = (hi + lo) / 2, (hi - lo) / 2
         obs_lo = [0.0, *lo]
         obs_hi = [cfg.env.body_motion.v_max_mps, *hi]
-        if kind.startswith("extended"):
+        if base == "extended":
             n = len(JOINTS)
             # Joint speed over no-load speed: at most 1 in steady motion, a bit more in transients.
             obs_lo += [-2.0] * n + [-1.0] * n
@@ -81,6 +123,9 @@ class Observation:
         if self.body_state:
             obs_lo += BODY_LOW.tolist()
             obs_hi += BODY_HIGH.tolist()
+        if self.clock:
+            obs_lo += [-1.0] * len(CLOCK)
+            obs_hi += [1.0] * len(CLOCK)
         self.low = np.array(obs_lo, dtype=np.float32)
         self.high = np.array(obs_hi, dtype=np.float32)
         self._omega0 = cfg.servo.no_load_speed_rad_s
@@ -94,12 +139,21 @@ class Observation:
             return q
         return q + self._readout_noise_rad * self.rng.standard_normal(len(q))
 
+    def clock_phase(self, step: int) -> float:
+        """The gait clock's phase (cycles, in [0, 1)) at policy step ``step`` (0: the first)."""
+        return (step * self._policy_dt_s * self.clock_hz) % 1.0
+
     def build(
-        self, v_body_mps: float, prev_action: np.ndarray, body: np.ndarray | None = None
+        self,
+        v_body_mps: float,
+        prev_action: np.ndarray,
+        body: np.ndarray | None = None,
+        step: int | None = None,
     ) -> np.ndarray:
         """The observation from the body velocity and the legs' joint sensors now; ``body``:
         the body state, required by a ``+body`` observation (a loop that cannot measure it
-        must not run such a policy on made-up values)."""
+        must not run such a policy on made-up values); ``step``: the policy step now (0: the
+        first), required by a ``+clock`` observation."""
         parts = [[v_body_mps], self.joint_angles()]
         if self.kind.startswith("extended"):
             parts += [self.legs.joint_velocities() / self._omega0, prev_action]
@@ -107,6 +161,11 @@ class Observation:
             if body is None:
                 raise ValueError(f"a {self.kind!r} observation needs the body state")
             parts.append(body)
+        if self.clock:
+            if step is None:
+                raise ValueError(f"a {self.kind!r} observation needs the policy step")
+            turn = 2.0 * np.pi * self.clock_phase(step)
+            parts.append([np.sin(turn), np.cos(turn)])
         return np.clip(np.concatenate(parts).astype(np.float32), self.low, self.high)
 
     def action_to_targets(self, action: np.ndarray) -> np.ndarray:
@@ -149,7 +208,8 @@ class PseudoLocomotionEnv(gym.Env):
     servos report their angle; the previous command is known). ``paper+body`` and
     ``extended+body`` append the body state of ``PseudoLocomotionCoupled-v0`` (hip height
     error, vertical speed, pitch, pitch rate), here always 0: this body neither rises nor
-    turns.  Values are clipped to the bounds.
+    turns.  ``+clock`` appends the gait clock (``env.gait_clock``: the sine and cosine of its
+    phase, 0 at reset).  Values are clipped to the bounds.
 
     **Rewards.** Algorithm 1 of the paper, with ``alpha``, ``beta``, ``epsilon`` from config;
     ``info`` carries the terms ``alive``, ``foot_speed``, ``no_support`` (their sum is the
@@ -210,6 +270,7 @@ class PseudoLocomotionEnv(gym.Env):
         self._prev_action = np.zeros(len(JOINTS))
         self._zero_body = np.zeros(len(BODY_STATE))
         self._v = 0.0
+        self._step = 0  # policy steps since reset: the gait clock's count
 
     # --- task -------------------------------------------------------------------------------
     def action_to_targets(self, action: np.ndarray) -> np.ndarray:
@@ -219,7 +280,7 @@ class PseudoLocomotionEnv(gym.Env):
     def _get_obs(self) -> np.ndarray:
         # the body state of this body: at the ride height, level, no vertical motion
         body = self._zero_body if self.obs.body_state else None
-        return self.obs.build(self.legs.body_velocity(), self._prev_action, body)
+        return self.obs.build(self.legs.body_velocity(), self._prev_action, body, self._step)
 
     def _get_rew(self, v_body: float) -> dict[str, float]:
         r = self._rcfg
@@ -242,6 +303,7 @@ class PseudoLocomotionEnv(gym.Env):
         self.legs.reset(q0)
         self._prev_action = self.obs.targets_to_action(q0)
         self._v = self.motion.reset(self.np_random)
+        self._step = 0
         return self._get_obs(), self._info_now()
 
     def step(self, action: np.ndarray):
@@ -263,6 +325,7 @@ class PseudoLocomotionEnv(gym.Env):
         reward = float(sum(terms.values()))
         self._prev_action = action
         self._v = self.motion.step(self.np_random)
+        self._step += 1
         info = self._info_now() | terms
         if self.record_substeps:
             s = legs.idx

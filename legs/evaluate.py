@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from legs.config import LegsConfig
-from legs.env import PseudoLocomotionEnv
+from legs.env import PseudoLocomotionEnv, check_policy_clock
 from legs.export import NumpyPolicy
 from legs.metrics import gait_metrics
 from legs.motion import ConstantMotion
@@ -43,6 +43,7 @@ def run_constant_speed(
     """Ramp from rest to ``speed_mps`` and walk until the body leaves the window."""
     ev = cfg.eval
     motion = ConstantMotion(speed_mps, ev.ramp_accel_mps2, cfg.sim.policy_dt_s)
+    check_policy_clock(getattr(policy, "meta", {}), cfg)
     env = PseudoLocomotionEnv(
         config=cfg, body_motion=motion, observation=policy.observation, record_substeps=True
     )
@@ -97,6 +98,7 @@ def series_rows(rec: SpeedRecording):
 
 def episode_returns(policy: NumpyPolicy, cfg: LegsConfig, episodes: int, seed: int) -> np.ndarray:
     """Returns of seeded Algorithm-2 episodes with the paper's reward (seeds seed .. seed+n-1)."""
+    check_policy_clock(getattr(policy, "meta", {}), cfg)
     env = PseudoLocomotionEnv(config=cfg, observation=policy.observation, reward_sampling="instant")
     out = []
     for ep in range(episodes):

@@ -11,6 +11,9 @@ body did (issue 9: the right foot on the ground 32-58 % of the time, the left 0-
 The mirror swaps the legs (``legs.model.JOINTS``: hip_L, knee_L, hip_R, knee_R): the hinges are
 parallel, so a joint's angle keeps its sign.  Of the body state (``legs.env.BODY_STATE``) the
 heading error and the yaw rate change sign; height, vertical speed, pitch and pitch rate keep it.
+The gait clock (``legs.env.CLOCK``) gives the right foot the left's stance half a cycle later
+(``env.gait_clock``), so in the mirror world the clock is half a cycle on: its sine and cosine
+change sign.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from legs.env import BODY_STATE, OBSERVATIONS
+from legs.env import BODY_STATE, CLOCK, observation_parts
 from legs.model import JOINTS
 
 # the joint each joint becomes in the mirror world
@@ -61,18 +64,19 @@ class Mirror:
 
 def mirror_for(observation: str) -> Mirror:
     """The mirror of an observation kind (``legs.env.OBSERVATIONS``) and of the action."""
-    if observation not in OBSERVATIONS:
-        raise ValueError(
-            f"observation must be one of {', '.join(OBSERVATIONS)}, not {observation!r}"
-        )
+    base, body_state, clock = observation_parts(observation)
     n = len(JOINTS)
     # the layout of legs.env.Observation.build: velocity, joint angles, [joint velocities,
-    # previous action], [body state]
-    blocks = 3 if observation.startswith("extended") else 1
+    # previous action], [body state], [gait clock]
+    blocks = 3 if base == "extended" else 1
     perm = [0] + [1 + b * n + j for b in range(blocks) for j in JOINT_PERM]
     sign = [1.0] * len(perm)
-    if observation.endswith("+body"):
+    if body_state:
         start = len(perm)
         perm += [start + i for i in range(len(BODY_STATE))]
         sign += [-1.0 if name in _BODY_FLIPPED else 1.0 for name in BODY_STATE]
+    if clock:
+        start = len(perm)
+        perm += [start + i for i in range(len(CLOCK))]
+        sign += [-1.0] * len(CLOCK)
     return Mirror(tuple(perm), tuple(sign), JOINT_PERM, (1.0,) * n)

@@ -50,7 +50,16 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
     bad.write_text(
         (REPO / "configs" / "legs.yaml").read_text().replace("friction: 1.0", "friction: x")
     )
+    import numpy as np
+
+    from legs.export import NumpyPolicy
+
+    # a +clock policy trained on another clock than legs.yaml's (4 Hz)
+    clock = tmp_path / "clock3.npz"
+    meta = {"observation": "extended+clock", "gait_clock": {"frequency_hz": 3.0, "duty": 0.6}}
+    NumpyPolicy([np.zeros((4, 15))], [np.zeros(4)], "tanh", meta).save(clock)
     for args in (
+        ["legs", "eval", "--policy", str(clock)],
         ["legs", "eval", "--config", str(bad)],
         ["legs", "eval", "--speeds", "fast"],
         ["legs", "eval", "--speeds", "3.0"],  # the ramp would not end before the window

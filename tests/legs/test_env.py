@@ -21,7 +21,7 @@ def test_registered_with_500_step_time_limit():
     assert steps == 500
 
 
-@pytest.mark.parametrize("observation", ["paper", "extended"])
+@pytest.mark.parametrize("observation", ["paper", "extended", "extended+body+clock"])
 def test_check_env(legs_cfg, observation):
     check_env(PseudoLocomotionEnv(config=legs_cfg, observation=observation), skip_render_check=True)
 
@@ -34,6 +34,35 @@ def test_paper_observation_and_action(legs_cfg):
     np.testing.assert_allclose(env.action_to_targets(np.full(4, 1.0)), 1.5)
     np.testing.assert_allclose(env.action_to_targets(np.full(4, -0.2)), 0.0)
     assert env.frame_skip == 50  # 1 kHz physics, 20 Hz policy
+
+
+def test_gait_clock_counts_policy_steps_from_reset(legs_cfg):
+    # legs.yaml's clock: 4 Hz at the 20 Hz policy, five steps a cycle
+    gc = legs_cfg.env.gait_clock
+    env = PseudoLocomotionEnv(config=legs_cfg, observation="extended+clock")
+    assert env.observation_space.shape == (15,)
+    step_turn = 2 * np.pi * gc.frequency_hz * legs_cfg.sim.policy_dt_s
+    for episode in range(2):  # a reset starts the clock again
+        obs, _ = env.reset(seed=episode)
+        seen = [obs[-2:]]
+        for _ in range(7):
+            obs, *_ = env.step(env.action_space.sample())
+            seen.append(obs[-2:])
+        k = np.arange(len(seen))
+        np.testing.assert_allclose(
+            np.array(seen), np.c_[np.sin(k * step_turn), np.cos(k * step_turn)], atol=1e-6
+        )
+    assert env.obs.clock_phase(5) == pytest.approx(0.0, abs=1e-9)  # a whole cycle
+    assert env.obs.clock_phase(6) == pytest.approx(0.2)
+
+
+def test_a_clock_observation_needs_the_legs_gait_clock(legs_cfg):
+    cfg = legs_cfg.model_copy(update={"env": legs_cfg.env.model_copy(update={"gait_clock": None})})
+    with pytest.raises(ValueError, match="needs the legs' env.gait_clock"):
+        PseudoLocomotionEnv(config=cfg, observation="paper+clock")
+    PseudoLocomotionEnv(config=cfg, observation="extended+body")  # without the clock it runs
+    with pytest.raises(ValueError, match="observation must be one of"):
+        PseudoLocomotionEnv(config=legs_cfg, observation="extended+clock+body")
 
 
 def test_same_seed_same_episode(legs_cfg):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from legs.env import BODY_STATE, OBSERVATIONS, PseudoLocomotionEnv
+from legs.env import BODY_STATE, OBSERVATIONS, PseudoLocomotionEnv, observation_parts
 from legs.export import NumpyPolicy, from_sb3
 from legs.symmetry import mirror_for
 from legs.train import make_ppo, make_vec_env
@@ -12,8 +12,8 @@ from legs.train import make_ppo, make_vec_env
 @pytest.mark.parametrize("kind", OBSERVATIONS)
 def test_mirror_swaps_the_legs_and_is_its_own_inverse(legs_cfg, kind):
     m = mirror_for(kind)
-    env = PseudoLocomotionEnv(config=legs_cfg, observation=kind.removesuffix("+body"))
-    n = env.observation_space.shape[0] + (len(BODY_STATE) if kind.endswith("+body") else 0)
+    env = PseudoLocomotionEnv(config=legs_cfg, observation=kind)
+    n = env.observation_space.shape[0]
     o = np.arange(1.0, n + 1)
     np.testing.assert_array_equal(m.obs(m.obs(o)), o)
     mo = m.obs(o)
@@ -22,8 +22,14 @@ def test_mirror_swaps_the_legs_and_is_its_own_inverse(legs_cfg, kind):
     if kind.startswith("extended"):
         np.testing.assert_array_equal(mo[5:9], o[[7, 8, 5, 6]])  # joint velocities
         np.testing.assert_array_equal(mo[9:13], o[[11, 12, 9, 10]])  # previous action
-    if kind.endswith("+body"):
-        signs = dict(zip(BODY_STATE, mo[-len(BODY_STATE) :] / o[-len(BODY_STATE) :], strict=True))
+    _, body, clock = observation_parts(kind)
+    if clock:
+        # the right foot's stance is the left's half a cycle later: the clock turns half over
+        np.testing.assert_array_equal(mo[-2:], -o[-2:])
+    if body:
+        end = n - (2 if clock else 0)
+        got = mo[end - len(BODY_STATE) : end] / o[end - len(BODY_STATE) : end]
+        signs = dict(zip(BODY_STATE, got, strict=True))
         assert signs == {
             "hip_height_error_m": 1.0,
             "vertical_speed_mps": 1.0,

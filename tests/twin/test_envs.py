@@ -3,6 +3,7 @@ seed, the observation, and domain randomisation (off unless asked, always off in
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -49,7 +50,7 @@ def test_gymnasiums_env_checker_passes(setup, coupled) -> None:
 def test_reward_is_the_sum_of_the_terms_in_info_and_the_score_algorithm_1s(setup, coupled):
     weights = {
         "hip_torque": 0.1, "ground_force": 0.2, "action_rate": 0.05, "pitch_rate": 0.01,
-        "pitch": 1.0, "flight": 2.0,
+        "pitch": 1.0, "flight": 2.0, "feet_off": 0.5,
     }  # fmt: skip
     cfg = coupled.model_copy(
         update={"reward_terms": coupled.reward_terms.model_copy(update=weights)}
@@ -72,22 +73,72 @@ def test_reward_is_the_sum_of_the_terms_in_info_and_the_score_algorithm_1s(setup
     assert info["pitch"] == pytest.approx(-(math.radians(info["pitch_deg"]) ** 2), rel=1e-9)
     assert info["pitch"] < 0
     assert info["flight"] == pytest.approx(-2.0 * info["flight_cost"], abs=1e-12)
+    assert info["feet_off"] == pytest.approx(-0.5 * info["feet_off_cost"], abs=1e-12)
 
 
-def test_flight_term_is_the_share_of_the_step_with_both_feet_off(setup, coupled) -> None:
+def test_flight_and_feet_off_terms_are_shares_of_the_step_off_the_ground(setup, coupled):
     env = _env(setup, coupled, record_substeps=True)
     env.reset(seed=2)
     rng = np.random.default_rng(4)
-    shares = []
+    shares, feet = [], []
     for _ in range(40):
         _, _, terminated, _, info = env.step(rng.uniform(-1.0, 1.0, 4))
-        off = ~info["substeps"]["contact"].any(axis=1)
+        contact = info["substeps"]["contact"]
+        off = ~contact.any(axis=1)
         assert info["flight_cost"] == pytest.approx(float(np.mean(off)), abs=1e-12)
+        # each foot counts: one foot up half the step and the other down is a quarter
+        assert info["feet_off_cost"] == pytest.approx(float(np.mean(~contact)), abs=1e-12)
+        assert info["feet_off_cost"] >= info["flight_cost"] - 1e-12
         shares.append(info["flight_cost"])
+        feet.append(info["feet_off_cost"])
         if terminated:
             break
     # thrashing legs leave the ground for part of some steps, and stand through others
     assert max(shares) > 0.0 and min(shares) < 1.0
+    # and some steps have one foot up while the other stands
+    assert any(f > s for f, s in zip(feet, shares, strict=True))
+
+
+def test_clock_term_is_the_share_of_contacts_off_the_gait_clocks_pattern(setup, coupled):
+    cfg = coupled.model_copy(
+        update={"reward_terms": coupled.reward_terms.model_copy(update={"clock": 1.0})}
+    )
+    env = _env(setup, cfg, clock=True, record_substeps=True)
+    gc = setup.legs.env.gait_clock
+    dt, physics_dt = env.dt, setup.legs.sim.physics_dt_s
+    obs, _ = env.reset(seed=2)
+    assert env.obs.kind == "extended+body+clock" and obs.shape == (21,)
+    np.testing.assert_allclose(obs[-2:], [0.0, 1.0], atol=1e-7)  # the clock starts at reset
+    rng = np.random.default_rng(5)
+    costs = []
+    for k in range(30):
+        obs, _, terminated, _, info = env.step(rng.uniform(-0.5, 0.5, 4))
+        turn = 2 * np.pi * gc.frequency_hz * (k + 1) * dt
+        np.testing.assert_allclose(obs[-2:], [np.sin(turn), np.cos(turn)], atol=1e-6)
+        # the step's physics steps, the left foot down the first duty of each cycle and the
+        # right half a cycle later
+        phase = gc.frequency_hz * (k * dt + physics_dt * np.arange(env.frame_skip))
+        wanted = np.c_[phase % 1.0 < gc.duty, (phase - 0.5) % 1.0 < gc.duty]
+        moving = info["v_setpoint_mps"] >= setup.legs.env.reward.epsilon
+        want = float(np.mean(info["substeps"]["contact"] != wanted)) if moving else 0.0
+        assert info["clock_cost"] == pytest.approx(want, abs=1e-12)
+        assert info["clock"] == pytest.approx(-info["clock_cost"], abs=1e-12)
+        costs.append(info["clock_cost"])
+        if terminated:
+            break
+    assert max(costs) > 0.0 and min(costs) < 1.0
+
+
+def test_a_clock_term_needs_the_legs_gait_clock(setup, coupled) -> None:
+    legs = setup.legs.model_copy(
+        update={"env": setup.legs.env.model_copy(update={"gait_clock": None})}
+    )
+    bare = dataclasses.replace(setup, legs=legs)
+    cfg = coupled.model_copy(
+        update={"reward_terms": coupled.reward_terms.model_copy(update={"clock": 1.0})}
+    )
+    with pytest.raises(ValueError, match="reward_terms.clock needs the legs' env.gait_clock"):
+        _env(bare, cfg)
 
 
 def test_optional_terms_are_off_by_default(setup, coupled) -> None:

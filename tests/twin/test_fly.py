@@ -253,6 +253,49 @@ def test_a_policy_that_stands_runs_through_the_stand_on_the_estimate() -> None:
     np.testing.assert_array_equal(knees["zero_pose"][0], 0.0)
 
 
+def _clock_policy(path, frequency_hz: float) -> None:
+    """A ``+clock`` policy whose hip targets follow the clock's sine (its 20th value)."""
+    w = np.zeros((4, 21))
+    w[0, 19] = w[2, 19] = 0.5  # both hips: half the sine, in normalised action
+    meta = {
+        "observation": "extended+body+clock",
+        "gait_clock": {"frequency_hz": frequency_hz, "duty": 0.6},
+    }
+    NumpyPolicy([w], [np.zeros(4)], "tanh", meta).save(path)
+
+
+def test_a_clock_policy_reads_the_clock_counted_in_policy_steps() -> None:
+    """The onboard loop counts the gait clock in policy steps from its reset (the coupled env
+    from its reset): the hips follow the sine of legs.yaml's 4 Hz clock, walking or standing."""
+    gc = None
+
+    def edit(cfg):
+        nonlocal gc
+        _clock_policy(cfg["files"]["policy"], 4.0)
+        cfg["policy"]["stand"] = "policy"
+
+    twin, step, start = _flying(edit)
+    gc = twin.setup.legs.env.gait_clock
+    got, want = [], []
+    for k in range(start + 400):
+        step(k)
+        if k % twin.policy_ticks == 0:
+            n = k // twin.policy_ticks
+            turn = 2 * np.pi * gc.frequency_hz * n * twin.setup.legs.sim.policy_dt_s
+            want.append(twin.onboard.obs.action_to_targets(np.full(4, 0.5 * np.sin(turn)))[0])
+            got.append(float(twin.onboard._targets[0]))
+    np.testing.assert_allclose(got, want, atol=1e-6)
+
+
+def test_a_policy_on_another_clock_is_one_line_exit_2(tmp_path) -> None:
+    config = _body_policy_config(tmp_path, "measured")
+    _clock_policy(tmp_path / "body.npz", 3.0)  # legs.yaml's clock runs at 4 Hz
+    res = run_twin("fly", "--config", str(config), "--out", str(tmp_path / "r"), cwd=tmp_path)
+    assert res.returncode == 2, res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "gait clock" in lines[0] and "env.gait_clock" in lines[0]
+
+
 @pytest.mark.parametrize(("key", "value"), [("stand", "policy"), ("targets", "ramp")])
 def test_measured_loop_options_in_the_shadow_loop_are_one_line_exit_2(tmp_path, key, value):
     config = _body_policy_config(tmp_path, "measured")

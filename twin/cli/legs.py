@@ -232,6 +232,12 @@ def eval_cmd(
         _eval_coupled(config, out, seed, json_, pol, path, speeds, episodes)
         return
     cfg = _config(config)
+    from legs.env import check_policy_clock
+
+    try:
+        check_policy_clock(pol.meta, cfg)
+    except ValueError as exc:
+        raise InputError(f"--policy: {path}: {exc}") from None
     speed_list = _parse_speeds(speeds, cfg.eval.speeds_mps)
     n_ep = episodes if episodes is not None else cfg.eval.episodes
     if n_ep < 1:
@@ -368,8 +374,8 @@ def export_cmd(
     observation: Annotated[
         str | None,
         typer.Option(
-            help="paper, extended, paper+body or extended+body (default: the config's "
-            "train.observation)."
+            help="paper or extended, with +body, +clock or both (extended+body+clock; default: "
+            "the config's train.observation)."
         ),
     ] = None,
     config: ConfigOpt = None,
@@ -401,6 +407,9 @@ def export_cmd(
     if n_obs != expected:
         raise InputError(f"--observation: {obs} has {expected} values, the model takes {n_obs}")
     meta = {"observation": obs, "samples": int(sb3.num_timesteps), "source": str(model)}
+    if obs.endswith("+clock"):
+        # the clock it was trained on, which the loops that run it check theirs against
+        meta["gait_clock"] = cfg.env.gait_clock.model_dump()
     from_sb3(sb3, meta).save(out)
     finish(None, {"policy": str(out)} | meta, json_, f"policy written to {out}")
 

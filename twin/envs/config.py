@@ -70,6 +70,9 @@ class RewardTermsConfig(_Strict):
     pitch_rate: _NonNeg = 0.0  # per (airframe pitch rate, rad/s)^2
     pitch: _NonNeg = 0.0  # per (airframe pitch, rad)^2
     flight: _NonNeg = 0.0  # per fraction of the step with neither foot on the ground
+    feet_off: _NonNeg = 0.0  # per share of the feet off the ground, mean over the step
+    # per share of the step and the feet off the gait clock's pattern (the legs' env.gait_clock)
+    clock: _NonNeg = 0.0
 
 
 class CoupledTaskConfig(_Strict):
@@ -77,6 +80,7 @@ class CoupledTaskConfig(_Strict):
 
     velocity_source: Literal["estimator", "truth"]
     body_state: bool  # add hip height error, vertical speed, pitch and pitch rate to the obs
+    clock: bool = False  # add the gait clock (the legs' env.gait_clock) to the obs
     setpoint_accel_mps2: Annotated[float, Field(gt=0.0)]
     stand_prob: Annotated[float, Field(ge=0.0, le=1.0)]
     settle_s: _NonNeg

@@ -18,7 +18,7 @@ import numpy as np
 from aero.controller import FlightController, Mode, Setpoint
 from aero.frames import world_to_ned
 from aero.quadrotor import Quadrotor
-from legs.env import Observation
+from legs.env import Observation, observation_name, observation_parts
 from legs.model import JOINTS
 from legs.motion import BodyMotion, PaperMotion
 from legs.reward import reward_terms_mean
@@ -31,12 +31,16 @@ from twin.onboard.loop import body_state
 from twin.onboard.mocap import MocapModel
 from twin.settings import Setup, load_setup
 
-EXTRA_TERMS = ("hip_torque", "ground_force", "action_rate", "pitch_rate", "pitch", "flight")
-
-
-def observation_kind(base: str, body_state: bool) -> str:
-    """The name a policy export records for its observation (``extended+body``, ...)."""
-    return f"{base}+body" if body_state else base
+EXTRA_TERMS = (
+    "hip_torque",
+    "ground_force",
+    "action_rate",
+    "pitch_rate",
+    "pitch",
+    "flight",
+    "feet_off",
+    "clock",
+)
 
 
 class PseudoLocomotionCoupledEnv(gym.Env):
@@ -57,7 +61,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     **Observation space.** As ``PseudoLocomotion-v0`` (``paper`` or ``extended``), index 0 the
     forward velocity the robot knows: the Kalman estimate from the mocap model
     (``velocity_source: estimator``) or the truth (``truth``).  The joint angles are the joint
-    sensors' (the twin's ``measured`` loop).  With ``body_state`` four values follow:
+    sensors' (the twin's ``measured`` loop).  With ``body_state`` six values follow:
 
     ===== ================================================ =====
     index meaning                                          unit
@@ -66,16 +70,23 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     +1    vertical speed of the airframe's CG (up)         m/s
     +2    airframe pitch (nose up)                         rad
     +3    airframe pitch rate (FRD q)                      rad/s
+    +4    heading error (NED yaw less the one held)        rad
+    +5    yaw rate (FRD r)                                 rad/s
     ===== ================================================ =====
 
     (what the real robot gets from mocap and the autopilot's telemetry), clipped to bounds.
+    With ``clock`` the gait clock's sine and cosine follow (``legs.env.CLOCK``; the legs'
+    ``env.gait_clock``, its phase 0 at the first policy step): what the robot's computer
+    counts for itself.
 
     **Rewards.** Algorithm 1 (``alive``, ``foot_speed``, ``no_support``), averaged over the
     policy step's physics steps (``reward_sampling: interval``) or at its last one
     (``instant``), with ``v_body`` the autopilot's velocity setpoint (the task's phase; the
     body's own velocity never is below epsilon).  Optional terms (``reward_terms``, weight 0 =
-    off): ``hip_torque``, ``ground_force``, ``action_rate``, ``pitch_rate``, ``pitch``.  The
-    reward is the sum of the eight terms in ``info``; ``info["score"]`` is Algorithm 1's part, and
+    off): ``hip_torque``, ``ground_force``, ``action_rate``, ``pitch_rate``, ``pitch``,
+    ``flight``, ``feet_off``, ``clock`` (the share of the step and the feet whose contact is
+    not the gait clock's pattern, while the body moves).  The reward is the sum of the terms in
+    ``info``; ``info["score"]`` is Algorithm 1's part, and
     ``info["episode_score"]`` its running sum, the figure reported.
 
     **Starting state.** The robot standing at the ride height in the zero posture (plus
@@ -98,7 +109,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     **Arguments** (keyword-only): ``config`` (a :class:`CoupledFile` or a path, default
     ``configs/train_coupled.yaml``), ``setup`` (the twin's, default the one it names),
     ``observation`` and ``reward_sampling`` (default the legs' ``train`` section),
-    ``velocity_source``, ``body_state``, ``randomise`` (override the config; evaluation
+    ``velocity_source``, ``body_state``, ``clock``, ``randomise`` (override the config; evaluation
     passes ``randomise=False``), ``plant_seed`` (JSBSim's turbulence seed), ``body_motion``
     (another source of the velocity command than Algorithm 2, e.g. the evaluation's
     ``legs.motion.ConstantMotion``; no standing phases then), ``record_substeps`` (``info
@@ -119,6 +130,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         reward_sampling: str | None = None,
         velocity_source: str | None = None,
         body_state: bool | None = None,
+        clock: bool | None = None,
         randomise: bool | None = None,
         plant_seed: int = 0,
         body_motion: BodyMotion | None = None,
@@ -137,11 +149,15 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self.velocity_source = velocity_source or task.velocity_source
         if self.velocity_source not in ("estimator", "truth"):
             raise ValueError("velocity_source must be 'estimator' or 'truth'")
-        self.observation_kind = observation or legs_cfg.train.observation
-        if self.observation_kind.endswith("+body"):  # a policy's name for it (its export)
-            self.observation_kind = self.observation_kind.removesuffix("+body")
-            body_state = True if body_state is None else body_state
+        # the base kind, or a policy's name for its observation (its export: +body, +clock)
+        base, has_body, has_clock = observation_parts(observation or legs_cfg.train.observation)
+        self.observation_kind = base
+        if has_body and body_state is None:
+            body_state = True
+        if has_clock and clock is None:
+            clock = True
         self.body_state = task.body_state if body_state is None else body_state
+        self.clock = task.clock if clock is None else clock
         self.reward_sampling = reward_sampling or legs_cfg.train.reward_sampling
         if self.reward_sampling not in ("instant", "interval"):
             raise ValueError("reward_sampling must be 'instant' or 'interval'")
@@ -216,8 +232,17 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._legs_share_n = (1.0 - ws.vehicle_share) * plant.weight_n()
         self._weight_n = plant.weight_n()
 
-        kind = observation_kind(self.observation_kind, self.body_state)
+        kind = observation_name(self.observation_kind, self.body_state, self.clock)
         self.obs = Observation(legs_cfg, kind, plant.legs)
+        # the gait clock's phase at each physics step of a policy step, from the step's start,
+        # for the clock term (its weight needs the legs' env.gait_clock)
+        gc = legs_cfg.env.gait_clock
+        if cfg.reward_terms.clock > 0.0 and gc is None:
+            raise ValueError(f"{setup.source}: reward_terms.clock needs the legs' env.gait_clock")
+        self._clock = gc
+        hz = gc.frequency_hz if gc is not None else 0.0
+        self._clock_sub = np.arange(self.frame_skip) * plant.dt_s * hz
+        self._clock_step = self.dt * hz
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(len(JOINTS),), dtype=np.float32)
         self.observation_space = gym.spaces.Box(self.obs.low, self.obs.high, dtype=np.float32)
 
@@ -272,6 +297,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._at_rest = False  # the autopilot's standing schedule (twin/flights/robot.py)
         self._i = 0
         self._episode_score = 0.0
+        self._step = 0  # policy steps since reset: the gait clock's count
         self._costs = dict.fromkeys(EXTRA_TERMS, 0.0)
         self.time_us = 0
         self.tick = 0
@@ -292,7 +318,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         if self.body_state:
             # as the onboard loop; the vehicle holds its heading along world x
             body = body_state(r, self.plant.lever_m, self.ride_height_m, self.sp.yaw_rad)
-        return self.obs.build(self._v_observed(r), self._prev_action, body)
+        return self.obs.build(self._v_observed(r), self._prev_action, body, self._step)
 
     def _v_observed(self, r: np.ndarray) -> float:
         if self.velocity_source == "truth":
@@ -426,6 +452,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         reward = float(sum(terms.values()))
         score = terms["alive"] + terms["foot_speed"] + terms["no_support"]
         self._prev_action = action
+        self._step += 1
         r = self._readings()
         fell = self._fallen(r)
         if fell:
@@ -481,10 +508,29 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             # a flight phase, both feet off: Algorithm 1 pays it as a step without support
             # (-beta) when the body moves; the term weighs it beyond that, stopped or moving
             "flight": float(np.mean(~touch.any(axis=1))),
+            # each foot off the ground, the share of the feet (0: both down, 1: both up): a
+            # walk's stances overlap (each foot down over half the stride or more), which
+            # Algorithm 1, asking for one foot, does not ask for
+            "feet_off": float(np.mean(~touch)),
+            "clock": self._clock_cost(v_body, touch),
         }
         for k, c in self._costs.items():
             terms[k] = -getattr(w, k) * c
         return terms
+
+    def _clock_cost(self, v_body: float, touch: np.ndarray) -> float:
+        """The share of the step's physics steps and feet whose contact is not the gait
+        clock's (the left foot down the first ``duty`` of each cycle, the right half a cycle
+        later; legs.env.Observation counts the same steps), while the body moves: standing,
+        Algorithm 1 asks for both feet down whatever the clock."""
+        gc = self._clock
+        if gc is None or v_body < self._rcfg.epsilon:
+            return 0.0
+        phase = self._step * self._clock_step + self._clock_sub
+        if len(touch) == 1:  # instant sampling: the step's last physics step
+            phase = phase[-1:]
+        wanted = np.stack([phase % 1.0 < gc.duty, (phase - 0.5) % 1.0 < gc.duty], axis=1)
+        return float(np.mean(touch != wanted))
 
     def _info_now(self, r: np.ndarray, terms: dict[str, float], margin: float) -> dict[str, Any]:
         s = self.plant.data.sensordata

@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from legs.env import check_policy_clock, observation_parts
 from legs.evaluate import returns_summary
 from legs.export import NumpyPolicy
 from legs.metrics import gait_metrics
@@ -25,11 +26,14 @@ from twin.envs.training import CoupledTraining
 
 
 def _env(policy: NumpyPolicy, training: CoupledTraining, **kw) -> PseudoLocomotionCoupledEnv:
+    _, body, clock = observation_parts(policy.observation)
+    check_policy_clock(getattr(policy, "meta", {}), training.legs)
     env = PseudoLocomotionCoupledEnv(
         config=training.coupled,
         setup=training.setup,
         observation=policy.observation,
-        body_state=policy.observation.endswith("+body"),
+        body_state=body,
+        clock=clock,
         reward_sampling="instant",
         randomise=False,
         **kw,

@@ -8,10 +8,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from legs.config import LegsConfig, TrainConfig
-from legs.env import PseudoLocomotionEnv
+from legs.env import PseudoLocomotionEnv, observation_name
 from twin.config import validate
 from twin.envs.config import CoupledFile, load_coupled
-from twin.envs.coupled import PseudoLocomotionCoupledEnv, observation_kind
+from twin.envs.coupled import PseudoLocomotionCoupledEnv
 from twin.errors import InputError
 from twin.settings import Setup, load_setup
 
@@ -42,7 +42,8 @@ class CoupledTraining:
                 f"train.n_envs ({t.n_envs}) on the coupled body"
             )
         paper_ranks = range(t.n_envs - self.coupled.paper_envs, t.n_envs)
-        kind = observation_kind(t.observation, self.coupled.env.body_state)
+        env = self.coupled.env
+        kind = observation_name(t.observation, env.body_state, env.clock)
 
         def make(rank: int = 0) -> PseudoLocomotionCoupledEnv | PseudoLocomotionEnv:
             if rank in paper_ranks:
@@ -66,14 +67,19 @@ class CoupledTraining:
         """Provenance for the policy export."""
         env = self.coupled.env
         return {
-            "observation": observation_kind(self.legs.train.observation, env.body_state),
+            "observation": observation_name(self.legs.train.observation, env.body_state, env.clock),
             "env": "PseudoLocomotionCoupled-v0",
             "velocity_source": env.velocity_source,
             "randomisation": self.coupled.randomisation.enabled,
             "reward_terms": self.coupled.reward_terms.model_dump(),
             "weight_support": self.setup.twin.autopilot.weight_support.model_dump(),
             "paper_envs": self.coupled.paper_envs,
-        }
+        } | self._clock_meta()
+
+    def _clock_meta(self) -> dict:
+        """A +clock policy's clock (the loops that run it check theirs against it)."""
+        gc = self.legs.env.gait_clock
+        return {"gait_clock": gc.model_dump()} if self.coupled.env.clock and gc else {}
 
 
 def load_training(path: Path | None = None, train_overrides: dict | None = None) -> CoupledTraining:

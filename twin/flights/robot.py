@@ -23,6 +23,7 @@ import numpy as np
 
 from aero.controller import FlightController, Mode, Setpoint
 from aero.frames import ned_to_world, world_to_ned, yaw_world_to_ned
+from legs.env import check_policy_clock, observation_parts
 from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
 from twin.errors import InputError
@@ -85,8 +86,12 @@ class Twin:
         self.imu = self._imu_model(seed)
         self.policy = policy if policy is not None else NumpyPolicy.load(setup.policy_path)
         loop = setup.twin.policy.joint_angles
-        if self.policy.observation.endswith("+body") and loop != "measured":
-            where = setup.policy_path if policy is None else "the policy"
+        where = setup.policy_path if policy is None else "the policy"
+        try:
+            check_policy_clock(self.policy.meta, setup.legs)
+        except ValueError as exc:
+            raise InputError(f"{where}: {exc}") from None
+        if observation_parts(self.policy.observation)[1] and loop != "measured":
             raise InputError(
                 f"{setup.source}: policy.joint_angles: {loop!r}, but {where} observes the body "
                 f"state ({self.policy.observation!r}): it runs in the measured loop (the "

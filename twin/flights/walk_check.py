@@ -15,6 +15,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from legs.env import observation_parts
 from twin.settings import Setup, WalkingBarsConfig
 
 LOOPS = ("measured", "shadow")
@@ -122,7 +123,7 @@ def check_walking(
     kind); ``fly_one(setup, seed)`` flies one flight and returns its ``twin fly`` summary;
     ``paper_eval()`` the policy's ``twin legs eval`` summary in the paper env."""
     bars = setup.twin.bars.walking
-    body = observation.endswith("+body")
+    body = observation_parts(observation)[1]
     flights: dict[str, Any] = {}
     checks: dict[str, bool] = {}
     for loop in LOOPS:

@@ -13,7 +13,8 @@ streamed every tick.
 A policy trained on the coupled body (``+body`` observations, ``twin/envs/``) also reads the body
 state, from what the autopilot reports (on hardware its LOCAL_POSITION_NED and ATTITUDE): the
 hip's height above the ride height, the vertical speed, pitch and pitch rate
-(:func:`body_state`).  It runs in the measured loop: the shadow's body cannot move.
+(:func:`body_state`).  It runs in the measured loop: the shadow's body cannot move.  A
+``+clock`` policy reads the gait clock, which this loop counts in policy steps from its reset.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import mujoco
 import numpy as np
 
 from legs.config import LegsConfig
-from legs.env import Observation
+from legs.env import Observation, check_policy_clock, observation_parts
 from legs.export import NumpyPolicy
 from legs.model import JOINTS, LegModel
 from twin.onboard.estimator import EstimatorConfig, VelocityEstimator
@@ -91,7 +92,9 @@ class Onboard:
         self.ramp = targets == "ramp"
         if loop == "measured" and joint_sensors is None:
             raise ValueError("the measured loop needs the robot's joint sensors")
-        self.needs_body = policy.observation.endswith("+body")
+        _, self.needs_body, clock = observation_parts(policy.observation)
+        if clock:
+            check_policy_clock(policy.meta, legs)
         if self.needs_body and loop != "measured":
             raise ValueError(
                 f"a {policy.observation!r} policy runs in the measured loop (policy.joint_angles:"
@@ -131,6 +134,7 @@ class Onboard:
 
     def reset(self) -> None:
         self.tick_count = 0
+        self.policy_steps = 0  # the gait clock's count
         self.estimator = VelocityEstimator(self.estimator.cfg)
         if self.shadow is not None:
             self.shadow.reset(self.zero_pose)
@@ -196,9 +200,10 @@ class Onboard:
                         raise ValueError("a +body policy needs the autopilot's readings")
                     body = body_state(readings, self._lever_m, self._ride_height_m, yaw_ref_rad)
                 # standing too, the estimate: what the coupled env's standing phases observe
-                obs = self.obs.build(self.v_forward_est, self.prev_action, body)
+                obs = self.obs.build(self.v_forward_est, self.prev_action, body, self.policy_steps)
                 self.prev_action = self.policy.act(obs)
                 self._targets[:] = self.obs.action_to_targets(self.prev_action)
+            self.policy_steps += 1
             if shadow is not None:
                 # standing, the shadow stands still too: its feet stay planted for the first
                 # step, and the estimate's noise does not drag them
