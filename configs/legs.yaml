@@ -109,6 +109,7 @@ train:                           # Stable-Baselines3 PPO
   gae_lambda: 0.95               # SB3 default (paper silent)
   ent_coef: 0.0                  # SB3 default (paper silent)
   log_std_init: 0.0              # SB3 default (paper silent)
+  fine_tune_log_std: null        # --fine-tune keeps the saved model's action noise
   # A policy left-right symmetric by construction (legs/symmetric_policy.py): off, the paper's
   # MLP; the shipped walker alternates its legs without it
   symmetric: false

@@ -176,6 +176,9 @@ class TrainConfig(_Strict):
     gae_lambda: float = Field(gt=0, le=1)
     ent_coef: float = Field(ge=0)
     log_std_init: float
+    # a fine-tune's action noise: None keeps the saved model's; a log std sets every joint's
+    # (to explore again: a converged policy's noise can be 1 % of the range)
+    fine_tune_log_std: float | None = None
     symmetric: bool  # the left-right symmetric policy (legs.symmetric_policy)
     # the untrained policy's mean action: the middle of each joint's range (SB3's zero output
     # bias) or the legs' zero posture (legged_gym's default joint positions)

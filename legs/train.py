@@ -265,7 +265,8 @@ def train(
 
     ``resume`` continues a run (its sample count goes on, its policy as saved); ``fine_tune``
     starts a new run from a trained model's weights (the count starts at 0, the PPO settings
-    are the config's; with ``train.symmetric``, under the symmetric policy).  ``make_env``,
+    are the config's; with ``train.symmetric``, under the symmetric policy; with
+    ``train.fine_tune_log_std``, that action noise).  ``make_env``,
     ``score_key``: another task (:func:`make_vec_env`, :func:`_episode_callback`);
     ``extra_meta``: more provenance for the export (its observation name, for one);
     ``observation``: the kind that task's env gives (:func:`make_ppo`)."""
@@ -307,6 +308,10 @@ def train(
             from stable_baselines3.common.logger import configure
 
             model.set_logger(configure(str(run_dir / "logs"), ["csv", "tensorboard"]))
+        if fine_tune is not None and t.fine_tune_log_std is not None:
+            # the run explores again around the saved policy (its mean action unchanged)
+            with torch.no_grad():
+                model.policy.log_std.fill_(t.fine_tune_log_std)
     else:
         model = make_ppo(cfg, venv, seed, run_dir / "logs", observation)
     ckpt = CheckpointCallback(

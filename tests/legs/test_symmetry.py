@@ -141,10 +141,14 @@ def test_fine_tuning_a_plain_model_symmetric_keeps_its_weights_under_the_mirror(
     np.testing.assert_allclose(sym.act(obs), want, atol=1e-6)
 
 
-def test_fine_tuning_onto_a_wider_observation_starts_as_the_saved_policy(legs_cfg, tmp_path):
-    """The shipped policy (``extended``) fine-tuned onto ``extended+body``: the body state's
-    inputs start at zero weight, so the new policy acts as the symmetrised shipped one whatever
-    the body state, and learns from there."""
+@pytest.mark.parametrize("wide_kind", ["extended+body", "extended+body+clock"])
+def test_fine_tuning_onto_a_wider_observation_starts_as_the_saved_policy(
+    legs_cfg, tmp_path, wide_kind
+):
+    """The shipped policy (``extended``) fine-tuned onto ``extended+body`` (and the gait
+    clock): the new inputs start at zero weight, so the new policy acts as the symmetrised
+    shipped one whatever the body state and the clock, and learns from there; with
+    ``train.fine_tune_log_std`` it explores with that noise."""
     from pathlib import Path
 
     from legs.env import PseudoLocomotionEnv
@@ -152,21 +156,26 @@ def test_fine_tuning_onto_a_wider_observation_starts_as_the_saved_policy(legs_cf
 
     shipped = Path(__file__).resolve().parents[2] / "legs" / "policies" / "walker_sb3.zip"
     small = {"symmetric": True, "n_envs": 1, "n_steps": 64, "batch_size": 64, "n_epochs": 1}
-    small |= {"learning_rate": 1e-12}
+    small |= {"learning_rate": 1e-12, "fine_tune_log_std": -3.0}
     cfg = legs_cfg.model_copy(update={"train": legs_cfg.train.model_copy(update=small)})
     run = tmp_path / "wide"
     run.mkdir()
 
     def make(rank: int = 0):
-        return PseudoLocomotionEnv(config=cfg, observation="extended+body")
+        return PseudoLocomotionEnv(config=cfg, observation=wide_kind)
 
     train(
         cfg, run, seed=0, total_timesteps=64, fine_tune=shipped, progress=False,
-        make_env=make, observation="extended+body",
+        make_env=make, observation=wide_kind,
     )  # fmt: skip
+    from stable_baselines3 import PPO
+
+    np.testing.assert_allclose(
+        PPO.load(run / "model.zip", device="cpu").policy.log_std.detach().numpy(), -3.0, atol=1e-6
+    )
     plain = NumpyPolicy.load(shipped.with_name("walker.npz"))
     wide = NumpyPolicy.load(run / "policy.npz")
-    m, m_wide = mirror_for("extended"), mirror_for("extended+body")
+    m, m_wide = mirror_for("extended"), mirror_for(wide_kind)
     rng = np.random.default_rng(2)
     obs = rng.uniform(-0.5, 0.5, size=(64, len(m_wide.obs_perm)))
     base = obs[:, : len(m.obs_perm)]
