@@ -20,6 +20,10 @@ reward_terms:
   # tether lower, both feet off 0.27-0.29 / 0.36-0.38 at 0.75 / 1.0 m/s against 0.29-0.31 /
   # 0.39-0.42); four times it (8) had not moved the flight after 150k (README, "The flight term")
   flight: 2.0
+  # each foot off the ground (README, "The gait clock, the feet-off term and the action
+  # noise"): from Rf at 3.35M, 1 to 4.1M (run Rd), then 2 (Rd2): at 4.8M 85 of 93 bars, both
+  # feet off 0.02-0.03 / 0.18 / 0.29 against Rf's 0.11 / 0.27-0.30 / 0.35-0.37
+  feet_off: 2.0
 # From scratch: the untrained policy commands the legs' zero posture, with a noise of e^-2 =
 # 0.14 of the half-range (train_coupled.yaml's e^-1 saturates the rotors' yaw torque and the
 # heading falls).  With the ramped targets of twin_walking.yaml, Algorithm 1's score after 100k

@@ -227,7 +227,8 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
     assert walking.setup.legs.servo.kp_nm_per_rad == 10.0
     terms = walking.coupled.reward_terms
     weights = (terms.hip_torque, terms.ground_force, terms.action_rate, terms.pitch_rate)
-    assert (*weights, terms.pitch, terms.flight) == (0.5, 0.5, 0.02, 0.05, 10.0, 2.0)
+    extra = (terms.pitch, terms.flight, terms.feet_off, terms.clock)
+    assert (*weights, *extra) == (0.5, 0.5, 0.02, 0.05, 10.0, 2.0, 2.0, 0.0)
     assert (walking.legs.train.start_posture, walking.legs.train.log_std_init) == ("zero_pose", -2)
     assert walking.setup.twin.policy.targets == "ramp"
     start = {"start_posture": "zero_pose", "log_std_init": -2.0}
