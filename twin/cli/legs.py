@@ -391,7 +391,7 @@ def export_cmd(
         raise InputError(f"--model: {model}: no such file")
     if out.exists() and not force:
         raise InputError(f"--out: {out}: exists (use --force to overwrite)")
-    from legs.env import OBSERVATIONS
+    from legs.env import OBSERVATIONS, observation_parts
 
     obs = observation or cfg.train.observation
     if obs not in OBSERVATIONS:
@@ -407,7 +407,7 @@ def export_cmd(
     if n_obs != expected:
         raise InputError(f"--observation: {obs} has {expected} values, the model takes {n_obs}")
     meta = {"observation": obs, "samples": int(sb3.num_timesteps), "source": str(model)}
-    if obs.endswith("+clock"):
+    if observation_parts(obs)[2]:
         # the clock it was trained on, which the loops that run it check theirs against
         meta["gait_clock"] = cfg.env.gait_clock.model_dump()
     from_sb3(sb3, meta).save(out)

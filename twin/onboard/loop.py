@@ -92,9 +92,8 @@ class Onboard:
         self.ramp = targets == "ramp"
         if loop == "measured" and joint_sensors is None:
             raise ValueError("the measured loop needs the robot's joint sensors")
-        _, self.needs_body, clock = observation_parts(policy.observation)
-        if clock:
-            check_policy_clock(policy.meta, legs)
+        _, self.needs_body, _ = observation_parts(policy.observation)
+        check_policy_clock(policy.meta, legs)
         if self.needs_body and loop != "measured":
             raise ValueError(
                 f"a {policy.observation!r} policy runs in the measured loop (policy.joint_angles:"
