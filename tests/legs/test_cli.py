@@ -216,3 +216,35 @@ def test_eval_check_exits_1_when_a_bar_fails(tmp_path):
     assert r.returncode == 1, r.stderr
     assert not all(json.loads(r.stdout)["pass"].values())
     assert twin(*args, "--out", str(tmp_path / "b")).returncode == 0  # without --check: a report
+
+
+def test_export_labels_a_clock_policy_with_its_runs_clock(tmp_path):
+    import yaml
+    from stable_baselines3 import PPO
+
+    from legs.config import LegsConfig
+    from legs.env import PseudoLocomotionEnv
+    from legs.export import NumpyPolicy
+    from twin.config import load
+
+    # a run trained on a 5 Hz clock (legs.yaml's is 4 Hz), its checkpoint under checkpoints/
+    cfg = load(REPO / "configs" / "legs.yaml", LegsConfig)
+    data = cfg.model_dump()
+    data["env"]["gait_clock"]["frequency_hz"] = 5.0
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "config.yaml").write_text(yaml.safe_dump({"legs": data}))
+    env = PseudoLocomotionEnv(config=LegsConfig.model_validate(data), observation="extended+clock")
+    model = run / "checkpoints" / "ppo_1000_steps.zip"
+    PPO("MlpPolicy", env, n_steps=64, batch_size=64, device="cpu").save(model)
+    args = ["legs", "export", "--model", str(model), "--observation", "extended+clock"]
+    r = twin(*args, "--out", str(tmp_path / "p.npz"))
+    assert r.returncode == 0, r.stderr
+    meta = NumpyPolicy.load(tmp_path / "p.npz").meta
+    assert meta["gait_clock"] == {"frequency_hz": 5.0, "duty": 0.6}
+    # a legs config on another clock would mislabel it: bad input, nothing written
+    legs = str(REPO / "configs" / "legs.yaml")
+    r = twin(*args, "--out", str(tmp_path / "q.npz"), "--config", legs)
+    assert r.returncode == 2 and "gait_clock" in r.stderr and "config.yaml" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "q.npz").exists()

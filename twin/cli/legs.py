@@ -408,10 +408,39 @@ def export_cmd(
         raise InputError(f"--observation: {obs} has {expected} values, the model takes {n_obs}")
     meta = {"observation": obs, "samples": int(sb3.num_timesteps), "source": str(model)}
     if observation_parts(obs)[2]:
-        # the clock it was trained on, which the loops that run it check theirs against
-        meta["gait_clock"] = cfg.env.gait_clock.model_dump()
+        # the clock it was trained on, which the loops that run it check theirs against: the
+        # one its training run recorded, else the config's
+        meta["gait_clock"] = _trained_clock(model, cfg.env.gait_clock.model_dump(), config)
     from_sb3(sb3, meta).save(out)
     finish(None, {"policy": str(out)} | meta, json_, f"policy written to {out}")
+
+
+def _trained_clock(model: Path, clock: dict, config: Path | None) -> dict:
+    """The gait clock a ``twin legs train`` run recorded in its ``config.yaml`` (beside the
+    model, or above its ``checkpoints/``), else ``clock`` (the legs config's).  A clock given
+    by ``--config`` that is not the run's is bad input: the export would mislabel the policy."""
+    for run_config in (model.parent / "config.yaml", model.parent.parent / "config.yaml"):
+        if run_config.is_file():
+            break
+    else:
+        return clock
+    import yaml
+
+    try:
+        data = yaml.safe_load(run_config.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise InputError(f"{run_config}: not YAML ({exc})") from None
+    legs = data.get("legs", data) if isinstance(data, dict) else {}
+    env = legs.get("env") if isinstance(legs, dict) else None
+    recorded = env.get("gait_clock") if isinstance(env, dict) else None
+    if recorded is None:
+        return clock
+    if config is not None and recorded != clock:
+        raise InputError(
+            f"--config: {config}: env.gait_clock {clock} is not the clock {model}'s run trained "
+            f"on ({run_config}: {recorded})"
+        )
+    return recorded
 
 
 def bench_cmd(
