@@ -37,7 +37,7 @@ def test_paper_observation_and_action(legs_cfg):
 
 
 def test_gait_clock_counts_policy_steps_from_reset(legs_cfg):
-    # legs.yaml's clock: 4 Hz at the 20 Hz policy, five steps a cycle
+    # legs.yaml's clock at the 20 Hz policy: its phase turns by frequency * 50 ms a step
     gc = legs_cfg.env.gait_clock
     env = PseudoLocomotionEnv(config=legs_cfg, observation="extended+clock")
     assert env.observation_space.shape == (15,)
@@ -52,8 +52,10 @@ def test_gait_clock_counts_policy_steps_from_reset(legs_cfg):
         np.testing.assert_allclose(
             np.array(seen), np.c_[np.sin(k * step_turn), np.cos(k * step_turn)], atol=1e-6
         )
-    assert env.obs.clock_phase(5) == pytest.approx(0.0, abs=1e-9)  # a whole cycle
-    assert env.obs.clock_phase(6) == pytest.approx(0.2)
+    steps_per_cycle = 1.0 / (gc.frequency_hz * legs_cfg.sim.policy_dt_s)
+    assert env.obs.clock_phase(0) == 0.0
+    assert env.obs.clock_phase(3) == pytest.approx(3.0 / steps_per_cycle % 1.0)
+    assert env.obs.clock_phase(11) == pytest.approx(11.0 / steps_per_cycle % 1.0)
 
 
 def test_a_clock_observation_needs_the_legs_gait_clock(legs_cfg):

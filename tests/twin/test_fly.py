@@ -12,8 +12,10 @@ import pytest
 import yaml
 from flights import SHORT, fly_short, run_twin
 
+from legs.config import LegsConfig
 from legs.export import NumpyPolicy
 from legs.metrics import gait_metrics
+from twin.config import load
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -266,12 +268,13 @@ def _clock_policy(path, frequency_hz: float) -> None:
 
 def test_a_clock_policy_reads_the_clock_counted_in_policy_steps() -> None:
     """The onboard loop counts the gait clock in policy steps from its reset (the coupled env
-    from its reset): the hips follow the sine of legs.yaml's 4 Hz clock, walking or standing."""
+    from its reset): the hips follow the sine of legs.yaml's clock, walking or standing."""
     gc = None
+    legs_clock = load(REPO / "configs" / "legs.yaml", LegsConfig).env.gait_clock
 
     def edit(cfg):
         nonlocal gc
-        _clock_policy(cfg["files"]["policy"], 4.0)
+        _clock_policy(cfg["files"]["policy"], legs_clock.frequency_hz)
         cfg["policy"]["stand"] = "policy"
 
     twin, step, start = _flying(edit)
@@ -289,7 +292,7 @@ def test_a_clock_policy_reads_the_clock_counted_in_policy_steps() -> None:
 
 def test_a_policy_on_another_clock_is_one_line_exit_2(tmp_path) -> None:
     config = _body_policy_config(tmp_path, "measured")
-    _clock_policy(tmp_path / "body.npz", 3.0)  # legs.yaml's clock runs at 4 Hz
+    _clock_policy(tmp_path / "body.npz", 3.0)  # not legs.yaml's clock
     res = run_twin("fly", "--config", str(config), "--out", str(tmp_path / "r"), cwd=tmp_path)
     assert res.returncode == 2, res.stderr
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
