@@ -13,6 +13,7 @@ import yaml
 from flights import SHORT, fly_short, run_twin
 
 from legs.config import LegsConfig
+from legs.env import observation_name, observation_parts
 from legs.export import NumpyPolicy
 from legs.metrics import gait_metrics
 from twin.config import load
@@ -346,17 +347,33 @@ def test_body_state_from_readings() -> None:
     np.testing.assert_allclose(got, want, atol=1e-15)
 
 
+def _without_clock(policy: NumpyPolicy) -> NumpyPolicy:
+    """``policy`` with the gait clock's inputs (the last two) cut, its mirror with them."""
+    base, body, clock = observation_parts(policy.observation)
+    if not clock:
+        return policy
+    meta = policy.meta | {"observation": observation_name(base, body, False)}
+    meta.pop("gait_clock", None)
+    if "mirror" in meta:
+        m = meta["mirror"]
+        meta["mirror"] = m | {"obs_perm": m["obs_perm"][:-2], "obs_sign": m["obs_sign"][:-2]}
+    weights = [policy.weights[0][:, :-2], *policy.weights[1:]]
+    return NumpyPolicy(weights, policy.biases, policy.activation, meta)
+
+
 @pytest.mark.parametrize("noise_rad", [0.0, None])
 def test_the_servos_readout_noise_breaks_a_symmetric_policys_mirror_image(noise_rad) -> None:
     """The committed coupled policy is mirror-symmetric by construction: from the stand's exact
     zero posture, with exact joint readings, its legs move as one through the walk (both feet
     off most of the time, issue 9).  The robot's servos report their positions with noise
     (twin.yaml ``servo.position_noise_rad``, the default), and that breaks the mirror image:
-    the legs part within the first walking seconds."""
-    coupled = REPO / "legs" / "policies" / "walker_coupled.npz"
+    the legs part within the first walking seconds.  (A gait clock is itself a left-right
+    difference, the mirror moving it on by half a cycle: a ``+clock`` policy is taken without
+    its clock inputs, which keeps it symmetric.)"""
+    coupled = _without_clock(NumpyPolicy.load(REPO / "legs" / "policies" / "walker_coupled.npz"))
 
     def edit(cfg):
-        cfg["files"]["policy"] = str(coupled)
+        coupled.save(cfg["files"]["policy"])
         if noise_rad is not None:
             cfg["servo"] = {"position_noise_rad": noise_rad}
 
