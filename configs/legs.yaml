@@ -85,10 +85,11 @@ env:
     k: 20                        # a new uniform speed change every k policy steps (1 s); our choice
   reset_noise_rad: 0.01          # joint angle noise at reset (seeded)
   gait_clock:                    # a +clock policy's phase (issue 9; the paper has none)
-    # choice: 4 Hz, the cycle the policies trained on the coupled body settled on at 1.0 m/s
-    # (stride 0.23-0.24 m, README "Where the feet land"); the stride then rises with speed
-    # (0.125 / 0.19 / 0.25 m at 0.5 / 0.75 / 1.0 m/s)
-    frequency_hz: 4.0
+    # choice: 5.7 Hz, the cadence the coupled policy (Rd2, 4.8M) had settled on at every speed
+    # (5.5-5.9 Hz per foot at 0.5-1.0 m/s, the coupled env).  At 4 Hz, session 23's choice, a
+    # fine-tune did not take the clock up; at 5.7 Hz it did within 100k samples (README, "The
+    # clock at the gait's own cadence")
+    frequency_hz: 5.7
     # choice: each foot down 60 % of the cycle, so that the stances overlap by 10 % twice a
     # cycle, as the reference gait's (train_coupled.yaml, reference_gait.duty)
     duty: 0.6

@@ -24,6 +24,13 @@ reward_terms:
   # noise"): from Rf at 3.35M, 1 to 4.1M (run Rd), then 2 (Rd2): at 4.8M 85 of 93 bars, both
   # feet off 0.02-0.03 / 0.18 / 0.29 against Rf's 0.11 / 0.27-0.30 / 0.35-0.37
   feet_off: 2.0
+  # contacts off the gait clock's pattern (legs.yaml env.gait_clock, 5.7 Hz, duty 0.6), the
+  # policy observing the clock (env.clock below): from Rd2 at 4.8M, widened to +clock with the
+  # noise reset to e^-3 (train.fine_tune_log_std), both feet off 0.00 / 0.08 / 0.24 at 1.4M
+  # more samples against 0.02-0.03 / 0.18 / 0.29 (README, "The clock at the gait's own cadence")
+  clock: 4.0
+env:
+  clock: true
 # From scratch: the untrained policy commands the legs' zero posture, with a noise of e^-2 =
 # 0.14 of the half-range (train_coupled.yaml's e^-1 saturates the rotors' yaw torque and the
 # heading falls).  With the ramped targets of twin_walking.yaml, Algorithm 1's score after 100k
@@ -32,3 +39,6 @@ reward_terms:
 train:
   start_posture: zero_pose
   log_std_init: -2.0
+  # a fine-tune's action noise (the committed policy's had converged to e^-4.5): the clock's
+  # fine-tune from Rd2 reset it to e^-3 (README, "The clock at the gait's own cadence")
+  fine_tune_log_std: -3.0

@@ -228,12 +228,15 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
     terms = walking.coupled.reward_terms
     weights = (terms.hip_torque, terms.ground_force, terms.action_rate, terms.pitch_rate)
     extra = (terms.pitch, terms.flight, terms.feet_off, terms.clock)
-    assert (*weights, *extra) == (0.5, 0.5, 0.02, 0.05, 10.0, 2.0, 2.0, 0.0)
+    assert (*weights, *extra) == (0.5, 0.5, 0.02, 0.05, 10.0, 2.0, 2.0, 4.0)
     assert (walking.legs.train.start_posture, walking.legs.train.log_std_init) == ("zero_pose", -2)
     assert walking.setup.twin.policy.targets == "ramp"
-    start = {"start_posture": "zero_pose", "log_std_init": -2.0}
+    start = {"start_posture": "zero_pose", "log_std_init": -2.0, "fine_tune_log_std": -3.0}
     assert walking.coupled.train == base.coupled.train | start
+    # the policy observes the gait clock (legs.yaml env.gait_clock)
+    assert walking.coupled.env == base.coupled.env.model_copy(update={"clock": True})
     same = {
+        "env": base.coupled.env,
         "twin": base.coupled.twin,
         "reward_terms": base.coupled.reward_terms,
         "train": base.coupled.train,
