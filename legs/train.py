@@ -14,6 +14,9 @@ from legs.config import LegsConfig
 from legs.env import PseudoLocomotionEnv
 from legs.export import from_sb3
 
+# the folder of a run (twin legs train --out) its checkpoints are saved in
+CHECKPOINTS_DIR = "checkpoints"
+
 
 def theoretical_max_return(cfg: LegsConfig) -> float:
     """alpha per step over a whole episode: 500 for the paper's alpha = 1 and 500 steps."""
@@ -316,7 +319,7 @@ def train(
         model = make_ppo(cfg, venv, seed, run_dir / "logs", observation)
     ckpt = CheckpointCallback(
         save_freq=max(1, t.checkpoint_every // t.n_envs),
-        save_path=str(run_dir / "checkpoints"),
+        save_path=str(run_dir / CHECKPOINTS_DIR),
         name_prefix="ppo",
     )
     curve = run_dir / "learning_curve.csv"

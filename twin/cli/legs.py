@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
-from twin.config import default_config, load
+from twin.config import default_config, load, read_yaml
 from twin.errors import EXIT_CHECK_FAILED, InputError
 from twin.runs import RunDir
 
@@ -417,22 +417,16 @@ def export_cmd(
 
 def _trained_clock(model: Path, clock: dict, config: Path | None) -> dict:
     """The gait clock a ``twin legs train`` run recorded in its ``config.yaml`` (beside the
-    model, or above its ``checkpoints/``), else ``clock`` (the legs config's).  A clock given
+    model, or above its checkpoints' folder), else ``clock`` (the legs config's).  A clock given
     by ``--config`` that is not the run's is bad input: the export would mislabel the policy."""
-    for run_config in (model.parent / "config.yaml", model.parent.parent / "config.yaml"):
-        if run_config.is_file():
-            break
-    else:
-        return clock
-    import yaml
+    from legs.train import CHECKPOINTS_DIR
 
-    try:
-        data = yaml.safe_load(run_config.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise InputError(f"{run_config}: not YAML ({exc})") from None
-    legs = data.get("legs", data) if isinstance(data, dict) else {}
-    env = legs.get("env") if isinstance(legs, dict) else None
-    recorded = env.get("gait_clock") if isinstance(env, dict) else None
+    run = model.parent.parent if model.parent.name == CHECKPOINTS_DIR else model.parent
+    run_config = run / "config.yaml"
+    if not run_config.is_file():
+        return clock
+    data = read_yaml(run_config)
+    recorded = (data.get("legs", data).get("env") or {}).get("gait_clock")
     if recorded is None:
         return clock
     if config is not None and recorded != clock:
