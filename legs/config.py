@@ -73,8 +73,17 @@ class ServoConfig(_Strict):
     stall_torque_nm: float = Field(gt=0)
     no_load_speed_s_per_60deg: float = Field(gt=0)
     kp_nm_per_rad: float = Field(gt=0)
+    # the hips' gain where it is not kp_nm_per_rad (the ICS stretch is each servo's own
+    # setting); None: every joint on kp_nm_per_rad
+    hip_kp_nm_per_rad: float | None = Field(default=None, gt=0)
     response_lag_s: float = Field(ge=0)
     position_noise_rad: float = Field(ge=0)
+
+    def kp_of(self, joint: str) -> float:
+        """The position gain of ``joint`` (``hip_L``, ``knee_R``, ...)."""
+        if joint.startswith("hip") and self.hip_kp_nm_per_rad is not None:
+            return self.hip_kp_nm_per_rad
+        return self.kp_nm_per_rad
 
     @property
     def no_load_speed_rad_s(self) -> float:

@@ -39,7 +39,9 @@ def mjcf(cfg: LegsConfig) -> str:
         )
         for side in SIDES
     )
-    actuators = "\n".join(f'    <position name="{j}" class="servo" joint="{j}"/>' for j in JOINTS)
+    actuators = "\n".join(
+        f'    <position name="{j}" class="servo" joint="{j}" kp="{s.kp_of(j)}"/>' for j in JOINTS
+    )
     sensors = "\n".join(
         [f'    <jointpos name="{j}_pos" joint="{j}"/>' for j in JOINTS]
         + [f'    <jointvel name="{j}_vel" joint="{j}"/>' for j in JOINTS]

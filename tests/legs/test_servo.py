@@ -70,3 +70,26 @@ def test_damping_is_stall_over_no_load_speed(legs_cfg):
     assert lm.model.dof_damping[lm.model.jnt_dofadr[jid]] == pytest.approx(
         s.stall_torque_nm / ((math.pi / 3) / s.no_load_speed_s_per_60deg)
     )
+
+
+def test_the_hips_hold_with_their_own_gain_where_it_is_set(legs_cfg):
+    # servos set per joint (the ICS stretch is each servo's): a small load deflects each joint
+    # by load / its gain, the hips by the hip gain and the knees by the common one
+    cfg = legs_cfg.model_copy(
+        update={
+            "servo": legs_cfg.servo.model_copy(
+                update={"kp_nm_per_rad": 10.0, "hip_kp_nm_per_rad": 20.0}
+            )
+        }
+    )
+    lm = _free_leg(cfg)
+    lm.reset()
+    load_nm = 0.05  # well under stall: the servos' linear range
+    dofs = lm.idx.joint_qvel
+    lm.data.qfrc_applied[dofs] = load_nm
+    for _ in range(2000):
+        mujoco.mj_step(lm.model, lm.data)
+    deflection = np.abs(lm.joint_angles())
+    expect = [load_nm / cfg.servo.kp_of(j) for j in JOINTS]
+    assert deflection == pytest.approx(expect, rel=0.05)
+    assert cfg.servo.kp_of("hip_L") == 20.0 and cfg.servo.kp_of("knee_R") == 10.0
