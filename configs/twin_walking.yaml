@@ -11,6 +11,13 @@ base: twin.yaml
 servo: {kp_nm_per_rad: 10}
 autopilot:
   walk_mode: weight_support
+  # the legs carry 35 % of the weight while they walk (twin.yaml's walking mode: 25 %): the
+  # flights at speed are skims, the lower foot a fraction of a millimetre above the floor, and
+  # a body that falls faster onto it shortens them.  From the policy trained on 25 % (RB2,
+  # 6.2M): 350k samples on 30 % (run RA), then 200k on 35 % (RD, RF): both feet off 0.00 /
+  # 0.04 / 0.13-0.15 at 0.5 / 0.75 / 1.0 m/s and 89 of 93 bars, against 0.00 / 0.08 / 0.24 and
+  # 85 on 25 %; on 40 % (RE) the pitch passed 5 deg (README, "The legs' share of the weight")
+  weight_support: {vehicle_share: 0.65}
 policy:
   joint_angles: measured
   # from scratch with the zero posture and a noise of e^-2, ramped targets scored -85 after 250k

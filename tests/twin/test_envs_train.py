@@ -225,6 +225,12 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
     base = load_training(REPO / "configs" / "train_coupled.yaml")
     walking = load_training(REPO / "configs" / "train_walking.yaml")
     assert walking.setup.legs.servo.kp_nm_per_rad == 10.0
+    # the walking mode carries less of the weight than twin.yaml's (twin_walking.yaml)
+    support = (
+        walking.setup.twin.autopilot.weight_support,
+        base.setup.twin.autopilot.weight_support,
+    )
+    assert (support[0].vehicle_share, support[1].vehicle_share) == (0.65, 0.75)
     terms = walking.coupled.reward_terms
     weights = (terms.hip_torque, terms.ground_force, terms.action_rate, terms.pitch_rate)
     extra = (terms.pitch, terms.flight, terms.feet_off, terms.clock)
