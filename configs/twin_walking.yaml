@@ -8,7 +8,12 @@ base: twin.yaml
 # the KRS-2572HV's ICS stretch lowered to 10 N m/rad (twin.yaml, servo): at legs.yaml's 56 the
 # same terms and start scored -246 after 500k samples (run A), at 10 -100 after 700k (run C);
 # README, "Training on soft servos"
-servo: {kp_nm_per_rad: 10}
+# the hips a little stiffer, 12.5 N m/rad (legs.yaml servo.hip_kp_nm_per_rad): a swing takes
+# about half a period of the hip servo on the leg (at 10 N m/rad on about 0.013 kg m^2, 113 ms;
+# at 12.5, 101 ms), and at 1.0 m/s the feet flew because the swing came too late.  From the
+# policy on 10 (RF, 6.75M), 500k samples (run RH125): both feet off 0.00 / 0.02 / 0.10-0.11
+# against 0.00 / 0.04 / 0.13-0.15; at 15 (RH15) the pitch passed 5 deg (README, "Stiffer hips")
+servo: {kp_nm_per_rad: 10, hip_kp_nm_per_rad: 12.5}
 autopilot:
   walk_mode: weight_support
   # the legs carry 35 % of the weight while they walk (twin.yaml's walking mode: 25 %): the

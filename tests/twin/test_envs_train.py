@@ -224,7 +224,8 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
 
     base = load_training(REPO / "configs" / "train_coupled.yaml")
     walking = load_training(REPO / "configs" / "train_walking.yaml")
-    assert walking.setup.legs.servo.kp_nm_per_rad == 10.0
+    servo = walking.setup.legs.servo
+    assert (servo.kp_of("knee_L"), servo.kp_of("hip_R")) == (10.0, 12.5)
     # the walking mode carries less of the weight than twin.yaml's (twin_walking.yaml)
     support = (
         walking.setup.twin.autopilot.weight_support,

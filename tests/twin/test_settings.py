@@ -95,13 +95,23 @@ def test_the_walking_robot_is_the_twin_with_soft_servos_and_the_walking_mode() -
     twin = load_setup()
     walking = load_setup(REPO / "configs" / "twin_walking.yaml")
     assert walking.legs.servo.kp_nm_per_rad == 10.0
+    assert walking.legs.servo.hip_kp_nm_per_rad == 12.5
     assert walking.twin.autopilot.walk_mode == "weight_support"
+    support = walking.twin.autopilot.weight_support
+    assert support.vehicle_share == 0.65
     assert walking.twin.policy.joint_angles == "measured"
     assert walking.twin.policy.targets == "ramp"
     back = walking.twin.model_copy(
         update={
             "servo": twin.twin.servo,
-            "autopilot": walking.twin.autopilot.model_copy(update={"walk_mode": "hold"}),
+            "autopilot": walking.twin.autopilot.model_copy(
+                update={
+                    "walk_mode": "hold",
+                    "weight_support": support.model_copy(
+                        update={"vehicle_share": twin.twin.autopilot.weight_support.vehicle_share}
+                    ),
+                }
+            ),
             "policy": walking.twin.policy.model_copy(
                 update={"joint_angles": "shadow", "targets": "hold"}
             ),
