@@ -177,7 +177,8 @@ class IcsConfig(_Strict):
     centre_counts: int
     travel_deg: PosFloat  # the angle that range_counts spans
     # the stretch (holding gain, 1-127) written to each servo at start, or None to leave the
-    # servos' own setting; the twin's servo gain for it is twin.yaml's servo.kp_nm_per_rad
+    # servos' own setting; the twin's servo gains for it are twin.yaml's servo.kp_nm_per_rad
+    # and, for the hips where set, servo.hip_kp_nm_per_rad
     stretch: tuple[int, int, int, int] | None = None
 
     @model_validator(mode="after")
