@@ -67,7 +67,6 @@ def mjcf(cfg: LegsConfig) -> str:
             joint_lo=m.joint_range_rad[0],
             joint_hi=m.joint_range_rad[1],
             servo_damping=s.damping_nms_per_rad,
-            servo_kp=s.kp_nm_per_rad,
             servo_stall=s.stall_torque_nm,
             servo_lag=s.response_lag_s,
             foot_radius_m=m.foot_radius_m,

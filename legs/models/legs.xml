@@ -17,7 +17,8 @@
       <joint type="hinge" axis="0 -1 0" range="{joint_lo} {joint_hi}" damping="{servo_damping}"/>
     </default>
     <default class="servo">
-      <position kp="{servo_kp}" forcerange="-{servo_stall} {servo_stall}"
+      <!-- each actuator carries its joint's gain (legs.model.mjcf, servo.kp_of) -->
+      <position forcerange="-{servo_stall} {servo_stall}"
                 ctrlrange="{joint_lo} {joint_hi}" timeconst="{servo_lag}"/>
     </default>
     <default class="foot">
