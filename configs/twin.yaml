@@ -90,6 +90,10 @@ autopilot:
   # feet down 0.87-0.91 of the default flight's last second (seeds 0-3); on 0.5, ramped over
   # 1 s, 1.00 on every seed (7.2 N).  Stepped at once, the robot rocked off its feet (seed 0:
   # stepped to 0.5 it rolled 6.7 deg before it stood; to 0.6 the flight was lost).
+  # by_speed (optional, none here): the walking share scheduled on the speed setpoint, as a
+  # treadmill rig's unloading is set per speed, e.g. {speeds_mps: [0.5, 1.0], shares: [0.7,
+  # 0.55]}: vehicle_share at rest, linear through the knots, the last beyond, reached at
+  # share_rate_per_s in the twin's flights; the coupled env flies the same.
   weight_support:
     vehicle_share: 0.75
     stand_share: 0.5

@@ -64,6 +64,31 @@ class PolicyLoopConfig(_Strict):
     targets: Literal["hold", "ramp"]
 
 
+class ShareSchedule(_Strict):
+    """The walking mode's share at given speed setpoints (WeightSupportConfig.by_speed)."""
+
+    speeds_mps: Annotated[list[_Pos], Field(min_length=1)]  # strictly increasing
+    shares: list[Annotated[float, Field(ge=0.0, le=1.0)]]  # the vehicle's, one per speed
+
+    @model_validator(mode="after")
+    def _knots(self) -> ShareSchedule:
+        v = self.speeds_mps
+        if len(self.shares) != len(v):
+            raise ValueError(f"shares: {len(self.shares)} for {len(v)} speeds_mps")
+        if any(b <= a for a, b in zip(v, v[1:], strict=False)):
+            raise ValueError(f"speeds_mps must increase strictly, got {v}")
+        return self
+
+    def share_at(self, speed_mps: float, at_rest: float) -> float:
+        """Linear through (0, ``at_rest``) and the knots, the last share beyond them."""
+        v0, s0 = 0.0, at_rest
+        for v1, s1 in zip(self.speeds_mps, self.shares, strict=True):
+            if speed_mps < v1:
+                return s0 + (s1 - s0) * (speed_mps - v0) / (v1 - v0)
+            v0, s0 = v1, s1
+        return s0
+
+
 class WeightSupportConfig(_Strict):
     """The autopilot's walking mode (``aero.controller.Setpoint.weight_support``): the vehicle
     carries ``vehicle_share`` of the robot's weight, the legs the rest, with a height loop of
@@ -71,13 +96,25 @@ class WeightSupportConfig(_Strict):
     In the twin's flights, while the legs stand in their zero posture, the vehicle carries
     ``stand_share`` instead (the rig lets a standing robot bear more of its weight), the share
     moving between the two at ``share_rate_per_s``; a policy that stands the legs
-    (``policy.stand: policy``) stands on ``vehicle_share``, as the coupled env trained it."""
+    (``policy.stand: policy``) stands on ``vehicle_share``, as the coupled env trained it.
+    With ``by_speed`` the walking share follows the speed setpoint (:meth:`share_at`), in the
+    coupled env and in the twin's flights alike."""
 
     vehicle_share: Annotated[float, Field(ge=0.0, le=1.0)]
     stand_share: Annotated[float, Field(ge=0.0, le=1.0)]
     share_rate_per_s: Annotated[float, Field(gt=0.0)]  # share per second
     pos_p_z: Annotated[float, Field(ge=0.0)]  # 1/s, height error to vertical speed
     vel_p_z: Annotated[float, Field(ge=0.0)]  # 1/s, vertical speed error to acceleration
+    # the walking share scheduled on the speed setpoint, as a treadmill rig's unloading is set
+    # per speed: the vehicle carries vehicle_share at rest and shares[i] at speeds_mps[i],
+    # linear between, the last beyond (:meth:`share_at`); none: vehicle_share at every speed
+    by_speed: ShareSchedule | None = None
+
+    def share_at(self, speed_mps: float) -> float:
+        """The walking share at this speed setpoint (m/s, its magnitude)."""
+        if self.by_speed is None:
+            return self.vehicle_share
+        return self.by_speed.share_at(abs(speed_mps), self.vehicle_share)
 
 
 class AutopilotConfig(_Strict):

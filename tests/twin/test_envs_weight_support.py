@@ -155,3 +155,67 @@ def test_a_policy_that_stands_the_legs_stands_on_the_walking_share() -> None:
         twin.step_setpoint(sp, stand=True)
         assert twin.fc.weight_support[0] == ap.weight_support.vehicle_share
     assert ap.weight_support.stand_share != ap.weight_support.vehicle_share
+
+
+def _scheduled(setup):
+    """The setup with the walking share scheduled on speed (weight_support.by_speed)."""
+    import dataclasses
+
+    from twin.settings import ShareSchedule
+
+    tw = setup.twin
+    ws = tw.autopilot.weight_support.model_copy(
+        update={"by_speed": ShareSchedule(speeds_mps=[0.3, 0.8], shares=[0.7, 0.55])}
+    )
+    ap = tw.autopilot.model_copy(update={"weight_support": ws, "walk_mode": "weight_support"})
+    return dataclasses.replace(setup, twin=tw.model_copy(update={"autopilot": ap})), ws
+
+
+def test_the_coupled_env_carries_the_share_of_its_speed_setpoint() -> None:
+    """With ``by_speed`` the vehicle's share follows Algorithm 2's setpoint as it ramps, and
+    the ground-force term's allowance is the legs' share at that speed."""
+    setup, ws = _scheduled(load_setup())
+    env = PseudoLocomotionCoupledEnv(config=load_coupled()[0], setup=setup, velocity_source="truth")
+    env.reset(seed=3)
+    assert env.fc.weight_support[0] == ws.share_at(0.0)
+    hold = env.obs.targets_to_action(np.zeros(4))
+    shares = set()
+    for _ in range(60):
+        _, _, terminated, _, info = env.step(hold)
+        if terminated:
+            break
+        share = env.fc.weight_support[0]
+        assert share == pytest.approx(ws.share_at(info["v_setpoint_mps"]), abs=1e-12)
+        assert env._legs_share_n == pytest.approx((1.0 - share) * env._weight_n)
+        shares.add(round(share, 3))
+    assert len(shares) > 5  # the setpoint moved through the schedule
+    env.reset(seed=4)  # a new episode starts at rest
+    assert env.fc.weight_support[0] == ws.share_at(0.0)
+
+
+def test_the_twins_walk_carries_the_share_of_its_speed_setpoint() -> None:
+    """In the twin's flights the scheduled share is moved to at ``share_rate_per_s`` as the
+    speed setpoint changes, as between walking and standing."""
+    from aero.frames import world_to_ned
+    from twin.flights.robot import Twin
+
+    setup, ws = _scheduled(load_setup())
+    twin = Twin(setup, seed=0)
+    sp = twin.sp
+    dt = twin.plant.dt_s
+    x = np.array([0.0, 0.0, setup.twin.coupling.ride_height_m])
+    sp.yaw_rad = 0.0
+    zero = np.zeros(4)
+    step = ws.share_rate_per_s * dt
+    for speed in (0.0, 0.8, 0.55):
+        sp.velocity_ned_mps = tuple(world_to_ned(np.array([speed, 0.0, 0.0])).tolist())
+        before = twin.fc.weight_support[0]
+        goal = ws.share_at(speed)
+        n = round(abs(goal - before) / step) + 5
+        for _ in range(n):
+            x[0] += speed * dt
+            sp.position_ned_m = twin.setpoint_ned(x)
+            twin.step_setpoint(sp, stand=False, servos=zero)
+            assert abs(twin.fc.weight_support[0] - before) <= step + 1e-12
+            before = twin.fc.weight_support[0]
+        assert twin.fc.weight_support[0] == pytest.approx(goal)

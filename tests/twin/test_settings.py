@@ -90,6 +90,46 @@ def test_bad_servo_settings_are_one_line(tmp_path, servo, says) -> None:
         load_setup(path)
 
 
+def _with_schedule(by_speed):
+    def edit(d):
+        d["autopilot"]["weight_support"]["by_speed"] = by_speed
+
+    return edit
+
+
+def test_the_walking_share_follows_its_speed_schedule(tmp_path) -> None:
+    """``autopilot.weight_support.by_speed``: through the share at rest and each knot, linear
+    between them, the last share beyond; without it, the one share at every speed."""
+    plain = load_setup().twin.autopilot.weight_support
+    assert plain.by_speed is None
+    assert plain.share_at(0.0) == plain.share_at(1.5) == plain.vehicle_share
+    knots = {"speeds_mps": [0.5, 1.0], "shares": [0.7, 0.55]}
+    ws = load_setup(write_twin_config(tmp_path, _with_schedule(knots))).twin.autopilot
+    ws = ws.weight_support
+    at_rest = ws.vehicle_share
+    assert ws.share_at(0.0) == at_rest
+    assert ws.share_at(0.25) == pytest.approx((at_rest + 0.7) / 2)
+    assert ws.share_at(0.5) == pytest.approx(0.7)
+    assert ws.share_at(0.75) == pytest.approx(0.625)
+    assert ws.share_at(-0.75) == pytest.approx(0.625)  # the setpoint's magnitude
+    assert ws.share_at(1.0) == ws.share_at(1.8) == pytest.approx(0.55)
+
+
+@pytest.mark.parametrize(
+    ("by_speed", "says"),
+    [
+        ({"speeds_mps": [0.5, 1.0], "shares": [0.7]}, r"shares: 1 for 2 speeds_mps"),
+        ({"speeds_mps": [1.0, 0.5], "shares": [0.7, 0.6]}, r"must increase strictly"),
+        ({"speeds_mps": [0.0], "shares": [0.7]}, r"speeds_mps\.0"),
+        ({"speeds_mps": [0.5], "shares": [1.2]}, r"shares\.0"),
+    ],
+)
+def test_a_bad_speed_schedule_is_one_line(tmp_path, by_speed, says) -> None:
+    path = write_twin_config(tmp_path, _with_schedule(by_speed))
+    with pytest.raises(InputError, match=r"weight_support\.by_speed.*" + says):
+        load_setup(path)
+
+
 def test_the_walking_robot_is_the_twin_with_soft_servos_and_the_walking_mode() -> None:
     """configs/twin_walking.yaml (base: twin.yaml) differs from the twin only where it says."""
     twin = load_setup()

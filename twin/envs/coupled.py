@@ -230,6 +230,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._terms_w = cfg.reward_terms
         self._stall = legs_cfg.servo.stall_torque_nm
         self._legs_share_n = (1.0 - ws.vehicle_share) * plant.weight_n()
+        self._share_by_speed = ws.by_speed is not None
         self._weight_n = plant.weight_n()
 
         kind = observation_name(self.observation_kind, self.body_state, self.clock)
@@ -360,6 +361,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._last_state = None
         self._imu_block.clear()
         self._reset_state()
+        if self._share_by_speed:
+            self._carry_share(0.0)
         self._targets = self.obs.action_to_targets(self.obs.targets_to_action(q0))
         self._prev_action = self.obs.targets_to_action(q0)
         for _ in range(self._settle_ticks):
@@ -381,7 +384,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         plant, sp = self.plant, self.sp
         dv = self._v_cmd - self._v_ref
         dv = max(-self._dv_max, min(self._dv_max, dv))
-        self._v_ref += dv
+        if dv != 0.0:
+            self._v_ref += dv
+            if self._share_by_speed:
+                self._carry_share(self._v_ref)
         at_rest = self._v_ref == 0.0 and self._v_cmd == 0.0
         if at_rest is not self._at_rest:
             # standing, the autopilot flies as the twin's does when its legs stand: the whole
@@ -473,6 +479,13 @@ class PseudoLocomotionCoupledEnv(gym.Env):
                 "hip_torque_nm": self._hip_torque_buf.copy(),
             }
         return self._get_obs(), reward, fell, False, info
+
+    def _carry_share(self, speed_mps: float) -> None:
+        """The walking share at this speed setpoint (autopilot.weight_support.by_speed)."""
+        ws = self.weight_support
+        share = ws.share_at(speed_mps)
+        self.fc.set_weight_support(share, ws.pos_p_z, ws.vel_p_z)
+        self._legs_share_n = (1.0 - share) * self._weight_n
 
     def _fallen(self, r: np.ndarray) -> bool:
         tilt_cos = math.cos(r[6]) * math.cos(r[7])

@@ -16,6 +16,7 @@ controller replaces the autopilot, ``twin sitl`` the setpoints, hardware the pla
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -70,14 +71,15 @@ class Twin:
         # held from the start instead of learnt by the rate integrators over seconds
         mx, my, mz = plant.hanging_moment_frd_nm()
         self.fc.torque_feedforward_frd_nm = (-mx, -my, -mz)
-        self._share: tuple[float, float, float] | None = None  # walking, standing, per step
+        self._share: tuple[float, float] | None = None  # standing, per step
+        self._ws = ap.weight_support
         if ap.weight_support is not None:
             ws = ap.weight_support
             self.fc.set_weight_support(ws.vehicle_share, ws.pos_p_z, ws.vel_p_z)
             if self._walk_weight_support:
                 zero_pose = setup.twin.policy.stand == "zero_pose"
                 stand_share = ws.stand_share if zero_pose else ws.vehicle_share
-                self._share = (ws.vehicle_share, stand_share, ws.share_rate_per_s * plant.dt_s)
+                self._share = (stand_share, ws.share_rate_per_s * plant.dt_s)
         self._share_now: float | None = None
         self.seed = seed
         est_cfg = setup.estimation
@@ -262,7 +264,7 @@ class Twin:
         # In the air (legs still, feet off the ground), the hold.
         sp.weight_support = self._walk_weight_support and (pinned or not stand)
         if self._share is not None:
-            self._carry_share(pinned)
+            self._carry_share(pinned, math.hypot(*sp.velocity_ned_mps[:2]))
         if pinned is not self._standing:
             self._standing = pinned
             self.fc.set_inertia(self._stand_inertia if pinned else self._walk_inertia)
@@ -271,12 +273,13 @@ class Twin:
         duties = self.fc.update(plant.readings(), sp) if self.armed else _MOTORS_OFF
         return self.step_duties(duties, stand=stand, servos=servos)
 
-    def _carry_share(self, pinned: bool) -> None:
+    def _carry_share(self, pinned: bool, speed_mps: float) -> None:
         """The walking mode's share: ``stand_share`` while the legs stand on the ground, the
-        walking one otherwise, moving between them at ``share_rate_per_s`` (a step in the
-        collective rocks the robot off its feet); the flight's first step takes its own."""
-        walking, standing, step = self._share  # type: ignore[misc]
-        goal = standing if pinned else walking
+        walking one at the speed setpoint otherwise (``by_speed``), moving towards it at
+        ``share_rate_per_s`` (a step in the collective rocks the robot off its feet); the
+        flight's first step takes its own."""
+        standing, step = self._share  # type: ignore[misc]
+        goal = standing if pinned else self._ws.share_at(speed_mps)  # type: ignore[union-attr]
         now = self._share_now
         if now == goal:
             return
