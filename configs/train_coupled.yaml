@@ -1,7 +1,7 @@
 # The coupled training env (issue 9, twin/envs/, PseudoLocomotionCoupled-v0) and its training
-# (`twin legs train --env coupled`).  The robot is the twin's: twin.yaml and the files it names,
+# (`twin legs train --env coupled`).  The robot is twin_paper.yaml and the files it names,
 # the autopilot's walking mode in its autopilot.weight_support.  Paths relative to this file.
-twin: twin.yaml
+twin: twin_paper.yaml
 env:
   velocity_source: estimator   # the policy sees the Kalman estimate from the mocap model (truth: the plant's own)
   body_state: true             # issue 9: add hip height error, vertical speed, pitch, pitch rate, heading error, yaw rate (mocap and telemetry give them)

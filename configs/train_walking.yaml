@@ -1,10 +1,10 @@
-# The coupled training (configs/train_coupled.yaml) on the robot of configs/twin_walking.yaml,
+# The coupled training (configs/train_coupled.yaml) on the robot of configs/twin.yaml,
 # with the optional terms that trained best (README, "Training on soft servos": run C against
 # G, the same start and servos without them: -148 against -173 after 400k samples; heavier
 # hip-torque and pitch-rate weights, run E, fell back to -199).  `twin legs train --env coupled
 # --config configs/train_walking.yaml`.
 base: train_coupled.yaml
-twin: twin_walking.yaml
+twin: twin.yaml
 reward_terms:
   hip_torque: 0.5
   ground_force: 0.5
@@ -33,7 +33,7 @@ env:
   clock: true
 # From scratch: the untrained policy commands the legs' zero posture, with a noise of e^-2 =
 # 0.14 of the half-range (train_coupled.yaml's e^-1 saturates the rotors' yaw torque and the
-# heading falls).  With the ramped targets of twin_walking.yaml, Algorithm 1's score after 100k
+# heading falls).  With the ramped targets of twin.yaml, Algorithm 1's score after 100k
 # samples: -259 against -475 with neither (R6 against R1), -425 with the noise alone (R7), -462
 # with the posture alone (R5); README, "Training from scratch in a session"
 train:

@@ -53,6 +53,18 @@ def test_bad_input_is_one_line_exit_2(args, names, tmp_path):
     assert not (tmp_path / "run").exists() and not (tmp_path / "runs").exists()
 
 
+def test_a_policy_that_observes_the_body_is_one_line_exit_2(tmp_path):
+    """The bridge runs the paper's shadow loop (its default twin is twin_paper.yaml); the
+    default twin's coupled policy needs the measured loop and the body state: bad input."""
+    twin_yaml = Path(__file__).resolve().parents[2] / "configs" / "twin.yaml"
+    args = ("--mocap", TAKE, "--twin-config", str(twin_yaml), "--duration", "1")
+    r = _twin("bridge", *args, "--out", str(tmp_path / "run"), cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "files.policy: walker_coupled.npz observes the body" in lines[0]
+    assert not (tmp_path / "run").exists() and not (tmp_path / "runs").exists()
+
+
 def test_a_take_to_a_relay_then_the_kill_signal(tmp_path):
     out = tmp_path / "run"
     # the relay is a thread of this process, not a servo: on a busy machine it may answer later

@@ -9,6 +9,9 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
+# the twin with the paper-trained walker in the paper's loop (configs/twin.yaml, the default
+# twin, is this robot with the coupled policy): what the tests of the twin's parts fly
+PAPER_TWIN = REPO / "configs" / "twin_paper.yaml"
 
 SHORT = {
     "name": "short",
@@ -24,13 +27,15 @@ SHORT = {
 }
 
 
-def write_twin_config(tmp: Path, edit) -> Path:
-    """``configs/twin.yaml`` written to ``tmp`` with its files' paths made absolute, after
+def write_twin_config(tmp: Path, edit, name: str = "twin_paper.yaml") -> Path:
+    """``configs/<name>`` written to ``tmp`` with its files' paths made absolute, after
     ``edit(data)`` changed it in place."""
     import yaml
 
+    from twin.config import read_yaml
+
     configs = REPO / "configs"
-    data = yaml.safe_load((configs / "twin.yaml").read_text())
+    data = read_yaml(configs / name)  # its base merged in
     data["files"] = {
         k: (str(configs / v) if k != "policy" else v) for k, v in data["files"].items()
     }

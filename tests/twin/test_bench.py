@@ -13,13 +13,15 @@ import pytest
 import yaml
 
 REPO = Path(__file__).resolve().parents[2]
+PAPER = REPO / "configs" / "twin_paper.yaml"  # the shadow loop, whose parts are timed apart
 
 
 def test_bench_prints_the_ratios_and_records_what_ran(tmp_path) -> None:
     env = os.environ | {"PYTHONPATH": str(REPO)}
     out = tmp_path / "bench"
     res = subprocess.run(
-        [sys.executable, "-m", "twin", "bench", "--json", "--seconds", "0.2", "--out", str(out)],
+        [sys.executable, "-m", "twin", "bench", "--config", str(PAPER), "--json"]
+        + ["--seconds", "0.2", "--out", str(out)],
         capture_output=True,
         text=True,
         cwd=tmp_path,

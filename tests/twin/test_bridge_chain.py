@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from flights import PAPER_TWIN
 from sim_hardware import IcsChain, NatNetServer
 
 from bridge.mavlink.link import mavutil
@@ -43,7 +44,7 @@ def test_sitl_vehicle_bridge_servos_and_mocap(tmp_path):
             "servos": hw.servos.model_copy(update={"reply_timeout_s": 0.2}),
         }
     )
-    setup = load_setup()
+    setup = load_setup(PAPER_TWIN)
     est = setup.estimation.mocap
     port = free_udp_port()
     sitl = loopback_sitl(port, tlog=tmp_path / "vehicle.tlog")

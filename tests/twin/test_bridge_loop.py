@@ -8,6 +8,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from flights import PAPER_TWIN
 from sim_hardware import IcsChain
 
 from bridge.mavlink.link import mavutil
@@ -24,7 +25,7 @@ mavlink = mavutil.mavlink
 
 
 def test_imu_ground_and_fault_in_the_loop():
-    setup = load_setup()
+    setup = load_setup(PAPER_TWIN)
     assert setup.estimation.estimator.aiding == "imu"
     hw = load_hardware()
     hw = hw.model_copy(update={"servos": hw.servos.model_copy(update={"reply_timeout_s": 0.05})})

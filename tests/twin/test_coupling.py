@@ -10,6 +10,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from flights import PAPER_TWIN
 
 from aero.frames import world_to_ned
 from aero.quadrotor import G0_MPS2
@@ -19,7 +20,7 @@ from twin.settings import load_setup
 
 @pytest.fixture(scope="module")
 def setup():
-    return load_setup()
+    return load_setup(PAPER_TWIN)
 
 
 def _hold(twin: Twin, hip_m, steps: int, *, vel=(0.0, 0.0, 0.0), stand: bool = False):

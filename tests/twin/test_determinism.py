@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from flights import PAPER_TWIN
 
 from twin.flights.fly import fly
 from twin.flights.scenario import Segment
@@ -13,7 +14,7 @@ from twin.settings import load_setup
 
 
 def test_a_flight_is_deterministic_for_a_seed() -> None:
-    s = load_setup()
+    s = load_setup(PAPER_TWIN)
     segs = [
         Segment(name="takeoff", duration_s=1.0, speed_mps=0.0, legs="stand"),
         Segment(name="walk", duration_s=1.5, speed_mps=0.5),
@@ -33,7 +34,7 @@ def test_a_reset_twin_flies_as_a_new_one() -> None:
     grow to 5e-15..1.4e-12 m over 1.5 s; something a reset forgot would show in millimetres."""
     from twin.flights.robot import Twin
 
-    s = load_setup()
+    s = load_setup(PAPER_TWIN)
     segs = [
         Segment(name="takeoff", duration_s=0.5, speed_mps=0.0, legs="stand"),
         Segment(name="walk", duration_s=1.0, speed_mps=0.5),

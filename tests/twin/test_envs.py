@@ -10,6 +10,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+from flights import PAPER_TWIN
 from gymnasium.utils.env_checker import check_env
 
 import twin.envs
@@ -23,7 +24,7 @@ ALG1 = ("alive", "foot_speed", "no_support")
 
 @pytest.fixture(scope="module")
 def setup():
-    return load_setup()
+    return load_setup(PAPER_TWIN)
 
 
 @pytest.fixture(scope="module")

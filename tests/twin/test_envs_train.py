@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from flights import PAPER_TWIN
 
 from legs.export import NumpyPolicy
 from legs.train import train
@@ -129,7 +130,7 @@ def test_bench_train_prints_both_envs_and_their_ratios(tmp_path) -> None:
     assert s["ppo_samples_per_rollout"] == 32
     # the coupled env's PPO in subprocesses, the paper's baseline as legs.yaml trains it
     assert (s["ppo_n_envs"], s["ppo_vec_env"]) == (2, "subproc")
-    own = load_setup().legs.train
+    own = load_setup(PAPER_TWIN).legs.train
     assert (s["paper_ppo_n_envs"], s["paper_ppo_vec_env"]) == (own.n_envs, own.vec_env)
 
 
@@ -210,10 +211,7 @@ def test_paper_envs_must_leave_a_coupled_env(tmp_path) -> None:
 
     text = (REPO / "configs" / "train_coupled.yaml").read_text()
     cfg = tmp_path / "train_coupled.yaml"
-    cfg.write_text(
-        text.replace("twin: twin.yaml", f"twin: {REPO / 'configs' / 'twin.yaml'}")
-        + "paper_envs: 4\n"
-    )
+    cfg.write_text(text.replace("twin: twin_paper.yaml", f"twin: {PAPER_TWIN}") + "paper_envs: 4\n")
     tr = load_training(cfg)
     with pytest.raises(InputError, match=r"paper_envs: 4 leaves none of train.n_envs \(4\)"):
         tr.make_env_factory(0)
@@ -226,12 +224,14 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
     walking = load_training(REPO / "configs" / "train_walking.yaml")
     servo = walking.setup.legs.servo
     assert (servo.kp_of("knee_L"), servo.kp_of("hip_R")) == (10.0, 12.5)
-    # the walking mode carries less of the weight than twin.yaml's (twin_walking.yaml)
+    # the walking robot (twin.yaml) leaves more of the weight to the legs than twin_paper.yaml's
+    # walking mode, the more the faster it walks
     support = (
         walking.setup.twin.autopilot.weight_support,
         base.setup.twin.autopilot.weight_support,
     )
-    assert (support[0].vehicle_share, support[1].vehicle_share) == (0.65, 0.75)
+    assert [support[0].share_at(v) for v in (0.0, 0.5, 1.0)] == pytest.approx([0.7, 0.7, 0.55])
+    assert support[1].by_speed is None and support[1].vehicle_share == 0.75
     terms = walking.coupled.reward_terms
     weights = (terms.hip_torque, terms.ground_force, terms.action_rate, terms.pitch_rate)
     extra = (terms.pitch, terms.flight, terms.feet_off, terms.clock)

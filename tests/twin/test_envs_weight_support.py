@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from flights import PAPER_TWIN
 
 from aero.controller import Setpoint
 from aero.quadrotor import G0_MPS2 as G
@@ -15,7 +16,7 @@ from twin.settings import load_setup
 
 
 def _standing(share: float) -> PseudoLocomotionCoupledEnv:
-    setup = load_setup()
+    setup = load_setup(PAPER_TWIN)
     coupled = load_coupled()[0]
     # always standing: every Algorithm-2 jump starts a standing phase, the setpoint stays at 0
     coupled = coupled.model_copy(update={"env": coupled.env.model_copy(update={"stand_prob": 1.0})})
@@ -48,7 +49,7 @@ def test_the_vehicle_carries_its_share_and_the_legs_the_rest(share) -> None:
     # thrust and ground together carry the robot, the thrust its share and the height spring's
     # pull at the hip's offset (the legs give a little under their load)
     assert np.mean(thrust) + np.mean(ground) == pytest.approx(w, rel=0.02)
-    ws = load_setup().twin.autopilot.weight_support
+    ws = load_setup(PAPER_TWIN).twin.autopilot.weight_support
     spring_n = w / G * ws.pos_p_z * ws.vel_p_z * np.mean(hip)
     assert np.mean(thrust) == pytest.approx(share * w - spring_n, rel=0.02)
     # the margin left: the rotors' ceiling (T/W 2.67 at the airframe's 1.28 kg, aero check)
@@ -88,7 +89,7 @@ def test_the_twins_flights_walk_in_the_configured_walk_mode(mode) -> None:
 
     from twin.flights.robot import Twin
 
-    setup = load_setup()
+    setup = load_setup(PAPER_TWIN)
     ap = setup.twin.autopilot.model_copy(update={"walk_mode": mode})
     setup = dataclasses.replace(setup, twin=setup.twin.model_copy(update={"autopilot": ap}))
     twin = Twin(setup, seed=0)
@@ -140,7 +141,7 @@ def test_a_policy_that_stands_the_legs_stands_on_the_walking_share() -> None:
 
     from twin.flights.robot import Twin
 
-    setup = load_setup()
+    setup = load_setup(PAPER_TWIN)
     tw = setup.twin
     ap = tw.autopilot.model_copy(update={"walk_mode": "weight_support"})
     policy = tw.policy.model_copy(update={"stand": "policy", "joint_angles": "measured"})
@@ -174,7 +175,7 @@ def _scheduled(setup):
 def test_the_coupled_env_carries_the_share_of_its_speed_setpoint() -> None:
     """With ``by_speed`` the vehicle's share follows Algorithm 2's setpoint as it ramps, and
     the ground-force term's allowance is the legs' share at that speed."""
-    setup, ws = _scheduled(load_setup())
+    setup, ws = _scheduled(load_setup(PAPER_TWIN))
     env = PseudoLocomotionCoupledEnv(config=load_coupled()[0], setup=setup, velocity_source="truth")
     env.reset(seed=3)
     assert env.fc.weight_support[0] == ws.share_at(0.0)
@@ -199,7 +200,7 @@ def test_the_twins_walk_carries_the_share_of_its_speed_setpoint() -> None:
     from aero.frames import world_to_ned
     from twin.flights.robot import Twin
 
-    setup, ws = _scheduled(load_setup())
+    setup, ws = _scheduled(load_setup(PAPER_TWIN))
     twin = Twin(setup, seed=0)
     sp = twin.sp
     dt = twin.plant.dt_s

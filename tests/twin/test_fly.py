@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from flights import SHORT, fly_short, run_twin
+from flights import PAPER_TWIN, SHORT, fly_short, run_twin
 
 from legs.config import LegsConfig
 from legs.env import observation_name, observation_parts
@@ -107,7 +107,7 @@ def test_the_default_flight_ends_standing() -> None:
     from twin.flights.fly import fly, summarise
     from twin.settings import load_setup
 
-    setup = load_setup()
+    setup = load_setup(PAPER_TWIN)
     twin, rec = fly(setup, seed=0)
     end = summarise(setup, twin, rec, seed=0, compare=False)["end"]
     assert rec.lost is None
@@ -141,7 +141,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path) -> None:
 
 
 def _body_policy_config(tmp_path, loop: str):
-    """configs/twin.yaml with a policy that observes the body state (``extended+body``, as the
+    """configs/twin_paper.yaml with a policy that observes the body state (``extended+body``, as the
     coupled env trains) whose hip targets follow the body's pitch (the observation's 16th
     value), in the ``loop`` policy loop."""
     from legs.export import NumpyPolicy
@@ -150,7 +150,9 @@ def _body_policy_config(tmp_path, loop: str):
     w[0, 15] = w[2, 15] = 5.0  # both hips: 5 x pitch (rad), in normalised action (clipped)
     pol = NumpyPolicy([w], [np.zeros(4)], "tanh", {"observation": "extended+body"})
     pol.save(tmp_path / "body.npz")
-    cfg = yaml.safe_load((REPO / "configs" / "twin.yaml").read_text())
+    from twin.config import read_yaml
+
+    cfg = read_yaml(PAPER_TWIN)  # its base merged in
     base = REPO / "configs"
     cfg["files"] = {k: str(base / v) for k, v in cfg["files"].items() if k != "policy"}
     cfg["files"]["policy"] = str(tmp_path / "body.npz")

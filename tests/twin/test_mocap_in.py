@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from flights import PAPER_TWIN
 from sim_hardware import NatNetServer
 
 from twin.errors import InputError
@@ -94,7 +95,7 @@ def test_a_server_on_an_unsupported_bitstream_is_not_trusted():
             assert "4.1 is not supported" in src.error
             time.sleep(0.05)
             assert src.poll(0) == [] and server.sent > 0
-            bridge = Bridge(load_setup(), hw, mocap=src, vehicle=None, servos=None)
+            bridge = Bridge(load_setup(PAPER_TWIN), hw, mocap=src, vehicle=None, servos=None)
             tick = bridge.step(2_000_000)
             assert tick.mode == "stand" and "4.1 is not supported" in tick.why
         finally:

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 import pytest
+from flights import PAPER_TWIN
 
 from aero.controller import FlightController, Mode, Setpoint
 from aero.frames import flu_to_frd, ned_to_world, quat_to_euler, quat_world_to_ned
@@ -29,7 +30,7 @@ _CLEAR_M = 0.25  # hip above the ride height: the feet well clear of the ground
 
 @pytest.fixture(scope="module")
 def setup() -> Setup:
-    return load_setup()
+    return load_setup(PAPER_TWIN)
 
 
 def _autopilot(plant: Plant, setup: Setup) -> FlightController:

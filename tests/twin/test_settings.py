@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from flights import write_twin_config
+from flights import PAPER_TWIN, write_twin_config
 
 from twin.errors import InputError
 from twin.settings import load_setup, with_physics_rate
@@ -17,7 +17,7 @@ CONFIGS = REPO / "configs"
 
 
 def test_the_default_setup_loads_consistently() -> None:
-    s = load_setup()
+    s = load_setup(PAPER_TWIN)
     assert s.dt_us == 1000
     assert s.ticks(20, "rates.policy_hz") == 50
     assert s.ticks(100, "mocap.rate_hz") == 10
@@ -30,7 +30,7 @@ def test_the_default_setup_loads_consistently() -> None:
 
 def test_a_rate_that_is_not_whole_steps_is_bad_input() -> None:
     with pytest.raises(InputError, match=r"rates\.policy_hz: 30 Hz is not a whole number"):
-        load_setup().ticks(30, "rates.policy_hz")
+        load_setup(PAPER_TWIN).ticks(30, "rates.policy_hz")
 
 
 def test_an_unknown_controller_section_names_the_key(tmp_path) -> None:
@@ -69,7 +69,7 @@ def test_the_twins_servo_settings_replace_the_legs(tmp_path) -> None:
     # rest of the servo model legs.yaml's
     path = write_twin_config(tmp_path, lambda d: d.update(servo={"kp_nm_per_rad": 10.0}))
     s = load_setup(path)
-    base = load_setup()
+    base = load_setup(PAPER_TWIN)
     assert s.legs.servo.kp_nm_per_rad == 10.0
     assert s.legs.servo.stall_torque_nm == base.legs.servo.stall_torque_nm
     from twin.cosim.plant import Plant
@@ -100,7 +100,7 @@ def _with_schedule(by_speed):
 def test_the_walking_share_follows_its_speed_schedule(tmp_path) -> None:
     """``autopilot.weight_support.by_speed``: through the share at rest and each knot, linear
     between them, the last share beyond; without it, the one share at every speed."""
-    plain = load_setup().twin.autopilot.weight_support
+    plain = load_setup(PAPER_TWIN).twin.autopilot.weight_support
     assert plain.by_speed is None
     assert plain.share_at(0.0) == plain.share_at(1.5) == plain.vehicle_share
     knots = {"speeds_mps": [0.5, 1.0], "shares": [0.7, 0.55]}
@@ -130,26 +130,30 @@ def test_a_bad_speed_schedule_is_one_line(tmp_path, by_speed, says) -> None:
         load_setup(path)
 
 
-def test_the_walking_robot_is_the_twin_with_soft_servos_and_the_walking_mode() -> None:
-    """configs/twin_walking.yaml (base: twin.yaml) differs from the twin only where it says."""
-    twin = load_setup()
-    walking = load_setup(REPO / "configs" / "twin_walking.yaml")
+def test_the_default_twin_is_the_walking_robot_with_the_coupled_policy() -> None:
+    """configs/twin.yaml, the default, is twin_paper.yaml (the robot the paper-trained walker
+    flies) with the coupled policy, soft servos, the walking mode and the measured loop, and
+    differs from it nowhere else."""
+    paper = load_setup(PAPER_TWIN)
+    walking = load_setup()
+    assert walking.policy_path.name == "walker_coupled.npz"
+    assert paper.policy_path.name == "walker.npz"
     assert walking.legs.servo.kp_nm_per_rad == 10.0
     assert walking.legs.servo.hip_kp_nm_per_rad == 12.5
     assert walking.twin.autopilot.walk_mode == "weight_support"
     support = walking.twin.autopilot.weight_support
-    assert support.vehicle_share == 0.65
+    assert support.vehicle_share == 0.70
+    assert support.by_speed.speeds_mps == [0.5, 1.0] and support.by_speed.shares == [0.7, 0.55]
     assert walking.twin.policy.joint_angles == "measured"
     assert walking.twin.policy.targets == "ramp"
     back = walking.twin.model_copy(
         update={
-            "servo": twin.twin.servo,
+            "files": walking.twin.files.model_copy(update={"policy": paper.twin.files.policy}),
+            "servo": paper.twin.servo,
             "autopilot": walking.twin.autopilot.model_copy(
                 update={
                     "walk_mode": "hold",
-                    "weight_support": support.model_copy(
-                        update={"vehicle_share": twin.twin.autopilot.weight_support.vehicle_share}
-                    ),
+                    "weight_support": paper.twin.autopilot.weight_support,
                 }
             ),
             "policy": walking.twin.policy.model_copy(
@@ -157,5 +161,5 @@ def test_the_walking_robot_is_the_twin_with_soft_servos_and_the_walking_mode() -
             ),
         }
     )
-    assert back == twin.twin
-    assert walking.aero == twin.aero and walking.estimation == twin.estimation
+    assert back == paper.twin
+    assert walking.aero == paper.aero and walking.estimation == paper.estimation

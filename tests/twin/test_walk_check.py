@@ -9,12 +9,12 @@ import json
 
 import pytest
 import yaml
-from flights import run_twin, write_twin_config
+from flights import PAPER_TWIN, run_twin, write_twin_config
 
 from twin.flights.walk_check import flight_bars
 from twin.settings import load_setup
 
-BARS = load_setup().twin.bars.walking
+BARS = load_setup(PAPER_TWIN).twin.bars.walking
 
 
 def _segment(name: str, speed: float, stride: float) -> dict:
@@ -115,8 +115,8 @@ def test_check_of_the_paper_trained_policy(tmp_path) -> None:
     scen.write_text(yaml.safe_dump(SCENARIO))
     out = tmp_path / "c"
     res = run_twin(
-        "legs", "check", "--scenario", str(scen), "--seeds", "0", "--episodes", "1",
-        "--out", str(out), "--json", cwd=tmp_path,
+        "legs", "check", "--config", str(PAPER_TWIN), "--scenario", str(scen), "--seeds", "0",
+        "--episodes", "1", "--out", str(out), "--json", cwd=tmp_path,
     )  # fmt: skip
     # the shipped policy, trained on the paper's body that cannot be pushed, does not walk in
     # the twin's flight (issue 9): the check says so with exit code 1
@@ -172,7 +172,7 @@ def test_the_paper_env_is_the_legs_file_not_the_robots_servos(tmp_path) -> None:
     )  # fmt: skip
     assert res.returncode == 1, res.stderr
     s = json.loads(res.stdout)
-    setup = load_setup()
+    setup = load_setup(PAPER_TWIN)
     want, _ = evaluate(
         NumpyPolicy.load(setup.policy_path), setup.paper_legs,
         speeds_mps=setup.legs.eval.speeds_mps, episodes=1, seed=0,

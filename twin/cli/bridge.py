@@ -79,7 +79,11 @@ def bridge_cmd(
     config: ConfigOpt = None,
     twin_config: Annotated[
         Path | None,
-        typer.Option("--twin-config", help="The twin's YAML (default: configs/twin.yaml)."),
+        typer.Option(
+            "--twin-config",
+            help="The twin's YAML (default: configs/twin_paper.yaml: the bridge runs the "
+            "paper's shadow loop, which a policy that observes the body cannot run in).",
+        ),
     ] = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
@@ -97,8 +101,22 @@ def bridge_cmd(
 
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration: {duration:g} s must be > 0")
+    from legs.env import observation_parts
+    from legs.export import NumpyPolicy
+    from twin.config import default_config
+
     hw = load_hardware(config)
-    setup = load_setup(twin_config)
+    twin_path = twin_config if twin_config is not None else default_config("twin_paper.yaml")
+    setup = load_setup(twin_path)
+    policy = NumpyPolicy.load(setup.policy_path)
+    if observation_parts(policy.observation)[1]:
+        # on hardware the onboard loop drives the policy's own model (paper III.B): it has no
+        # joint readback or body state for a policy trained on the coupled body
+        raise InputError(
+            f"{twin_path}: files.policy: {setup.policy_path.name} observes the body state "
+            f"({policy.observation!r}), which the bridge's shadow loop does not give; "
+            "--twin-config configs/twin_paper.yaml flies the paper-trained walker"
+        )
     est = setup.estimation.mocap
     # every device opened before the run folder: bad input leaves nothing behind
     parts: list[Any] = []
@@ -121,7 +139,7 @@ def bridge_cmd(
         for p in parts:
             p.close()
         raise
-    bridge = Bridge(setup, hw, mocap=source, vehicle=link, servos=out_servos)
+    bridge = Bridge(setup, hw, mocap=source, vehicle=link, servos=out_servos, policy=policy)
     run = RunDir.create("bridge", out)
     run.write_config(
         {

@@ -183,10 +183,10 @@ def _twin_yaml_for(est_path: Path) -> Path:
     named by absolute path, so that `twin fly --config` flies the tuned estimator."""
     import yaml
 
-    from twin.config import default_config
+    from twin.config import default_config, read_yaml
 
     src = default_config("twin.yaml")
-    data = yaml.safe_load(src.read_text())
+    data = read_yaml(src)  # its base merged in: the copy stands alone
     for key, name in data["files"].items():
         if key == "policy":
             continue
