@@ -109,6 +109,11 @@ class WeightSupportConfig(_Strict):
     # per speed: the vehicle carries vehicle_share at rest and shares[i] at speeds_mps[i],
     # linear between, the last beyond (:meth:`share_at`); none: vehicle_share at every speed
     by_speed: ShareSchedule | None = None
+    # the rig's height while the legs walk, from the ride height (m; negative: lower, the legs
+    # bearing on the floor): the walking segments' reference and the height the policy's body
+    # state is measured from, in the coupled env and the twin's flights (walk_mode
+    # weight_support; the stands keep the ride height)
+    height_offset_m: Annotated[float, Field(ge=-0.05, le=0.05)] = 0.0
 
     def share_at(self, speed_mps: float) -> float:
         """The walking share at this speed setpoint (m/s, its magnitude)."""
@@ -136,6 +141,13 @@ class AutopilotConfig(_Strict):
     # expects: one the vehicle holds), or ``weight_support``, the walking mode above (the body a
     # policy trained on the coupled env expects)
     walk_mode: Literal["hold", "weight_support"] = "hold"
+
+    def walk_height_offset_m(self) -> float:
+        """Where the twin's flights hold the hip while the legs walk, from the ride height:
+        the walking mode's ``height_offset_m``, 0 in the position hold."""
+        if self.walk_mode != "weight_support" or self.weight_support is None:
+            return 0.0
+        return self.weight_support.height_offset_m
 
     @model_validator(mode="after")
     def _walk_mode_needs_its_section(self) -> AutopilotConfig:

@@ -220,3 +220,66 @@ def test_the_twins_walk_carries_the_share_of_its_speed_setpoint() -> None:
             assert abs(twin.fc.weight_support[0] - before) <= step + 1e-12
             before = twin.fc.weight_support[0]
         assert twin.fc.weight_support[0] == pytest.approx(goal)
+
+
+def _rig_lowered(setup, offset_m):
+    """The setup in the walking mode with its rig height ``offset_m`` off the ride height."""
+    import dataclasses
+
+    tw = setup.twin
+    ws = tw.autopilot.weight_support.model_copy(update={"height_offset_m": offset_m})
+    ap = tw.autopilot.model_copy(update={"weight_support": ws, "walk_mode": "weight_support"})
+    return dataclasses.replace(setup, twin=tw.model_copy(update={"autopilot": ap}))
+
+
+def test_the_walking_segments_fly_at_the_rig_height_and_the_stands_at_the_ride_height() -> None:
+    from twin.flights.scenario import reference
+
+    setup = _rig_lowered(load_setup(PAPER_TWIN), -0.003)
+    ride = setup.twin.coupling.ride_height_m
+    assert setup.twin.autopilot.walk_height_offset_m() == -0.003
+    hold = setup.twin.model_copy(
+        update={"autopilot": setup.twin.autopilot.model_copy(update={"walk_mode": "hold"})}
+    )
+    assert hold.autopilot.walk_height_offset_m() == 0.0  # the position hold has no rig
+    ref = reference(setup.scenario, ride, 0.001, setup.twin.autopilot.walk_height_offset_m())
+    plain = reference(setup.scenario, ride, 0.001)
+    for i, s in enumerate(setup.scenario.segments):
+        at = ref.steady & (ref.segment == i)
+        want = ride + s.height_offset_m + (-0.003 if s.legs == "policy" else 0.0)
+        assert at.any() and np.allclose(ref.position_m[at, 2], want)
+    # the same path otherwise, the height moved at the scenario's climb rate
+    np.testing.assert_allclose(ref.position_m[:, :2], plain.position_m[:, :2])
+    assert np.abs(np.diff(ref.position_m[:, 2])).max() <= setup.scenario.climb_mps * 0.001 + 1e-12
+
+
+def test_the_coupled_env_holds_its_rig_height_and_measures_the_body_from_it() -> None:
+    """A rig set 3 mm lower presses the standing legs onto the floor (the height spring's
+    pull), and the body state's height error is measured from the rig's height."""
+    ground, err = {}, {}
+    for offset in (0.0, -0.003):
+        setup = _rig_lowered(load_setup(PAPER_TWIN), offset)
+        coupled = load_coupled()[0]
+        coupled = coupled.model_copy(
+            update={"env": coupled.env.model_copy(update={"stand_prob": 1.0})}
+        )
+        env = PseudoLocomotionCoupledEnv(config=coupled, setup=setup, velocity_source="truth")
+        assert env.ride_height_m == pytest.approx(setup.twin.coupling.ride_height_m + offset)
+        env.reset(seed=0)
+        hold = env.obs.targets_to_action(np.zeros(4))
+        g, e = [], []
+        for i in range(40):
+            _, _, terminated, _, info = env.step(hold)
+            assert not terminated
+            if i >= 20:
+                g.append(info["ground_force_n"])
+                e.append(info["hip_height_error_m"])
+        ground[offset], err[offset] = np.mean(g), np.mean(e)
+    ws = load_setup(PAPER_TWIN).twin.autopilot.weight_support
+    spring_n_per_m = env.plant.weight_n() / G * ws.pos_p_z * ws.vel_p_z
+    # the legs give a little under the extra load: most of the 3 mm goes into the spring, and
+    # the hip stands that much above the rig's height, as the body state measures it
+    extra = ground[-0.003] - ground[0.0]
+    assert 0.5 * spring_n_per_m * 0.003 < extra < 1.1 * spring_n_per_m * 0.003
+    held = err[-0.003] - err[0.0]
+    assert held == pytest.approx(extra / spring_n_per_m, abs=5e-4)

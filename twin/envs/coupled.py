@@ -207,7 +207,9 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._imu_block = ImuBlock(
             self.frame_skip, len(plant.imu_row), plant.imu_row_force_at, plant.dt_us
         )
-        self.ride_height_m = setup.twin.coupling.ride_height_m
+        # the hip's setpoint and the height the body state is measured from: the walking
+        # mode's rig height (the plant starts standing at the ride height)
+        self.ride_height_m = setup.twin.coupling.ride_height_m + ws.height_offset_m
         # the setpoint walks along world x at the ride height: in NED, an origin (the CG the
         # lever above the hip) and a direction, converted once
         n0, e0, d0 = world_to_ned(np.array([0.0, 0.0, self.ride_height_m]))

@@ -68,7 +68,12 @@ def bench_twin(twin: Twin, *, seconds: float) -> dict[str, float]:
     raw_mujoco = _rate(mujoco_chunk, seconds, chunk)
 
     twin.reset()
-    ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, dt_s)
+    ref = reference(
+        setup.scenario,
+        setup.twin.coupling.ride_height_m,
+        dt_s,
+        setup.twin.autopilot.walk_height_offset_m(),
+    )
     step = twin.follow(ref)
     start = int(np.flatnonzero(~ref.stand)[0])  # walking, not the take-off
     for k in range(start):

@@ -98,7 +98,12 @@ def fly(
     twin = Twin(setup, seed=seed) if twin is None else twin
     plant = twin.plant
     dt_s = twin.dt_s
-    ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, dt_s)
+    ref = reference(
+        setup.scenario,
+        setup.twin.coupling.ride_height_m,
+        dt_s,
+        setup.twin.autopilot.walk_height_offset_m(),
+    )
     n = ref.n
     # every physics step of the plant's state, one instant per row (PlantState's buffers)
     probe = plant.step_probe()

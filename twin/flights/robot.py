@@ -115,7 +115,8 @@ class Twin:
             loop=loop,
             joint_sensors=plant.legs,
             lever_m=plant.lever_m,
-            ride_height_m=setup.twin.coupling.ride_height_m,
+            # the height its body state is measured from: where the hip is held as it walks
+            ride_height_m=setup.twin.coupling.ride_height_m + ap.walk_height_offset_m(),
             stand=setup.twin.policy.stand,
             targets=setup.twin.policy.targets,
             seed=seed,

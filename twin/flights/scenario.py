@@ -83,8 +83,12 @@ def _ramp(x: float, target: float, step: float) -> float:
     return min(x + step, target) if target > x else max(x - step, target)
 
 
-def reference(scenario: Scenario, ride_height_m: float, dt_s: float) -> Reference:
-    """Sample the scenario's reference at ``dt_s`` (the physics step)."""
+def reference(
+    scenario: Scenario, ride_height_m: float, dt_s: float, walk_offset_m: float = 0.0
+) -> Reference:
+    """Sample the scenario's reference at ``dt_s`` (the physics step); ``walk_offset_m``: the
+    hip's height off the ride height in the segments where the legs walk (the walking mode's
+    rig height, ``AutopilotConfig.walk_height_offset_m``), reached at the climb rate."""
     counts = [round(s.duration_s / dt_s) for s in scenario.segments]
     n = sum(counts)
     seg = np.repeat(np.arange(len(counts)), counts)
@@ -102,7 +106,9 @@ def reference(scenario: Scenario, ride_height_m: float, dt_s: float) -> Referenc
     since_change = 0
     for k in range(n):
         s = scenario.segments[seg[k]]
-        z_target = ride_height_m + s.height_offset_m
+        z_target = (
+            ride_height_m + s.height_offset_m + (walk_offset_m if s.legs == "policy" else 0.0)
+        )
         v_prev, z_prev = v, z
         v = _ramp(v, s.speed_mps, dv)
         z = _ramp(z, z_target, dz)
