@@ -21,18 +21,27 @@ servo: {kp_nm_per_rad: 10, hip_kp_nm_per_rad: 12.5}
 autopilot:
   walk_mode: weight_support
   # the legs' share of the weight while they walk, scheduled on the speed setpoint
-  # (weight_support.by_speed): 30 % at rest and up to 0.5 m/s, 45 % from 1.0 m/s, linear
-  # between (twin_paper.yaml's walking mode: 25 % at every speed).  The flights at speed are
+  # (weight_support.by_speed): 25 % at rest and up to 0.5 m/s (as twin_paper.yaml's walking
+  # mode at every speed), 45 % from 1.0 m/s, linear between.  The flights at speed are
   # skims, the lower foot a fraction of a millimetre above the floor, and a body that falls
   # faster onto it shortens them; at 0.5 m/s the legs tow the body (0.4-0.5 N) and the airframe
   # pitches to pull them, the more the less the vehicle carries.  From the policy on 35 % at
   # every speed (RH125, 7.25M), untrained: 30 / 35 / 40 / 45 % at every speed gave both feet
   # off 0.16-0.17 / 0.10-0.11 / 0.09-0.10 / 0.05-0.24 at 1.0 m/s and pitch up to 4.5 / 4.9 /
-  # 5.0 / 5.6 deg at 0.5 m/s.  Trained on this schedule (run RK; README, "The legs' share by
-  # speed"); 50 % at 1.0 m/s (RM) flew more (0.07-0.12 after 250k)
+  # 5.0 / 5.6 deg at 0.5 m/s.  Trained on 30 % to 0.5 m/s and 45 % from 1.0 m/s (run RK, 1.2M
+  # samples): both feet off at 1.0 m/s 0.05-0.06, the pitch at 0.5 m/s 3.7-3.8 deg; 50 % from
+  # 1.0 m/s (RM) flew more (0.07-0.12 after 250k).  With the rig below (RP, +150k), 25 % to
+  # 0.5 m/s, untrained: the pitch at 0.5 m/s 4.1-4.3 deg against 4.4-4.7; trained on (RQ,
+  # +100k): 3.9-4.1 (README, "The legs' share by speed and the rig's height")
+  # the rig 3 mm below the ride height while the legs walk: the flights are the stance foot
+  # leaving the floor before the swing foot lands, and a rig set lower keeps the legs bearing
+  # on it.  RK at 1.2M, untrained on it: both feet off at 1.0 m/s 0.04 / 0.03 / 0.03-0.04 with
+  # the rig 2 / 3 / 4 mm lower, 0.05-0.06 at the ride height and 0.09 3 mm higher; the pitch at
+  # 0.5 m/s 4.4-4.8 deg against 3.7-3.8 (the legs bear more and tow the body harder)
   weight_support:
-    vehicle_share: 0.70
-    by_speed: {speeds_mps: [0.5, 1.0], shares: [0.70, 0.55]}
+    vehicle_share: 0.75
+    by_speed: {speeds_mps: [0.5, 1.0], shares: [0.75, 0.55]}
+    height_offset_m: -0.003
 policy:
   joint_angles: measured
   # from scratch with the zero posture and a noise of e^-2, ramped targets scored -85 after 250k

@@ -85,7 +85,7 @@ autopilot:
   # Hz rose to +69 by 850k (S5) where 4 Hz (18, 35) peaked at +31 and fell back to -14 (S6).  PX4's
   # default (MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0) is 7.5 N/m, which let a stance push launch the
   # toy's body 8-11 cm.
-  # The robot the coupled policy walks (twin.yaml) puts 35 % on the legs.
+  # The robot the coupled policy walks (twin.yaml) puts 25-45 % on the legs, by speed.
   # Standing in the zero posture in this mode (the stop after a walk), the vehicle carries
   # stand_share, reached at share_rate_per_s.  Choice, measured (README, "The stop"): on the
   # walking share the soft-servo legs stood on 4.4 N, the lighter foot chattered and slid, both

@@ -225,12 +225,12 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
     servo = walking.setup.legs.servo
     assert (servo.kp_of("knee_L"), servo.kp_of("hip_R")) == (10.0, 12.5)
     # the walking robot (twin.yaml) leaves more of the weight to the legs than twin_paper.yaml's
-    # walking mode, the more the faster it walks
+    # walking mode the faster it walks
     support = (
         walking.setup.twin.autopilot.weight_support,
         base.setup.twin.autopilot.weight_support,
     )
-    assert [support[0].share_at(v) for v in (0.0, 0.5, 1.0)] == pytest.approx([0.7, 0.7, 0.55])
+    assert [support[0].share_at(v) for v in (0.0, 0.5, 1.0)] == pytest.approx([0.75, 0.75, 0.55])
     assert support[1].by_speed is None and support[1].vehicle_share == 0.75
     terms = walking.coupled.reward_terms
     weights = (terms.hip_torque, terms.ground_force, terms.action_rate, terms.pitch_rate)

@@ -142,8 +142,9 @@ def test_the_default_twin_is_the_walking_robot_with_the_coupled_policy() -> None
     assert walking.legs.servo.hip_kp_nm_per_rad == 12.5
     assert walking.twin.autopilot.walk_mode == "weight_support"
     support = walking.twin.autopilot.weight_support
-    assert support.vehicle_share == 0.70
-    assert support.by_speed.speeds_mps == [0.5, 1.0] and support.by_speed.shares == [0.7, 0.55]
+    assert support.vehicle_share == 0.75
+    assert support.by_speed.speeds_mps == [0.5, 1.0] and support.by_speed.shares == [0.75, 0.55]
+    assert support.height_offset_m == -0.003
     assert walking.twin.policy.joint_angles == "measured"
     assert walking.twin.policy.targets == "ramp"
     back = walking.twin.model_copy(
