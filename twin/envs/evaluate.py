@@ -88,12 +88,10 @@ def run_constant_speed(
         midstance_trim_s=ev.midstance_trim_s, hip_pos_m=cat["hip_pos_m"],
     )  # fmt: skip
     pitch = np.degrees(cat["pitch_rad"])
-    tw = (
-        training.setup.twin
-    )  # the hip's height off the walking mode's rig height, as the env holds it
-    hip_err = cat["hip_pos_m"][:, 2] - (
-        tw.coupling.ride_height_m + tw.autopilot.weight_support.height_offset_m
-    )
+    # the hip's height off the walking mode's rig height, as the env holds it
+    tw = training.setup.twin
+    rig_m = tw.coupling.ride_height_m + tw.autopilot.weight_support.height_offset_m
+    hip_err = cat["hip_pos_m"][:, 2] - rig_m
     row |= m | {
         "both_feet_off_frac": m["airborne_frac"],
         "airframe_pitch_deg": {
