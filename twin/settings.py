@@ -20,7 +20,7 @@ from twin.clock import divider
 from twin.config import REPO_ROOT, default_config, load, validate
 from twin.cosim.scene import CouplingConfig
 from twin.errors import InputError
-from twin.flights.scenario import Scenario
+from twin.flights.scenario import Reference, Scenario, reference
 from twin.onboard.estimator import EstimationFile, load_estimation
 
 _Pos = Annotated[float, Field(gt=0.0)]
@@ -220,6 +220,14 @@ class Setup:
     def ticks(self, rate_hz: float, what: str) -> int:
         """Physics steps per period of a loop at ``rate_hz``; a whole number or bad input."""
         return divider(rate_hz, self.dt_us, what, self.source)
+
+    def reference(self, dt_s: float) -> Reference:
+        """The scenario's reference at ``dt_s`` for this robot: at the ride height, the
+        walking segments at the walking mode's rig height."""
+        tw = self.twin
+        return reference(
+            self.scenario, tw.coupling.ride_height_m, dt_s, tw.autopilot.walk_height_offset_m()
+        )
 
 
 def load_setup(path: Path | None = None, *, scenario: Path | None = None) -> Setup:

@@ -89,9 +89,7 @@ def run_constant_speed(
     )  # fmt: skip
     pitch = np.degrees(cat["pitch_rad"])
     # the hip's height off the walking mode's rig height, as the env holds it
-    tw = training.setup.twin
-    rig_m = tw.coupling.ride_height_m + tw.autopilot.weight_support.height_offset_m
-    hip_err = cat["hip_pos_m"][:, 2] - rig_m
+    hip_err = cat["hip_pos_m"][:, 2] - env.ride_height_m
     row |= m | {
         "both_feet_off_frac": m["airborne_frac"],
         "airframe_pitch_deg": {

@@ -20,7 +20,6 @@ import numpy as np
 
 from aero.quadrotor import N_ROTORS, Quadrotor
 from twin.flights.robot import Twin
-from twin.flights.scenario import reference
 
 
 def _rate(fn, seconds: float, chunk: int) -> float:
@@ -68,12 +67,7 @@ def bench_twin(twin: Twin, *, seconds: float) -> dict[str, float]:
     raw_mujoco = _rate(mujoco_chunk, seconds, chunk)
 
     twin.reset()
-    ref = reference(
-        setup.scenario,
-        setup.twin.coupling.ride_height_m,
-        dt_s,
-        setup.twin.autopilot.walk_height_offset_m(),
-    )
+    ref = setup.reference(dt_s)
     step = twin.follow(ref)
     start = int(np.flatnonzero(~ref.stand)[0])  # walking, not the take-off
     for k in range(start):

@@ -23,7 +23,7 @@ from legs.metrics import gait_metrics
 from twin.clock import Pacer
 from twin.cosim.plant import PlantState
 from twin.flights.robot import Twin
-from twin.flights.scenario import Reference, reference
+from twin.flights.scenario import Reference
 from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
 from twin.settings import Setup
 
@@ -98,12 +98,7 @@ def fly(
     twin = Twin(setup, seed=seed) if twin is None else twin
     plant = twin.plant
     dt_s = twin.dt_s
-    ref = reference(
-        setup.scenario,
-        setup.twin.coupling.ride_height_m,
-        dt_s,
-        setup.twin.autopilot.walk_height_offset_m(),
-    )
+    ref = setup.reference(dt_s)
     n = ref.n
     # every physics step of the plant's state, one instant per row (PlantState's buffers)
     probe = plant.step_probe()
