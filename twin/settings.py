@@ -44,6 +44,11 @@ class FilesConfig(_Strict):
 class RatesConfig(_Strict):
     policy_hz: _Pos
     log_hz: _Pos
+    # the autopilot's loop, the quadrotor's force model (JSBSim) and the IMU's sampling: every
+    # k-th MuJoCo step, their outputs held between (PX4's SITL steps its physics lockstep at
+    # 250 Hz, ArduCopter's main loop runs at 400 Hz); the policy's and the mocap's periods are
+    # whole numbers of it.  None: at the physics rate, in lockstep (1 kHz)
+    autopilot_hz: _Pos | None = None
 
 
 class PolicyLoopConfig(_Strict):
