@@ -20,8 +20,8 @@ from twin.clock import divider
 from twin.config import REPO_ROOT, default_config, load, validate
 from twin.cosim.scene import CouplingConfig
 from twin.errors import InputError
-from twin.flights.scenario import Reference, Scenario, reference
 from twin.onboard.estimator import EstimationFile, load_estimation
+from twin.scenario import Reference, Scenario, reference
 
 _Pos = Annotated[float, Field(gt=0.0)]
 

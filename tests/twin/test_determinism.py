@@ -9,7 +9,7 @@ import numpy as np
 from flights import PAPER_TWIN
 
 from twin.flights.fly import fly
-from twin.flights.scenario import Segment
+from twin.scenario import Segment
 from twin.settings import load_setup
 
 

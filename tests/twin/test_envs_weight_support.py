@@ -233,7 +233,7 @@ def _rig_lowered(setup, offset_m):
 
 
 def test_the_walking_segments_fly_at_the_rig_height_and_the_stands_at_the_ride_height() -> None:
-    from twin.flights.scenario import reference
+    from twin.scenario import reference
 
     setup = _rig_lowered(load_setup(PAPER_TWIN), -0.003)
     ride = setup.twin.coupling.ride_height_m

@@ -179,8 +179,8 @@ def test_a_body_state_policy_flies_in_the_measured_loop_on_the_autopilots_readin
     import tempfile
 
     from twin.flights.robot import Twin
-    from twin.flights.scenario import reference
     from twin.onboard.loop import body_state
+    from twin.scenario import reference
     from twin.settings import load_setup
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -215,7 +215,7 @@ def _flying(edit):
     import tempfile
 
     from twin.flights.robot import Twin
-    from twin.flights.scenario import reference
+    from twin.scenario import reference
     from twin.settings import load_setup
 
     with tempfile.TemporaryDirectory() as tmp:

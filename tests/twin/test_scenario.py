@@ -11,7 +11,7 @@ import pytest
 
 from twin.config import load, validate
 from twin.errors import InputError
-from twin.flights.scenario import Scenario, Segment, reference
+from twin.scenario import Scenario, Segment, reference
 
 REPO = Path(__file__).resolve().parents[2]
 DT = 0.001

@@ -23,8 +23,8 @@ from legs.metrics import gait_metrics
 from twin.clock import Pacer
 from twin.cosim.plant import PlantState
 from twin.flights.robot import Twin
-from twin.flights.scenario import Reference
 from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
+from twin.scenario import Reference
 from twin.settings import Setup
 
 # a hard landing of the airframe on its legs peaks at tens of times the weight; a hundred is a

@@ -28,10 +28,10 @@ from legs.env import check_policy_clock, observation_parts
 from legs.export import NumpyPolicy
 from twin.cosim.plant import Plant, PlantState
 from twin.errors import InputError
-from twin.flights.scenario import Reference
 from twin.onboard.imu import IMU_STREAM, ImuBlock, ImuModel
 from twin.onboard.loop import Onboard
 from twin.onboard.mocap import MocapModel
+from twin.scenario import Reference
 from twin.settings import Setup
 
 _MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
