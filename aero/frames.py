@@ -191,6 +191,35 @@ def structural_to_frd(v_structural: ArrayLike) -> Vec:
     return np.array([-x, y, -z])
 
 
+# -- OptiTrack Motive's global frame (right-handed, y up; x and z on the floor as the --------
+# calibration square set them), Motive's x taken as the twin's forward
+def motive_to_world(xyz_motive: ArrayLike) -> Vec:
+    """Motive (y up) to the twin's world: ``(x, y, z)_twin = (x, -z, y)_Motive``; one vector
+    (3,) or many (n, 3)."""
+    xyz = np.asarray(xyz_motive, dtype=float)
+    return np.stack([xyz[..., 0], -xyz[..., 2], xyz[..., 1]], axis=-1)
+
+
+def world_to_motive(xyz_world: ArrayLike) -> Vec:
+    """The twin's world to Motive (y up): ``(x, y, z)_Motive = (x, z, -y)_twin``."""
+    xyz = np.asarray(xyz_world, dtype=float)
+    return np.stack([xyz[..., 0], xyz[..., 2], -xyz[..., 1]], axis=-1)
+
+
+def quat_motive_to_world(q_body_to_motive: Sequence[float]) -> Quat:
+    """Attitude body->Motive (w, x, y, z) to body->world: the axis map of
+    :func:`motive_to_world` on the vector part."""
+    w, x, y, z = q_body_to_motive
+    return (w, x, -z, y)
+
+
+def quat_world_to_motive(q_body_to_world: Sequence[float]) -> Quat:
+    """Attitude body->world to body->Motive (w, x, y, z), the inverse of
+    :func:`quat_motive_to_world`."""
+    w, x, y, z = q_body_to_world
+    return (w, x, z, -y)
+
+
 # -- geodetic to a local NED plane ---------------------------------------------------------
 _WGS84_A_M = 6378137.0  # WGS84 semi-major axis (NIMA TR8350.2)
 _WGS84_E2 = 6.69437999014e-3  # WGS84 first eccentricity squared (NIMA TR8350.2)

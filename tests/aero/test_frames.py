@@ -66,6 +66,30 @@ def test_structural_round_trip(v: np.ndarray) -> None:
     np.testing.assert_allclose(F.frd_to_structural([1, 2, 3]), [-1, 2, -3])
 
 
+def test_motive_round_trips() -> None:
+    np.testing.assert_allclose(F.world_to_motive(F.motive_to_world(VECTORS)), VECTORS)
+    np.testing.assert_allclose(F.motive_to_world(F.world_to_motive(VECTORS[0])), VECTORS[0])
+    for rpy in ANGLES:
+        q = F.euler_to_quat(*rpy)
+        np.testing.assert_allclose(F.quat_world_to_motive(F.quat_motive_to_world(q)), q)
+    # Motive is y up, its x forward: the twin's (x, y, z) = (x, -z, y)
+    np.testing.assert_allclose(F.motive_to_world([1, 2, 3]), [1, -3, 2])
+
+
+@pytest.mark.parametrize("rpy", ANGLES)
+def test_motive_attitude_agrees_with_vector_conversion(rpy: tuple[float, float, float]) -> None:
+    q_motive = F.euler_to_quat(*rpy)  # any attitude of a rigid body in Motive's frame
+    q_world = F.quat_motive_to_world(q_motive)
+    for v in VECTORS[:5]:
+        np.testing.assert_allclose(
+            F.rotate(q_world, F.motive_to_world(v)), F.motive_to_world(F.rotate(q_motive, v))
+        )
+    # a turn about Motive's up (y) is a yaw of the same angle in the world
+    a = 0.7
+    q = F.quat_motive_to_world((math.cos(a / 2), 0.0, math.sin(a / 2), 0.0))
+    assert F.quat_yaw(*q) == pytest.approx(a)
+
+
 def test_local_ned_round_trip_and_scale() -> None:
     o = F.LocalNed(math.radians(47.0), math.radians(8.0), 400.0)
     ned = (12.5, -7.0, 3.0)

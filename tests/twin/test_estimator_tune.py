@@ -15,6 +15,7 @@ from flights import fly_short, run_twin
 from aero.frames import euler_to_quat
 from twin.errors import InputError
 from twin.estimation import sources, tuning
+from twin.motive import write_motive_csv
 from twin.onboard.estimator import (
     EstimatorConfig,
     estimate_series,
@@ -73,7 +74,7 @@ def test_motive_round_trip_units_and_errors(tmp_path):
     quat = [euler_to_quat(0.0, 0.0, y) for y in yaw]
     valid = rng.random(n) > 0.2
     path = tmp_path / "take.csv"
-    sources.write_motive_csv(path, t, pos, quat, valid)
+    write_motive_csv(path, t, pos, quat, valid)
     rec = sources.load(path)
     got = np.array([f.position_m for f in rec.frames])
     np.testing.assert_allclose(got[valid], pos[valid], atol=1e-6)

@@ -13,11 +13,11 @@ from flights import PAPER_TWIN
 from sim_hardware import NatNetServer
 
 from twin.errors import InputError
-from twin.estimation.sources import load_motive_csv
 from twin.flights.groundstation import free_udp_port
 from twin.hardware import load_hardware
 from twin.hardware.bridge import Bridge
 from twin.hardware.mocap_in import CsvReplay, NatNetSource, open_mocap
+from twin.motive import read_motive_csv
 from twin.settings import load_setup
 
 TAKE = Path(__file__).resolve().parents[1] / "data" / "motive_sample_take.csv"
@@ -103,7 +103,7 @@ def test_a_server_on_an_unsupported_bitstream_is_not_trusted():
 
 
 def test_a_recorded_take_replays_on_the_bridge_clock():
-    rec = load_motive_csv(TAKE)
+    frames = read_motive_csv(TAKE)
     src = open_mocap(str(TAKE), load_hardware().mocap, latency_us=10_000)
     assert isinstance(src, CsvReplay)
     assert src.poll(9_999) == []  # the first frame arrives one latency after its capture
@@ -111,13 +111,13 @@ def test_a_recorded_take_replays_on_the_bridge_clock():
     assert len(first) == 1 and first[0].capture_us == 0
     got = first + src.poll(1_010_000)  # one second of a 100 Hz take
     assert len(got) == 101
-    for pose, frame in zip(got, rec.frames, strict=False):
+    for pose, frame in zip(got, frames, strict=False):
         assert pose.valid == frame.valid
         assert np.allclose(pose.position_m, frame.position_m)
         assert pose.yaw_rad == pytest.approx(frame.yaw_rad)
     while not src.finished:
         src.poll(10**9)
-    assert src.frames == len(rec.frames)
+    assert src.frames == len(frames)
 
 
 def test_mocap_specs():

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from aero.frames import euler_to_quat
-from twin.estimation.sources import load_twin_run, write_motive_csv
+from twin.estimation.sources import load_twin_run
+from twin.motive import write_motive_csv
 
 
 def make(run: Path, out: Path, start_s: float, seconds: float) -> int:

@@ -4,8 +4,8 @@ recorded Motive CSV take replayed as if live, as poses in the twin's world on th
 Motive's frame is Y-up by default (``up_axis: y`` in configs/hardware.yaml): its x and z lie on
 the floor as the calibration square set them; the twin's world is x forward, y left, z up, so
 ``(x, y, z)_twin = (x, -z, y)_Motive`` with Motive's x forward, and the quaternion's vector part
-the same (``twin.estimation.sources.motive_to_world``).  ``up_axis: z``: Motive streams Z-up, the
-twin's axes as they are.
+the same (``aero.frames.motive_to_world``, ``aero.frames.quat_motive_to_world``).  ``up_axis:
+z``: Motive streams Z-up, the twin's axes as they are.
 """
 
 from __future__ import annotations
@@ -20,11 +20,11 @@ from urllib.parse import parse_qs, urlsplit
 
 import numpy as np
 
-from aero.frames import quat_yaw
+from aero.frames import motive_to_world, quat_motive_to_world, quat_yaw
 from bridge import natnet
 from bridge.config import MocapLinkConfig
 from twin.errors import InputError
-from twin.estimation.sources import load_motive_csv, motive_to_world
+from twin.motive import read_motive_csv
 from twin.onboard.mocap import MocapFrame
 
 # how fast the offset between Motive's clock and ours may grow: 100 ppm, above a PC crystal's
@@ -61,7 +61,7 @@ def motive_pose_to_world(
     qx, qy, qz, qw = quat_xyzw
     if up_axis == "y":
         pos = motive_to_world(np.array(position, dtype=float))
-        return pos, (qw, qx, -qz, qy)
+        return pos, quat_motive_to_world((qw, qx, qy, qz))
     return np.array(position, dtype=float), (qw, qx, qy, qz)
 
 
@@ -231,23 +231,23 @@ class NatNetSource:
 
 
 class CsvReplay:
-    """A recorded Motive CSV take (``twin.estimation.sources.load_motive_csv``) played on the
+    """A recorded Motive CSV take (``twin.motive.read_motive_csv``) played on the
     bridge's clock: each frame arrives ``latency_us`` after its capture time, counted from the
     bridge's start.  Motive's CSV holds the attitude as quaternions but the reader keeps the
     heading: the poses are level (the autopilots' external-vision fusion takes the heading
     only: ArduPilot EK3_SRC1_YAW 6, PX4 EKF2_EV_CTRL's yaw bit)."""
 
     def __init__(self, path: Path, *, latency_us: int):
-        rec = load_motive_csv(Path(path))
+        frames = read_motive_csv(Path(path))
         self.path = Path(path)
-        t0 = rec.frames[0].capture_time_us
-        self._frames = list(rec.frames)
+        t0 = frames[0].capture_time_us
+        self._frames = frames
         self._t0 = t0
         self.latency_us = latency_us
         self._next = 0
         self.frames = 0
         self.bad_packets = 0
-        self.duration_s = rec.duration_s
+        self.duration_s = (frames[-1].capture_time_us - t0) / 1e6
 
     def poll(self, now_us: int) -> list[Pose]:
         out = []
