@@ -46,7 +46,7 @@ flight_controller:
   # pitch authority at hover collective, 1.9 N m (README, from the mixer's rotor limits), and
   # the bolted parts' 0.0106 kg m^2, 0.3 * 1.9 / 0.0106 = 54 rad/s^2.  aero.yaml's 10 rad/s^2 is
   # 0.1 N m here, less than the legs' weight moment (0.26 N m, the legs 6.5 cm behind the hip):
-  # measured before the autopilot held that moment as a feed-forward (twin/flights/robot.py),
+  # measured before the autopilot held that moment as a feed-forward (twin/autopilot.py),
   # the airframe drifted 11 cm back after take-off and pitched.  With the feed-forward the end
   # of the default flight (seeds 0-3) and the standing test come out the same with either limit.
   rate: {i_limit_radps2: [54.0, 54.0, 8.0]}

@@ -19,7 +19,7 @@ def divider(rate_hz: float, dt_us: int, what: str, source: object = "config") ->
     n = US_PER_S / rate_hz / dt_us
     if abs(n - round(n)) > 1e-9 or round(n) < 1:
         raise InputError(
-            f"{source}: {what}: {rate_hz:g} Hz is not a whole number of {dt_us} us physics steps"
+            f"{source}: {what}: {rate_hz:g} Hz is not a whole number of {dt_us} us ticks"
         )
     return round(n)
 

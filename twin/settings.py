@@ -128,7 +128,7 @@ class WeightSupportConfig(_Strict):
 
 
 class AutopilotConfig(_Strict):
-    """How the twin flies the built-in autopilot (twin/flights/robot.py).
+    """How the twin flies the built-in autopilot (twin/autopilot.py).
 
     ``inertia``: what the rate loop's torques assume (its gains are angular accelerations),
     ``bolted`` (airframe, connector, hip servos) or ``composite`` (the whole robot, legs in
@@ -219,11 +219,19 @@ class Setup:
     paper_legs: LegsConfig
 
     @property
+    def substeps(self) -> int:
+        """MuJoCo's physics steps per tick of the robot (its autopilot, force model and
+        onboard loop: ``rates.autopilot_hz``); a whole number or bad input."""
+        hz = self.twin.rates.autopilot_hz
+        return 1 if hz is None else divider(hz, self.aero.dt_us, "rates.autopilot_hz", self.source)
+
+    @property
     def dt_us(self) -> int:
-        return self.aero.dt_us
+        """The robot's tick (us): the physics step times :attr:`substeps`."""
+        return self.aero.dt_us * self.substeps
 
     def ticks(self, rate_hz: float, what: str) -> int:
-        """Physics steps per period of a loop at ``rate_hz``; a whole number or bad input."""
+        """The robot's ticks per period of a loop at ``rate_hz``; a whole number or bad input."""
         return divider(rate_hz, self.dt_us, what, self.source)
 
     def reference(self, dt_s: float) -> Reference:

@@ -24,7 +24,7 @@ from bridge.ardupilot_json import (
 )
 from twin.errors import InputError
 from twin.flights.ardupilot import ArduPilotPhysics, check_motor_map, load_ardupilot, param_file
-from twin.flights.robot import Twin
+from twin.robot import Robot
 from twin.settings import load_setup
 
 G = 9.80665
@@ -92,7 +92,7 @@ def _flat(reply: dict) -> list[float]:
 @pytest.fixture(scope="module")
 def physics():
     cfg, source = load_ardupilot()
-    twin = Twin(load_setup(None), seed=0)
+    twin = Robot(load_setup(None), seed=0)
     return ArduPilotPhysics(twin, cfg, source)
 
 

@@ -14,7 +14,7 @@ from flights import PAPER_TWIN
 
 from aero.frames import world_to_ned
 from aero.quadrotor import G0_MPS2
-from twin.flights.robot import Twin
+from twin.robot import Robot
 from twin.settings import load_setup
 
 
@@ -23,7 +23,7 @@ def setup():
     return load_setup(PAPER_TWIN)
 
 
-def _hold(twin: Twin, hip_m, steps: int, *, vel=(0.0, 0.0, 0.0), stand: bool = False):
+def _hold(twin: Robot, hip_m, steps: int, *, vel=(0.0, 0.0, 0.0), stand: bool = False):
     """Hold the hip at ``hip_m`` (world), the legs in the zero posture; yield each state.
     ``stand``: the legs stand on the ground (the autopilot is told, as in a scenario's stand
     segment); otherwise they are held in the air (a walking segment's autopilot)."""
@@ -47,7 +47,7 @@ def test_a_standing_robot_keeps_both_feet_down_with_a_steady_ground_force(setup)
     """Issue 8: zero posture, the hip commanded 3 mm below the ride height: after 2 s both
     feet stay down all of the next 10 s and the ground force is steady.  Measured at 1 and
     2 kHz: down 100 %, ground force 0.12 N, std 0.034 N."""
-    twin = Twin(setup, seed=0)
+    twin = Robot(setup, seed=0)
     hip = [0.0, 0.0, setup.twin.coupling.ride_height_m - 0.003]
     steps_s = round(1.0 / twin.dt_s)
     down, ground = [], []
@@ -63,7 +63,7 @@ def test_a_standing_robot_keeps_both_feet_down_with_a_steady_ground_force(setup)
 def test_standing_the_thrust_and_the_ground_carry_the_robot(setup) -> None:
     """Standing 1 cm below the ride height: the legs, stiff servos on the ground, hold the hip
     at the ride height and take a share of the weight, which the thrust gives up."""
-    twin = Twin(setup, seed=0)
+    twin = Robot(setup, seed=0)
     ride = setup.twin.coupling.ride_height_m
     thrust, ground, z = [], [], []
     for i, state in enumerate(_hold(twin, [0.0, 0.0, ride - 0.01], 8000, stand=True)):
@@ -79,7 +79,7 @@ def test_standing_the_thrust_and_the_ground_carry_the_robot(setup) -> None:
 
 
 def test_a_held_pose_neither_drifts_nor_gains_energy_over_a_minute(setup) -> None:
-    twin = Twin(setup, seed=0)
+    twin = Robot(setup, seed=0)
     hip = np.array([0.0, 0.0, setup.twin.coupling.ride_height_m + 0.25])
     positions, joint_speed = [], []
     for i, state in enumerate(_hold(twin, hip, 60_000)):
@@ -98,7 +98,7 @@ def test_a_limp_leg_swings_back_when_the_body_accelerates_forward(setup) -> None
     """Legs hung from a body that cannot be pushed never feel it accelerate.  Here the body is
     the plant's: with its hip servo limp, the left leg hangs back while the body speeds up (by
     about atan(a/g) in the world), while the right leg, held, goes with the body."""
-    twin = Twin(setup, seed=0)
+    twin = Robot(setup, seed=0)
     m, d = twin.plant.model, twin.plant.data
     hip_l = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "hip_L")
     m.actuator_gainprm[hip_l, 0] = 0.0  # position servo: force = kp (ctrl - q) - kv qdot
@@ -133,7 +133,7 @@ def test_a_limp_leg_swings_back_when_the_body_accelerates_forward(setup) -> None
 
 
 def test_world_and_ned_agree_on_the_setpoint(setup) -> None:
-    twin = Twin(setup, seed=0)
+    twin = Robot(setup, seed=0)
     hip = np.array([1.0, -2.0, 0.6])
     sp = twin.setpoint_ned(hip)
     np.testing.assert_allclose(twin.hip_from_setpoint_ned(sp), hip, atol=1e-12)

@@ -28,11 +28,11 @@ def test_a_flight_is_deterministic_for_a_seed() -> None:
 
 
 def test_a_reset_twin_flies_as_a_new_one() -> None:
-    """``Twin.reset`` puts everything back, the mocap's noise stream included (the bench and
+    """``Robot.reset`` puts everything back, the mocap's noise stream included (the bench and
     an env reuse one twin).  To rounding, not to the bit: the first steps after a reset differ
     from a new twin's at 1e-25 (MuJoCo's and JSBSim's arithmetic), which the walking's contacts
     grow to 5e-15..1.4e-12 m over 1.5 s; something a reset forgot would show in millimetres."""
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
 
     s = load_setup(PAPER_TWIN)
     segs = [
@@ -40,10 +40,10 @@ def test_a_reset_twin_flies_as_a_new_one() -> None:
         Segment(name="walk", duration_s=1.0, speed_mps=0.5),
     ]
     s = dataclasses.replace(s, scenario=s.scenario.model_copy(update={"segments": segs}))
-    twin = Twin(s, seed=5)
+    twin = Robot(s, seed=5)
     first = fly(s, seed=5, twin=twin)[1]
     twin.reset()
-    new = Twin(s, seed=5)
+    new = Robot(s, seed=5)
     # the state right after the reset, exactly: JSBSim's (rotors, battery), MuJoCo's, the
     # autopilot's readings and integrators
     assert twin.plant.quad.host_readings() == new.plant.quad.host_readings()

@@ -14,6 +14,7 @@ from flights import PAPER_TWIN
 from gymnasium.utils.env_checker import check_env
 
 import twin.envs
+from aero.readings import YAW, Readings
 from legs.env import BODY_STATE
 from twin.envs.config import load_coupled
 from twin.envs.coupled import EXTRA_TERMS, PseudoLocomotionCoupledEnv
@@ -285,16 +286,15 @@ def test_a_heading_off_the_walking_direction_is_a_fall(setup, coupled) -> None:
     ``fall_heading_deg`` (45 in configs/train_coupled.yaml) of heading error the episode ends,
     either way round and across +-180 deg; the body state carries the same heading error."""
     env = _env(setup, coupled)
-    env.reset(seed=0)
-    r = env.plant.readings().copy()
+    obs, _ = env.reset(seed=0)
+    r = Readings(env.plant.readings().copy())
+    assert obs[-2] == pytest.approx(r.yaw_rad, abs=1e-6)  # heading error, NED
     limit = np.radians(coupled.env.fall_heading_deg)
     assert coupled.env.fall_heading_deg == 45.0
     for yaw, fell in ((0.9 * limit, False), (1.1 * limit, True), (-1.1 * limit, True),
                       (2 * np.pi - 0.9 * limit, False)):  # fmt: skip
-        r[8] = yaw
+        r.array[YAW] = yaw
         assert env._fallen(r) is fell
-    obs = env._get_obs()
-    assert obs[-2] == pytest.approx(env.plant.readings()[8], abs=1e-6)  # heading error, NED
 
 
 def test_the_plant_mirrors_as_the_symmetric_policy_assumes(setup, coupled) -> None:

@@ -16,14 +16,17 @@ from twin.settings import load_setup
 
 
 def _standing(share: float) -> PseudoLocomotionCoupledEnv:
+    import dataclasses
+
     setup = load_setup(PAPER_TWIN)
+    tw = setup.twin
+    ws = tw.autopilot.weight_support.model_copy(update={"vehicle_share": share})
+    ap = tw.autopilot.model_copy(update={"weight_support": ws})
+    setup = dataclasses.replace(setup, twin=tw.model_copy(update={"autopilot": ap}))
     coupled = load_coupled()[0]
     # always standing: every Algorithm-2 jump starts a standing phase, the setpoint stays at 0
     coupled = coupled.model_copy(update={"env": coupled.env.model_copy(update={"stand_prob": 1.0})})
     env = PseudoLocomotionCoupledEnv(config=coupled, setup=setup, velocity_source="truth")
-    ws = setup.twin.autopilot.weight_support
-    env.fc.set_weight_support(share, ws.pos_p_z, ws.vel_p_z)
-    env._legs_share_n = (1.0 - share) * env._weight_n
     return env
 
 
@@ -87,12 +90,12 @@ def test_the_twins_flights_walk_in_the_configured_walk_mode(mode) -> None:
     carry almost nothing.  Standing at the ground each keeps its mode; in the air, the hold."""
     import dataclasses
 
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
 
     setup = load_setup(PAPER_TWIN)
     ap = setup.twin.autopilot.model_copy(update={"walk_mode": mode})
     setup = dataclasses.replace(setup, twin=setup.twin.model_copy(update={"autopilot": ap}))
-    twin = Twin(setup, seed=0)
+    twin = Robot(setup, seed=0)
     sp = twin.sp
     sp.position_ned_m = twin.setpoint_ned(np.array([0.0, 0.0, setup.twin.coupling.ride_height_m]))
     sp.velocity_ned_mps, sp.yaw_rad = (0.0, 0.0, 0.0), 0.0
@@ -139,7 +142,7 @@ def test_a_policy_that_stands_the_legs_stands_on_the_walking_share() -> None:
     mode's share, so the twin's stand keeps it (the stand share is the zero posture's)."""
     import dataclasses
 
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
 
     setup = load_setup(PAPER_TWIN)
     tw = setup.twin
@@ -148,7 +151,7 @@ def test_a_policy_that_stands_the_legs_stands_on_the_walking_share() -> None:
     setup = dataclasses.replace(
         setup, twin=tw.model_copy(update={"autopilot": ap, "policy": policy})
     )
-    twin = Twin(setup, seed=0)
+    twin = Robot(setup, seed=0)
     sp = twin.sp
     sp.position_ned_m = twin.setpoint_ned(np.array([0.0, 0.0, tw.coupling.ride_height_m]))
     sp.velocity_ned_mps, sp.yaw_rad = (0.0, 0.0, 0.0), 0.0
@@ -178,30 +181,38 @@ def test_the_coupled_env_carries_the_share_of_its_speed_setpoint() -> None:
     setup, ws = _scheduled(load_setup(PAPER_TWIN))
     env = PseudoLocomotionCoupledEnv(config=load_coupled()[0], setup=setup, velocity_source="truth")
     env.reset(seed=3)
-    assert env.fc.weight_support[0] == ws.share_at(0.0)
+    # as in the twin's flights (the next test), the share moves at share_rate_per_s; the
+    # first policy step's first tick has begun at reset
+    most = ws.share_rate_per_s * env.dt + 1e-12
+    assert env.fc.weight_support[0] == pytest.approx(ws.share_at(0.0), abs=most)
     hold = env.obs.targets_to_action(np.zeros(4))
-    shares = set()
+    shares, before, caught_up = set(), env.fc.weight_support[0], 0
     for _ in range(60):
         _, _, terminated, _, info = env.step(hold)
         if terminated:
             break
         share = env.fc.weight_support[0]
-        assert share == pytest.approx(ws.share_at(info["v_setpoint_mps"]), abs=1e-12)
-        assert env._legs_share_n == pytest.approx((1.0 - share) * env._weight_n)
+        goal = ws.share_at(info["v_setpoint_mps"])
+        assert abs(share - before) <= most
+        assert min(before, goal) - 1e-12 <= share or abs(share - before) == pytest.approx(most)
+        caught_up += share == pytest.approx(goal, abs=1e-12)
+        assert env.legs_share_n == pytest.approx((1.0 - share) * env.plant.weight_n())
         shares.add(round(share, 3))
+        before = share
     assert len(shares) > 5  # the setpoint moved through the schedule
+    assert caught_up > 10  # and the share followed it
     env.reset(seed=4)  # a new episode starts at rest
-    assert env.fc.weight_support[0] == ws.share_at(0.0)
+    assert env.fc.weight_support[0] == pytest.approx(ws.share_at(0.0), abs=most)
 
 
 def test_the_twins_walk_carries_the_share_of_its_speed_setpoint() -> None:
     """In the twin's flights the scheduled share is moved to at ``share_rate_per_s`` as the
     speed setpoint changes, as between walking and standing."""
     from aero.frames import world_to_ned
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
 
     setup, ws = _scheduled(load_setup(PAPER_TWIN))
-    twin = Twin(setup, seed=0)
+    twin = Robot(setup, seed=0)
     sp = twin.sp
     dt = twin.plant.dt_s
     x = np.array([0.0, 0.0, setup.twin.coupling.ride_height_m])

@@ -178,14 +178,14 @@ def test_a_body_state_policy_flies_in_the_measured_loop_on_the_autopilots_readin
     moves its hips with the airframe's pitch, exactly as that function computes it."""
     import tempfile
 
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
     from twin.onboard.loop import body_state
     from twin.scenario import reference
     from twin.settings import load_setup
 
     with tempfile.TemporaryDirectory() as tmp:
         setup = load_setup(_body_policy_config(Path(tmp), "measured"))
-        twin = Twin(setup, seed=0)
+        twin = Robot(setup, seed=0)
     ref = reference(setup.scenario, setup.twin.coupling.ride_height_m, twin.dt_s)
     step = twin.follow(ref)
     start = int(np.flatnonzero(~ref.stand)[0])
@@ -209,12 +209,12 @@ def test_a_body_state_policy_flies_in_the_measured_loop_on_the_autopilots_readin
 
 
 def _flying(edit):
-    """A ``Twin`` on ``_body_policy_config`` in the measured loop after ``edit(cfg)`` changed
+    """A ``Robot`` on ``_body_policy_config`` in the measured loop after ``edit(cfg)`` changed
     its YAML (inside the config's folder), with the default scenario's reference: the twin, the
     function that steps it, and the first walking step."""
     import tempfile
 
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
     from twin.scenario import reference
     from twin.settings import load_setup
 
@@ -223,7 +223,7 @@ def _flying(edit):
         cfg = yaml.safe_load(path.read_text())
         edit(cfg)
         path.write_text(yaml.safe_dump(cfg))
-        twin = Twin(load_setup(path), seed=0)
+        twin = Robot(load_setup(path), seed=0)
     ref = reference(twin.setup.scenario, twin.setup.twin.coupling.ride_height_m, twin.dt_s)
     return twin, twin.follow(ref), int(np.flatnonzero(~ref.stand)[0])
 

@@ -34,7 +34,7 @@ def setup() -> Setup:
 
 
 def _autopilot(plant: Plant, setup: Setup) -> FlightController:
-    """The autopilot as ``twin.flights.robot`` builds it, armed on the standing robot."""
+    """The autopilot as ``twin.robot`` builds it, armed on the standing robot."""
     vehicle = dataclasses.replace(
         plant.quad.params, mass_kg=plant.mass_kg, inertia_kgm2=plant.bolted_inertia_kgm2()
     )

@@ -87,11 +87,11 @@ def fly_cmd(
 
     from twin.flights import plots
     from twin.flights.fly import LOG_COLUMNS, fly, summarise
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
 
     setup = _setup(config, scenario)
     run = RunDir.create("fly", out)
-    twin = Twin(setup, seed=seed)
+    twin = Robot(setup, seed=seed)
     run.write_config(twin.resolved_config())
     total_s = setup.scenario.duration_s
     log(f"flying '{setup.scenario.name}' ({total_s:g} s) in {run.path} ...")
@@ -199,10 +199,10 @@ def bench_cmd(
     if seconds <= 0:
         raise InputError("--seconds: must be > 0")
     setup = _setup(config, None)
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
 
     run = RunDir.create("bench", out)
-    twin = Twin(setup, seed=seed)
+    twin = Robot(setup, seed=seed)
     run.write_config(twin.resolved_config())
     log(f"measuring, {seconds:g} s per figure ...")
     summary = bench_twin(twin, seconds=seconds)

@@ -123,7 +123,7 @@ def sitl_cmd(
         return
     if json_port is not None or json_host is not None:
         raise InputError("--json-port/--json-host: only with --physics-for ardupilot")
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
     from twin.flights.sitl import Sitl, load_sitl
     from twin.flights.sitl import signing_key as load_key
     from twin.settings import load_setup
@@ -145,7 +145,7 @@ def sitl_cmd(
     key = load_key(cfg, Path(cfg_path) if cfg_path else default_config("sitl.yaml"), signing_key)
     setup = load_setup(twin_config)
     run = RunDir.create("sitl", out)
-    twin = Twin(setup, seed=seed)
+    twin = Robot(setup, seed=seed)
     try:
         sitl = Sitl(twin, cfg, tlog=run.path / "flight.tlog", key=key, log=log)
     except ValueError as exc:  # a connection string pymavlink cannot open
@@ -259,7 +259,7 @@ def _physics_for_ardupilot(
     interface, lockstep; the run folder gets ``ardupilot.csv`` as it goes."""
     from bridge.ardupilot_json import JsonPhysicsServer
     from twin.flights.ardupilot import ArduPilotPhysics, load_ardupilot, param_file, serve
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
     from twin.settings import load_setup
 
     if duration is not None and not (math.isfinite(duration) and duration > 0):
@@ -293,7 +293,7 @@ def _physics_for_ardupilot(
             f"--json-port: cannot listen on udp {listen.host}:{listen.port}: {exc.strerror or exc}"
         ) from None
     try:
-        twin = Twin(setup, seed=seed)
+        twin = Robot(setup, seed=seed)
         physics = built["physics"] = ArduPilotPhysics(twin, cfg, source)
         run = RunDir.create("sitl-ardupilot", out)
     except BaseException:

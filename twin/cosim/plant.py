@@ -3,17 +3,21 @@
 
 MuJoCo integrates the whole multibody (airframe, connector, legs, contacts) implicitly; JSBSim
 is the airframe's force model (motors, rotors, battery, drag, wind) evaluated at MuJoCo's state
-every step (``Quadrotor(host_propagation=True)``).  One physics step at time t:
+every tick (``Quadrotor(host_propagation=True)``).  A tick is ``substeps`` MuJoCo steps (1:
+the engines in lockstep; more: the force model and whoever drives the plant run at the lower
+rate, their outputs held over the tick, as PX4's SITL holds its lockstep physics' inputs).  One
+tick from time t:
 
 1. the airframe's state at t from the free base's qpos and qvel (a compiled kernel); what an
    autopilot reads (:meth:`Plant.readings`) comes from here;
 2. JSBSim's force models at that state with the motor commands: rotor speeds and the battery
-   advance a step, the airframe's wrench comes out;
-3. the wrench and the servo targets go in and MuJoCo steps (``mj_step``: every sensor at t, the
-   pose, the IMU, contact forces and the tether load, then t -> t + dt).
+   advance a tick, the airframe's wrench comes out;
+3. the wrench and the servo targets go in and MuJoCo steps ``substeps`` times in one call
+   (``mj_step``: every sensor at the start of each step, the pose, the IMU, contact forces and
+   the tether load, then on by one physics step).
 
-:meth:`Plant.step` returns the :class:`PlantState` of instant t, every field of the same
-instant.  Frames: the state is in MuJoCo's world (x forward at the start, y left, z up, ground
+:meth:`Plant.step` returns the :class:`PlantState` of the tick's last physics step's start (t
+in lockstep), every field of the same instant.  Frames: the state is in MuJoCo's world (x forward at the start, y left, z up, ground
 at z = 0) and body FLU; the readings for an autopilot are NED / FRD, converted in
 ``aero.frames`` (DESIGN.md, Frames).
 """
@@ -307,20 +311,35 @@ class Plant:
         coupling: CouplingConfig,
         *,
         seed: int = 0,
+        substeps: int = 1,
     ):
+        """``substeps``: MuJoCo's physics steps (``aero``'s physics rate) per tick, the force
+        model's and the driver's step."""
+        if substeps < 1:
+            raise ValueError(f"substeps must be >= 1, not {substeps}")
         # the rotors start still (a standing start); JSBSim's own state is held (host_propagation)
         start = aero.start.model_copy(update={"spin_up_s": 0.0})
+        self.physics_dt_us = aero.dt_us  # MuJoCo's step
+        self.physics_dt_s = self.physics_dt_us * 1e-6
+        self.substeps = substeps
         self.aero_config = aero.model_copy(
             update={
                 "seed": seed,
                 "payload": aero.payload.model_copy(update={"point_mass": False}),
                 "start": start,
+                # JSBSim steps once a tick
+                "physics_rate_hz": aero.physics_rate_hz // substeps,
             }
         )
+        if aero.physics_rate_hz % substeps or 1_000_000 % self.aero_config.physics_rate_hz:
+            raise ValueError(
+                f"{substeps} substeps of {aero.physics_rate_hz} Hz physics are not a whole "
+                "number of microseconds"
+            )
         self.coupling = coupling
         quad = Quadrotor(self.aero_config, host_propagation=True)
         self.quad = quad
-        self.dt_us = self.aero_config.dt_us
+        self.dt_us = self.aero_config.dt_us  # the tick
         self.dt_s = self.dt_us * 1e-6
         attach = np.array(quad.attachment_from_cg_frd_m)
         cg_flu = frd_to_flu(-attach)  # the CG seen from the hip
@@ -341,8 +360,10 @@ class Plant:
         self.legs = LegModel(legs, self.model)
         self.data = self.legs.data
         m = self.model
-        if abs(m.opt.timestep - self.dt_s) > 1e-12:
-            raise ValueError(f"MuJoCo's step {m.opt.timestep} s is not JSBSim's {self.dt_s} s")
+        if abs(m.opt.timestep - self.physics_dt_s) > 1e-12:
+            raise ValueError(
+                f"MuJoCo's step {m.opt.timestep} s is not the physics step {self.physics_dt_s} s"
+            )
         self.lever_m = float(cg_flu[2])  # the CG stands this high above the hip, level
         # what the vehicle's config says of the start, as the plant starts (reset)
         self.aero_config = self.aero_config.model_copy(
@@ -418,6 +439,8 @@ class Plant:
         self._cg_flu = np.asarray(cg_flu, dtype=float)
         self._cg_kinematics = _compiled_cg_kinematics()
         self._mj_step = mujoco.mj_step
+        self._nstep = substeps
+        self._last_substep_us = (substeps - 1) * self.physics_dt_us
         self.reset()
 
     # --- set-up ------------------------------------------------------------------------------
@@ -481,9 +504,10 @@ class Plant:
         return c[0:3], quat_yaw(c[3], c[4], c[5], c[6])
 
     def step(self, motors, servos) -> PlantState:
-        """One physics step with four ESC duties in [0, 1] (rotors 0..3 as in
-        ``aero.Quadrotor.set_esc``) and four servo targets (rad, ``legs.model.JOINTS``).
-        Returns the state at the step's start."""
+        """One tick with four ESC duties in [0, 1] (rotors 0..3 as in
+        ``aero.Quadrotor.set_esc``) and four servo targets (rad, ``legs.model.JOINTS``), held
+        over its physics steps.  Returns the state at the start of its last physics step (the
+        tick's start in lockstep)."""
         self._now()
         quad = self.quad
         quad.set_esc(motors)
@@ -496,14 +520,15 @@ class Plant:
         wr = self._wrench
         wr[0], wr[1], wr[2], wr[3], wr[4], wr[5] = fx, -fy, -fz, mx, -my, -mz
         self._servos[:] = servos
-        # one call: sensors of every stage at t (the state returned), then t -> t + dt
-        self._mj_step(self.model, self.data)
+        # one call: the tick's physics steps, each computing its sensors at its start (the
+        # last one's are the state returned), then on by a step
+        self._mj_step(self.model, self.data, self._nstep)
         self._fresh = False
         # JSBSim's readings for the next instant (its step has ended there); the state
         # returned keeps this instant's until the next step
         self._jsb_next = quad.host_readings()
         state = self._state
-        state.time_us = self.time_us
+        state.time_us = self.time_us + self._last_substep_us
         self.time_us += self.dt_us
         return state
 

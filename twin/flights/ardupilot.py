@@ -40,7 +40,7 @@ from bridge.config import ArduPilotJsonConfig
 from twin.clock import divider
 from twin.config import default_config, load
 from twin.errors import InputError
-from twin.flights.robot import Twin
+from twin.robot import Robot
 
 _US = 1_000_000
 _MIN_COS_TILT = 1e-3  # the down axis this close to level: the rangefinder sees no ground
@@ -64,7 +64,7 @@ def _wrap_deg(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def check_motor_map(cfg: ArduPilotJsonConfig, twin: Twin, source: Path) -> None:
+def check_motor_map(cfg: ArduPilotJsonConfig, twin: Robot, source: Path) -> None:
     """ArduPilot's frame against the plant: every motor once, every rotor once, each motor on
     the rotor at its bearing turning its way; bad input naming the key otherwise."""
     m = cfg.motors
@@ -99,7 +99,7 @@ def check_motor_map(cfg: ArduPilotJsonConfig, twin: Twin, source: Path) -> None:
 class ArduPilotPhysics:
     """The twin stepped on ArduPilot's servo packets (``step``), reset on its restarts."""
 
-    def __init__(self, twin: Twin, cfg: ArduPilotJsonConfig, source: Path):
+    def __init__(self, twin: Robot, cfg: ArduPilotJsonConfig, source: Path):
         check_motor_map(cfg, twin, source)
         self.twin, self.cfg = twin, cfg
         # a served twin runs for hours: the estimator keeps no per-frame log

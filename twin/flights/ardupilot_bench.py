@@ -22,7 +22,7 @@ import numpy as np
 from aero.controller import Mode, Setpoint
 from bridge.ardupilot_json import JsonPhysicsServer, pack_servo_packet
 from twin.flights.ardupilot import ArduPilotPhysics, load_ardupilot
-from twin.flights.robot import Twin
+from twin.robot import Robot
 from twin.settings import load_setup
 
 _RATE_HZ = 1000  # configs/ardupilot/twin-quadx.parm SIM_RATE_HZ
@@ -31,7 +31,7 @@ _CLIMB_M = 0.3  # the take-off height above the start
 
 def bench_ardupilot(frames: int, *, seed: int = 0, log=lambda _m: None) -> dict[str, Any]:
     cfg, source = load_ardupilot()
-    twin = Twin(load_setup(None), seed=seed)
+    twin = Robot(load_setup(None), seed=seed)
     physics = ArduPilotPhysics(twin, cfg, source)
     step_s: list[float] = []
     perf = time.perf_counter

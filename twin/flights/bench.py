@@ -5,7 +5,7 @@ is shared and noisy, so only the ratios between figures of the same run mean muc
   JSBSim propagating the vehicle itself (all its models on);
 - raw MuJoCo: the plant's MuJoCo model (the whole robot, its sensors and wrench motors, the
   floor), ``mj_step`` with ``nstep`` (MuJoCo's own C loop), feet on the ground;
-- the twin: `twin.flights.robot.Twin.step` on the default walk: both engines,
+- the twin: `twin.robot.Robot.step` on the default walk: both engines,
   coupling, mocap, estimator, policy (and, in the shadow loop, the policy's own model).
 """
 
@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from aero.quadrotor import N_ROTORS, Quadrotor
-from twin.flights.robot import Twin
+from twin.robot import Robot
 
 
 def _rate(fn, seconds: float, chunk: int) -> float:
@@ -34,7 +34,7 @@ def _rate(fn, seconds: float, chunk: int) -> float:
             return n / dt
 
 
-def bench_twin(twin: Twin, *, seconds: float) -> dict[str, float]:
+def bench_twin(twin: Robot, *, seconds: float) -> dict[str, float]:
     """The figures of ``twin bench`` for a twin as built (it is reset and flown)."""
     setup = twin.setup
     dt_s = twin.dt_s
@@ -116,7 +116,7 @@ def _best_us(fn, seconds: float, chunk: int = 500) -> float:
             return best * 1e6
 
 
-def step_budget_us(twin: Twin, *, seconds: float) -> dict[str, float]:
+def step_budget_us(twin: Robot, *, seconds: float) -> dict[str, float]:
     """The twin's step taken apart (us, each timed alone on copies, the twin untouched):
     MuJoCo's step of the plant, JSBSim's force model with its property writes
     (``Quadrotor.step_at``), the shadow's MuJoCo step (the shadow loop only) and the

@@ -22,7 +22,7 @@ from legs.evaluate import run_constant_speed
 from legs.metrics import gait_metrics
 from twin.clock import Pacer
 from twin.cosim.plant import PlantState
-from twin.flights.robot import Twin
+from twin.robot import Robot
 from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
 from twin.scenario import Reference
 from twin.settings import Setup
@@ -83,19 +83,19 @@ def fly(
     setup: Setup,
     *,
     seed: int,
-    twin: Twin | None = None,
+    twin: Robot | None = None,
     on_log_row: Callable[[list[float]], None] | None = None,
-    on_frame: Callable[[Twin], None] | None = None,
+    on_frame: Callable[[Robot], None] | None = None,
     frame_every: int = 0,
     realtime: bool = False,
     progress: Callable[[float], None] | None = None,
-) -> tuple[Twin, FlightRecord]:
+) -> tuple[Robot, FlightRecord]:
     """Fly ``setup.scenario``.  ``on_log_row`` gets each log row (``LOG_COLUMNS``) as it is
     made, ``on_frame`` the twin every ``frame_every`` physics steps (video), ``progress`` the
     simulated seconds done, about ten times per simulated second.  ``realtime`` paces the loop
     to the wall clock.  ``twin``: one built for ``setup`` and ``seed`` (to write its resolved
     config first), else a new one."""
-    twin = Twin(setup, seed=seed) if twin is None else twin
+    twin = Robot(setup, seed=seed) if twin is None else twin
     plant = twin.plant
     dt_s = twin.dt_s
     ref = setup.reference(dt_s)
@@ -181,7 +181,7 @@ def forward_speed(vel_world: np.ndarray, yaw_rad: float) -> float:
     return float(vel_world[0] * math.cos(yaw_rad) + vel_world[1] * math.sin(yaw_rad))
 
 
-def lost_reason(twin: Twin, state: PlantState) -> str | None:
+def lost_reason(twin: Robot, state: PlantState) -> str | None:
     """Why the flight cannot go on, or None: the state is no longer finite, or the airframe has
     turned over or come down on the ground."""
     q = state.quat
@@ -197,7 +197,7 @@ def lost_reason(twin: Twin, state: PlantState) -> str | None:
     return None
 
 
-def _log_row(twin: Twin, ref: Reference, k: int, state: PlantState) -> list:
+def _log_row(twin: Robot, ref: Reference, k: int, state: PlantState) -> list:
     """One log row, every value of the instant ``k`` (the plant's state at its start, the
     onboard loop's estimate as the policy read it, the estimator's counters)."""
     roll, pitch, yaw = quat_to_euler(state.quat)
@@ -296,7 +296,7 @@ def _figures(rec: FlightRecord, mask: np.ndarray, trim_s: float) -> dict[str, An
 
 
 def summarise(
-    setup: Setup, twin: Twin, rec: FlightRecord, *, seed: int, compare: bool = True
+    setup: Setup, twin: Robot, rec: FlightRecord, *, seed: int, compare: bool = True
 ) -> dict[str, Any]:
     """The flight's ``summary.json``: whole flight, each segment, the estimator, the end state,
     and (``compare``) the same policy's ``twin legs eval`` figures at each walking speed."""

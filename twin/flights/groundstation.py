@@ -78,14 +78,14 @@ def loopback_sitl(
     tlog: Path | None = None,
 ):
     """The default twin served on ``udpout:127.0.0.1:PORT`` (a :class:`twin.flights.sitl.Sitl`)."""
-    from twin.flights.robot import Twin
+    from twin.robot import Robot
     from twin.flights.sitl import Sitl, load_sitl
     from twin.settings import load_setup
 
     cfg = load_sitl()
     links = cfg.links.model_copy(update={"urls": [f"udpout:127.0.0.1:{port}"]})
     cfg = cfg.model_copy(update={"personality": personality, "links": links})
-    return Sitl(Twin(load_setup(), seed=seed), cfg, tlog=tlog, key=key)
+    return Sitl(Robot(load_setup(), seed=seed), cfg, tlog=tlog, key=key)
 
 
 def make_rig(personality: str = "arducopter", key: bytes | None = None, seed: int = 0) -> Rig:

@@ -26,7 +26,7 @@ from bridge.mavlink.vehicle import Param, Telemetry, Vehicle
 from twin.clock import Pacer
 from twin.config import default_config, load
 from twin.errors import InputError
-from twin.flights.robot import Twin
+from twin.robot import Robot
 
 _US = 1_000_000
 # how often the estimator's health (stale, initialised) is read for the vehicle: it predicts
@@ -88,7 +88,7 @@ def load_sitl(path: Path | None = None) -> SitlConfig:
     return load(Path(path) if path is not None else default_config("sitl.yaml"), SitlConfig)
 
 
-def controller_params(twin: Twin, personality: str) -> dict[str, Param]:
+def controller_params(twin: Robot, personality: str) -> dict[str, Param]:
     """The autopilot's gains as parameters; setting one retunes the flying controller (a value
     the controller's config refuses is refused)."""
     fc = twin.fc
@@ -123,7 +123,7 @@ class Sitl:
 
     def __init__(
         self,
-        twin: Twin,
+        twin: Robot,
         cfg: SitlConfig,
         *,
         tlog: Path | None,

@@ -54,15 +54,16 @@ def body_state(
 
 
 class Onboard:
-    """The robot's computer.  ``policy_ticks``: physics ticks per policy step (the clock's
-    divider).  ``joint_sensors``: the robot's legs, read in the ``measured`` loop (on hardware,
-    the servos' reported positions)."""
+    """The robot's computer.  ``policy_ticks``: ticks per policy step (the clock's divider).
+    ``joint_sensors``: the robot's legs, read in the ``measured`` loop (on hardware, the servos'
+    reported positions).  ``policy``: the NumPy policy it runs, or None when the actions come
+    from outside (a training env, :meth:`decide`); then ``observation`` names the layout."""
 
     def __init__(
         self,
         legs: LegsConfig,
         estimator: EstimatorConfig,
-        policy: NumpyPolicy,
+        policy: NumpyPolicy | None,
         *,
         policy_ticks: int,
         loop: str,
@@ -72,6 +73,7 @@ class Onboard:
         stand: str = "zero_pose",
         targets: str = "hold",
         seed: int = 0,
+        observation: str | None = None,
     ):
         """``lever_m``, ``ride_height_m``: the CG's height above the hip and the hip's ride
         height, for a ``+body`` policy's body state; ``stand``: how the legs stand,
@@ -92,15 +94,20 @@ class Onboard:
         self.ramp = targets == "ramp"
         if loop == "measured" and joint_sensors is None:
             raise ValueError("the measured loop needs the robot's joint sensors")
-        _, self.needs_body, _ = observation_parts(policy.observation)
-        check_policy_clock(policy.meta, legs)
+        if policy is None and observation is None:
+            raise ValueError("without a policy the onboard loop needs the observation's name")
+        kind = policy.observation if policy is not None else observation
+        assert kind is not None
+        _, self.needs_body, _ = observation_parts(kind)
+        if policy is not None:
+            check_policy_clock(policy.meta, legs)
         if self.needs_body and loop != "measured":
             raise ValueError(
-                f"a {policy.observation!r} policy runs in the measured loop (policy.joint_angles:"
+                f"a {kind!r} policy runs in the measured loop (policy.joint_angles:"
                 " measured): the shadow's body cannot move"
             )
         if self.needs_body and (lever_m is None or ride_height_m is None):
-            raise ValueError(f"a {policy.observation!r} policy needs lever_m and ride_height_m")
+            raise ValueError(f"a {kind!r} policy needs lever_m and ride_height_m")
         self._lever_m, self._ride_height_m = lever_m, ride_height_m
         self._seed = seed
         self.policy = policy
@@ -110,13 +117,14 @@ class Onboard:
         # the legs the policy reads: its own training model (shadow) or the robot's
         policy_legs = self.shadow if self.shadow is not None else joint_sensors
         assert policy_legs is not None
-        self.obs = Observation(legs, policy.observation, policy_legs)
-        n_in = policy.weights[0].shape[1]
-        if n_in != len(self.obs.low):
-            raise ValueError(
-                f"the policy takes {n_in} inputs, its {policy.observation!r} observation has "
-                f"{len(self.obs.low)} (exported for another observation layout)"
-            )
+        self.obs = Observation(legs, kind, policy_legs)
+        if policy is not None:
+            n_in = policy.weights[0].shape[1]
+            if n_in != len(self.obs.low):
+                raise ValueError(
+                    f"the policy takes {n_in} inputs, its {kind!r} observation has "
+                    f"{len(self.obs.low)} (exported for another observation layout)"
+                )
         self.zero_pose = np.zeros(len(JOINTS))
         self._targets = np.zeros(len(JOINTS))
         # ramped: the targets the servos have now, from the last policy step's toward _targets
@@ -129,9 +137,14 @@ class Onboard:
             if list(adr) != list(range(adr[0], adr[0] + len(adr))):
                 raise ValueError("the legs' model must list its four joints consecutively")
             self._shadow_joints = self.shadow.data.qpos[adr[0] : adr[0] + len(adr)]
+        self.observation: np.ndarray | None = None
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, seed: int | None = None, pose: np.ndarray | None = None) -> None:
+        """Start again: a fresh estimator, the gait clock at 0, the servo targets at ``pose``
+        (default the zero posture); ``seed``: the readout noise's seed from now on."""
+        if seed is not None:
+            self._seed = seed
         self.tick_count = 0
         self.policy_steps = 0  # the gait clock's count
         self.estimator = VelocityEstimator(self.estimator.cfg)
@@ -140,12 +153,16 @@ class Onboard:
         else:
             # the robot's servos report their positions with noise; the shadow's are exact
             self.obs.rng = np.random.default_rng((self._seed, READOUT_STREAM))
-        self.prev_action = self.obs.targets_to_action(self.zero_pose)
-        self._targets[:] = self.zero_pose
-        self._out[:] = self.zero_pose
+        start = self.zero_pose if pose is None else np.asarray(pose, dtype=float)
+        self.prev_action = self.obs.targets_to_action(start)
+        self._targets[:] = self.obs.action_to_targets(self.prev_action) if pose is not None else 0
+        self._out[:] = self._targets
+        self._ramp_from[:] = self._targets
         self.v_forward_est = 0.0
         self.v_forward_std = float("inf")
         self.v_forward_stale = True
+        self.observation = None
+        self._stand = False
 
     @property
     def policy_due(self) -> bool:
@@ -162,54 +179,91 @@ class Onboard:
         readings: np.ndarray | None = None,
         yaw_ref_rad: float = 0.0,
     ) -> np.ndarray:
-        """One physics tick at ``time_us``: the frames that arrived, whether the legs should
-        stand (hold the zero posture) or walk, and the latest accelerometer reading (for the
+        """One tick at ``time_us``: the frames that arrived, whether the legs should stand
+        (hold the zero posture) or walk, and the latest accelerometer reading (for the
         IMU-aided estimator; taken before the frames), or the block of readings since the last
         tick that brought one; ``readings``: the autopilot's now and ``yaw_ref_rad`` the heading
         it holds (NED), for a ``+body`` policy's body state (:func:`body_state`); returns the
         four servo targets (rad), a view valid until the next tick.  With ``stand="policy"``
         the policy runs standing too, on the same observation (the coupled env's standing
-        phases)."""
+        phases).  :meth:`sense`, :meth:`observe`, :meth:`decide` and :meth:`output` in turn."""
+        self.sense(frames, imu)
+        if self.policy_due:
+            self.observe(time_us, stand=stand, readings=readings, yaw_ref_rad=yaw_ref_rad)
+            self.decide()
+        return self.output(stand)
+
+    def sense(self, frames: Sequence[MocapFrame], imu: ImuSample | ImuBlock | None) -> None:
+        """The estimator takes the accelerometer's readings, then the frames that arrived."""
         est = self.estimator
         if imu is not None:
             if isinstance(imu, ImuBlock):
                 est.add_imu_block(imu)
             else:
                 est.add_imu(imu)
-        if frames:
-            for frame in frames:
-                est.update(frame)
+        for frame in frames:
+            est.update(frame)
+
+    def observe(
+        self,
+        time_us: int,
+        *,
+        stand: bool,
+        readings: np.ndarray | None = None,
+        yaw_ref_rad: float = 0.0,
+    ) -> np.ndarray | None:
+        """At a policy tick: the estimate now and the policy's observation (also kept in
+        :attr:`observation`), or None when the legs stand in the zero posture (no policy)."""
+        if self.ramp:
+            self._ramp_from[:] = self._out  # where the servos are asked to be now
+        e = self.estimator.estimate(time_us)
+        # along the heading now (the IMU's attitude when aided, else the last mocap yaw)
+        self.v_forward_est = e.forward_velocity() if e.initialised else 0.0
+        self.v_forward_std = e.forward_velocity_std() if e.initialised else 0.0
+        self.v_forward_stale = e.stale
+        self._stand = stand
+        if stand and not self.policy_stands:
+            self.observation = None
+            return None
+        # the policy's range of body speeds is its training range (clipped in build)
+        body = None
+        if self.needs_body:
+            if readings is None:
+                raise ValueError("a +body policy needs the autopilot's readings")
+            body = body_state(readings, self._lever_m, self._ride_height_m, yaw_ref_rad)
+        # standing too, the estimate: what the coupled env's standing phases observe
+        self.observation = self.obs.build(
+            self.v_forward_est, self.prev_action, body, self.policy_steps
+        )
+        return self.observation
+
+    def decide(self, action: np.ndarray | None = None) -> None:
+        """The policy step after :meth:`observe`: the policy's action on the observation, or
+        ``action`` given from outside (a training env's, in [-1, 1]), as the servo targets."""
+        if self.observation is None:
+            self._targets[:] = self.zero_pose
+            self.prev_action = self.obs.targets_to_action(self.zero_pose)
+        else:
+            if action is None:
+                if self.policy is None:
+                    raise ValueError("the onboard loop has no policy: give the action")
+                action = self.policy.act(self.observation)
+            self.prev_action = action
+            self._targets[:] = self.obs.action_to_targets(action)
+        self.policy_steps += 1
         shadow = self.shadow
-        if self.policy_due:
-            if self.ramp:
-                self._ramp_from[:] = self._out  # where the servos are asked to be now
-            e = est.estimate(time_us)
-            # along the heading now (the IMU's attitude when aided, else the last mocap yaw)
-            self.v_forward_est = e.forward_velocity() if e.initialised else 0.0
-            self.v_forward_std = e.forward_velocity_std() if e.initialised else 0.0
-            self.v_forward_stale = e.stale
-            if stand and not self.policy_stands:
-                self._targets[:] = self.zero_pose
-                self.prev_action = self.obs.targets_to_action(self.zero_pose)
-            else:
-                # the policy's range of body speeds is its training range (clipped in build)
-                body = None
-                if self.needs_body:
-                    if readings is None:
-                        raise ValueError("a +body policy needs the autopilot's readings")
-                    body = body_state(readings, self._lever_m, self._ride_height_m, yaw_ref_rad)
-                # standing too, the estimate: what the coupled env's standing phases observe
-                obs = self.obs.build(self.v_forward_est, self.prev_action, body, self.policy_steps)
-                self.prev_action = self.policy.act(obs)
-                self._targets[:] = self.obs.action_to_targets(self.prev_action)
-            self.policy_steps += 1
-            if shadow is not None:
-                # standing, the shadow stands still too: its feet stay planted for the first
-                # step, and the estimate's noise does not drag them
-                shadow.data.ctrl[:] = self._targets
-                shadow.set_body_velocity(0.0 if stand else max(self.v_forward_est, 0.0))
+        if shadow is not None:
+            # standing, the shadow stands still too: its feet stay planted for the first
+            # step, and the estimate's noise does not drag them
+            shadow.data.ctrl[:] = self._targets
+            shadow.set_body_velocity(0.0 if self._stand else max(self.v_forward_est, 0.0))
+
+    def output(self, stand: bool) -> np.ndarray:
+        """This tick's servo targets (a view valid until the next tick); ``stand``: the legs
+        hold the zero posture this tick (the shadow's joints are not streamed)."""
         phase = self.tick_count % self.policy_ticks
         self.tick_count += 1
+        shadow = self.shadow
         if shadow is not None and not stand:
             # the servos follow the shadow's joint angles, streamed every tick
             self._shadow_step(shadow.model, shadow.data)
