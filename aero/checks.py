@@ -18,6 +18,7 @@ from aero.config import AeroConfig, CheckConfig, PublishedConfig
 from aero.controller import FlightController, Mode, Setpoint
 from aero.frames import quat_roll
 from aero.quadrotor import FT_M, G0_MPS2, LBF_N, N_ROTORS, Quadrotor
+from aero.readings import Readings
 
 # Pass bars, issue 3 ("With the default gains the checks must show ...").
 BAR_HOVER_THRUST_TOL = 0.05  # per-rotor thrust within 5% of weight / 4
@@ -134,23 +135,28 @@ class Flight:
             if k % self.log_every == 0:
                 self._log(t, r, q)
 
-    def _log(self, t: float, r: tuple[float, ...], q: Quadrotor) -> None:
+    def _log(self, t: float, readings: tuple[float, ...], q: Quadrotor) -> None:
         s = self.series
+        r = Readings(readings)
+        north, east, down = r.position_ned_m
+        vn, ve, vd = r.velocity_ned_mps
+        roll, pitch, yaw = r.euler_rad
+        p, q_rate, r_rate = r.rates_frd_radps
         row = {
             "t": t,
-            "north": r[0],
-            "east": r[1],
-            "down": r[2],
-            "vn": r[3],
-            "ve": r[4],
-            "vd": r[5],
-            "roll": r[6],
-            "pitch": r[7],
-            "yaw": r[8],
-            "p": r[9],
-            "q": r[10],
-            "r": r[11],
-            "v_batt": r[12],
+            "north": north,
+            "east": east,
+            "down": down,
+            "vn": vn,
+            "ve": ve,
+            "vd": vd,
+            "roll": roll,
+            "pitch": pitch,
+            "yaw": yaw,
+            "p": p,
+            "q": q_rate,
+            "r": r_rate,
+            "v_batt": r.battery_v,
             "power_w": q.battery_power_w(),
             "roll_sp": quat_roll(self.fc.last_attitude_sp),
             "thrust_n": self.fc.last_thrust_n,
@@ -197,8 +203,9 @@ def hover(config: AeroConfig, mass_kg: float, duration_s: float = HOVER_S) -> di
         d = fl.fc.update(r, sp)
         q.set_esc(d)
         q.step()
-        power += r[12] * r[13]
-        loss += r_b * r[13] * r[13]
+        battery = Readings(r)
+        power += battery.battery_v * battery.battery_a
+        loss += r_b * battery.battery_a * battery.battery_a
         duty += sum(d) / N_ROTORS
         rpm += float(np.mean(q.rotor_speed_rpm()))
         thrust += float(np.mean(q.rotor_thrust_n()))

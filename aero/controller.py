@@ -29,6 +29,7 @@ from aero.frames import quat_body_z as _quat_body_z
 from aero.frames import quat_from_axes as _quat_from_axes
 from aero.frames import quat_mul as _quat_mul
 from aero.quadrotor import G0_MPS2, N_ROTORS, VehicleParams
+from aero.readings import N_READINGS, Readings
 
 Vec3 = tuple[float, float, float]
 F64Array = NDArray[np.float64]
@@ -78,9 +79,7 @@ class Setpoint:
 _ALLOC_TOL = 1e-9
 
 # -- the arrays' layouts (module constants: numba folds them into the compiled code) ---------
-# readings, as Quadrotor.fast_readings: n e d (m), vn ve vd (m/s), roll pitch yaw (rad),
-# p q r (rad/s), battery V, battery A
-N_READINGS = 14
+# readings: aero.readings' layout (Quadrotor.fast_readings), read by index in the kernels alone
 
 # setpoint: the mode's code, then the Setpoint's fields; a flag of 1 marks a field given
 _MODE_RATE, _MODE_ATTITUDE, _MODE_VELOCITY, _MODE_POSITION = 0.0, 1.0, 2.0, 3.0
@@ -738,8 +737,9 @@ class FlightController:
         s = self._state
         s[:] = 0.0
         if readings is not None:
-            s[S_YAW_HOLD] = readings[8]
-            s[S_POS_HOLD : S_POS_HOLD + 3] = (readings[0], readings[1], readings[2])
+            r = Readings(readings)
+            s[S_YAW_HOLD] = r.yaw_rad
+            s[S_POS_HOLD : S_POS_HOLD + 3] = r.position_ned_m
         thrust = self._params[P_MASS] * G0_MPS2
         s[S_THRUST] = thrust
         s[S_ROTOR_THRUST : S_ROTOR_THRUST + 4] = thrust / 4

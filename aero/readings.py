@@ -10,6 +10,8 @@ one knows which index is the pitch.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import overload
 
 import numpy as np
 
@@ -24,20 +26,27 @@ BATTERY_V, BATTERY_A = 12, 13
 N_READINGS = 14
 
 
-def forward_speed(v_x: float, v_y: float, heading_rad: float) -> float:
+@overload
+def forward_speed(v_x: float, v_y: float, heading_rad: float) -> float: ...
+@overload
+def forward_speed(v_x: np.ndarray, v_y: np.ndarray, heading_rad: np.ndarray) -> np.ndarray: ...
+def forward_speed(v_x, v_y, heading_rad):
     """A horizontal velocity's component along a heading (m/s).  The same formula in both of
     the project's frames: world (x, y, heading counter-clockwise from x) and NED (north, east,
-    yaw clockwise from north)."""
+    yaw clockwise from north).  Scalars, or arrays of headings (a recorded series)."""
+    if isinstance(heading_rad, np.ndarray):
+        return v_x * np.cos(heading_rad) + v_y * np.sin(heading_rad)
     return v_x * math.cos(heading_rad) + v_y * math.sin(heading_rad)
 
 
 class Readings:
     """A view of one readings array (no copy: it follows the array).  NED position of the CG
-    above the origin on the ground, NED velocity, Euler angles, FRD body rates, battery."""
+    above the origin on the ground, NED velocity, Euler angles, FRD body rates, battery.
+    Of an array, or of the tuple ``aero.Quadrotor.fast_readings`` returns."""
 
     __slots__ = ("array",)
 
-    def __init__(self, array: np.ndarray):
+    def __init__(self, array: np.ndarray | Sequence[float]):
         if len(array) != N_READINGS:
             raise ValueError(f"readings have {N_READINGS} values, not {len(array)}")
         self.array = array
