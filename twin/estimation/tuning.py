@@ -46,6 +46,7 @@ from filterpy.kalman import KalmanFilter, rts_smoother
 from scipy.linalg import solve_discrete_are
 from scipy.signal import butter, lfilter
 
+from aero.readings import forward_speed
 from twin.estimation.sources import Recording
 from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
 from twin.onboard.estimator import EstimatorConfig, VelocityEstimator, run_series, transition
@@ -102,7 +103,7 @@ def run_kalman(rec: Recording, cfg: EstimatorConfig, name: str = "Kalman") -> Se
     out = run_series(est, rec.frames, q, rec.imu if cfg.aiding == "imu" else ())
     v = np.array([e.velocity_mps for e in out])
     yaw = np.array([e.yaw_rad for e in out])
-    fwd = v[:, 0] * np.cos(yaw) + v[:, 1] * np.sin(yaw)
+    fwd = forward_speed(v[:, 0], v[:, 1], yaw)
     cov = np.array([e.cov[3:6, 3:6] for e in out])
     stale = np.array([e.stale for e in out])
     return Series(name, q / _US_PER_S, fwd, v, cov, stale, est)
@@ -184,7 +185,7 @@ def baselines(
         (f"alpha-beta (Kalata, a={alpha:.3f} b={beta:.3f})", ab),
     ):
         vq = vel[idx]
-        fwd = vq[:, 0] * np.cos(yaw) + vq[:, 1] * np.sin(yaw)
+        fwd = forward_speed(vq[:, 0], vq[:, 1], yaw)
         out.append(Series(name, q / _US_PER_S, fwd, vq, None, np.zeros(len(q), bool)))
     return out
 
@@ -217,12 +218,11 @@ def figures(s: Series, ref: Reference, rec: Recording) -> dict[str, Any]:
     """The figures of one estimator against the reference (module docstring)."""
     v_ref = np.stack([np.interp(s.t_s, ref.t_s, ref.velocity_mps[:, i]) for i in range(3)], 1)
     yaw = _headings(rec, np.round(s.t_s * _US_PER_S).astype(np.int64))
-    fwd_ref = v_ref[:, 0] * np.cos(yaw) + v_ref[:, 1] * np.sin(yaw)
+    fwd_ref = forward_speed(v_ref[:, 0], v_ref[:, 1], yaw)
     inside = (s.t_s >= ref.t_s[0]) & (s.t_s <= ref.t_s[-1])
     err = s.v_forward_mps - fwd_ref
-    ref_fwd_fine = ref.velocity_mps[:, 0] * np.cos(np.interp(ref.t_s, s.t_s, yaw)) + (
-        ref.velocity_mps[:, 1] * np.sin(np.interp(ref.t_s, s.t_s, yaw))
-    )
+    yaw_fine = np.interp(ref.t_s, s.t_s, yaw)
+    ref_fwd_fine = forward_speed(ref.velocity_mps[:, 0], ref.velocity_mps[:, 1], yaw_fine)
     lag = lag_s(s.t_s[inside], s.v_forward_mps[inside], ref.t_s, ref_fwd_fine)
     out: dict[str, Any] = {
         "estimator": s.name,
@@ -464,8 +464,8 @@ def plot(series: list[Series], ref: Reference, rec: Recording, folder: Path) -> 
     paths = []
     fig, ax = plt.subplots(figsize=(11, 4.5))
     yaw = _headings(rec, np.round(ref.t_s * _US_PER_S).astype(np.int64))
-    ax.plot(ref.t_s, ref.velocity_mps[:, 0] * np.cos(yaw) + ref.velocity_mps[:, 1] * np.sin(yaw),
-            "k", lw=1.5, label=ref.kind)  # fmt: skip
+    fwd_ref = forward_speed(ref.velocity_mps[:, 0], ref.velocity_mps[:, 1], yaw)
+    ax.plot(ref.t_s, fwd_ref, "k", lw=1.5, label=ref.kind)
     for s in series:
         ax.plot(s.t_s, s.v_forward_mps, lw=0.8, label=s.name)
     ax.set(xlabel="t (s)", ylabel="forward velocity (m/s)")
