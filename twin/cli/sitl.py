@@ -123,9 +123,9 @@ def sitl_cmd(
         return
     if json_port is not None or json_host is not None:
         raise InputError("--json-port/--json-host: only with --physics-for ardupilot")
-    from twin.robot import Robot
     from twin.flights.sitl import Sitl, load_sitl
     from twin.flights.sitl import signing_key as load_key
+    from twin.robot import Robot
     from twin.settings import load_setup
 
     if duration is not None and not (math.isfinite(duration) and duration > 0):
@@ -257,6 +257,7 @@ def _physics_for_ardupilot(
 ) -> None:
     """``twin sitl --physics-for ardupilot``: twin/flights/ardupilot.py on ArduPilot's JSON
     interface, lockstep; the run folder gets ``ardupilot.csv`` as it goes."""
+    from aero.readings import Readings
     from bridge.ardupilot_json import JsonPhysicsServer
     from twin.flights.ardupilot import ArduPilotPhysics, load_ardupilot, param_file, serve
     from twin.robot import Robot
@@ -325,20 +326,21 @@ def _physics_for_ardupilot(
             k = physics.physics_steps
             if k // status_every > stop["status"]:
                 stop["status"] = k // status_every
-                r = plant.readings()
+                r = Readings(plant.readings())
                 log(
-                    f"  t {k * twin.dt_s:7.1f} s  height {-r[2]:.2f} m  "
+                    f"  t {k * twin.dt_s:7.1f} s  height {r.height_m:.2f} m  "
                     f"{'on the rig' if physics.held else 'free'}  "
                     f"{'standing' if physics.stand else 'walking'}"
                 )
             if k // log_every > stop["logged"] and twin.state is not None:
                 stop["logged"] = k // log_every
-                r, st = plant.readings(), twin.state
+                r, st = Readings(plant.readings()), twin.state
                 series.write(
                     [twin.time_us * 1e-6, frame["count"], *frame["pwm"], *twin.duties,
-                     int(physics.held), int(physics.stand), *r[0:9].tolist(),
-                     float(st.hip_position_m[2]), int(st.foot_contacts[0]),
-                     int(st.foot_contacts[1]), twin.v_forward_est, float(r[12])]
+                     int(physics.held), int(physics.stand), *r.position_ned_m,
+                     *r.velocity_ned_mps, *r.euler_rad, float(st.hip_position_m[2]),
+                     int(st.foot_contacts[0]), int(st.foot_contacts[1]), twin.v_forward_est,
+                     r.battery_v]
                 )  # fmt: skip
 
         try:

@@ -32,9 +32,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from aero.frames import flu_to_frd, quat_body_z
+from aero.readings import Readings
 from bridge.ardupilot_json import FdmState, JsonPhysicsServer, ServoPacket
 from bridge.config import ArduPilotJsonConfig
 from twin.clock import divider
@@ -195,15 +194,15 @@ class ArduPilotPhysics:
     def fdm(self) -> FdmState:
         """The robot now, as SIM_JSON reads it."""
         twin = self.twin
-        r = twin.plant.readings()
+        r = Readings(twin.plant.readings())
         st = twin.state
         accel = flu_to_frd(st.specific_force_flu_mps2) if st is not None else (0.0, 0.0, -9.80665)
-        height = -float(r[2])
+        height = r.height_m
         self.max_height_m = max(self.max_height_m, height)
         rng = None
         rf = self.cfg.rangefinder
         if rf.enabled:
-            c = math.cos(r[6]) * math.cos(r[7])
+            c = r.tilt_cos
             rng = height / c if c > _MIN_COS_TILT else rf.max_m
             rng = min(max(rng, 0.0), rf.max_m)
         rpm = None
@@ -215,11 +214,11 @@ class ArduPilotPhysics:
             )
         return FdmState(
             timestamp_s=twin.time_us / _US,
-            gyro_frd_radps=(float(r[9]), float(r[10]), float(r[11])),
+            gyro_frd_radps=r.rates_frd_radps,
             accel_frd_mps2=tuple(float(v) for v in accel),  # type: ignore[arg-type]
-            position_ned_m=(float(r[0]), float(r[1]), float(r[2])),
-            velocity_ned_mps=(float(r[3]), float(r[4]), float(r[5])),
-            euler_rad=(float(r[6]), float(r[7]), float(r[8])),
+            position_ned_m=r.position_ned_m,
+            velocity_ned_mps=r.velocity_ned_mps,
+            euler_rad=r.euler_rad,
             rangefinder_m=rng,
             motor_rpm=rpm,
         )
@@ -278,5 +277,5 @@ def figures(
         "off_rig_s": physics.free_steps * dt,
         "max_height_m": physics.max_height_m,
         "held_at_end": physics.held,
-        "battery_v": float(np.asarray(physics.twin.plant.readings())[12]),
+        "battery_v": Readings(physics.twin.plant.readings()).battery_v,
     }

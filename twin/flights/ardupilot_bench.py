@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from aero.controller import Mode, Setpoint
+from aero.readings import Readings
 from bridge.ardupilot_json import JsonPhysicsServer, pack_servo_packet
 from twin.flights.ardupilot import ArduPilotPhysics, load_ardupilot
 from twin.robot import Robot
@@ -59,7 +60,8 @@ def bench_ardupilot(frames: int, *, seed: int = 0, log=lambda _m: None) -> dict[
             if reply is not None:
                 r = reply
                 readings = (*r["position"], *r["velocity"], *r["attitude"], *r["imu"]["gyro"])
-                readings += (float(twin.plant.readings()[12]), 0.0)  # battery (not in the reply)
+                battery_v = Readings(twin.plant.readings()).battery_v  # not in the reply
+                readings += (battery_v, 0.0)
                 if k == 1:
                     fc.arm(readings)
                     n, e, start_d = r["position"]

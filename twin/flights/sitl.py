@@ -19,6 +19,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from aero.config import ControllerConfig
+from aero.readings import Readings
 from bridge.config import SitlConfig
 from bridge.mavlink.guidance import Target
 from bridge.mavlink.link import passphrase_key
@@ -134,7 +135,7 @@ class Sitl:
         twin.disarm()  # on the rig, motors off, until a ground station arms it
         # a served vehicle runs for hours: the estimator keeps no per-frame log (36 MB an hour)
         twin.onboard.estimator.nis_log = None
-        home = tuple(float(v) for v in twin.plant.readings()[0:3])
+        home = Readings(twin.plant.readings()).position_ned_m
         params = controller_params(twin, cfg.personality)
         if cfg.personality == "px4":
             params["MIS_TAKEOFF_ALT"] = Param(
@@ -152,13 +153,13 @@ class Sitl:
     def telemetry(self) -> Telemetry:
         """The robot as the vehicle sees it: the autopilot's readings, the legs, the estimate."""
         twin, tel = self.twin, self.tel
-        r = twin.plant.readings()
+        r = Readings(twin.plant.readings())
         tel.time_us = twin.time_us
-        tel.position_ned_m = (float(r[0]), float(r[1]), float(r[2]))
-        tel.velocity_ned_mps = (float(r[3]), float(r[4]), float(r[5]))
-        tel.euler_rad = (float(r[6]), float(r[7]), float(r[8]))
-        tel.rates_frd_radps = (float(r[9]), float(r[10]), float(r[11]))
-        tel.battery_v, tel.battery_a = float(r[12]), float(r[13])
+        tel.position_ned_m = r.position_ned_m
+        tel.velocity_ned_mps = r.velocity_ned_mps
+        tel.euler_rad = r.euler_rad
+        tel.rates_frd_radps = r.rates_frd_radps
+        tel.battery_v, tel.battery_a = r.battery_v, r.battery_a
         if self.steps % self._health_every == 0:
             est = twin.onboard.estimator.estimate(twin.time_us)
             self._estimator_ok = bool(est.initialised and not est.stale)
