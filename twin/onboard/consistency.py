@@ -1,6 +1,8 @@
 """Is an estimator right about itself, and how late is it: NEES, NIS and their chi-square
 intervals, and the lag of an estimate against the truth.  Pure functions on arrays, for the
-flight's summary (``twin fly``) and the tuning tool (``twin estimator tune``).
+flight's summary (``twin fly``), the checks that hold the estimator to its bars (``twin fly
+--check``, ``twin legs check``: :func:`velocity_consistency`) and the tuning tool (``twin
+estimator tune``).
 
 Bar-Shalom, Li, Kirubarajan (2001), sec. 5.4: for a consistent filter the normalised estimation
 error squared ``NEES = e^T P^-1 e`` (against the truth) and the normalised innovation squared
@@ -86,3 +88,49 @@ def lag_s(
         if den > 0.0:
             return float(taus[k] + 0.5 * step_s * (a - c) / den)
     return math.nan
+
+
+def inside(value: float, interval: tuple[float, float] | list[float]) -> bool:
+    """``lo <= value <= hi``; a value or interval that is not finite (no samples) is not."""
+    lo, hi = interval
+    return all(math.isfinite(x) for x in (value, lo, hi)) and lo <= value <= hi
+
+
+def velocity_consistency(
+    t_s: np.ndarray,
+    v_est: np.ndarray,
+    v_true: np.ndarray,
+    v_std: np.ndarray,
+    nis: np.ndarray,
+    *,
+    t_true_s: np.ndarray,
+    v_true_fine: np.ndarray,
+    nis_dof: int = 3,
+    probability: float = 0.95,
+) -> dict[str, float | int | list[float]]:
+    """How good a scalar velocity estimate is and how right it is about itself, on recorded
+    data: ``v_est`` with its standard deviation ``v_std`` and the truth ``v_true`` at the
+    estimate times ``t_s``, the truth ``v_true_fine`` at the finer ``t_true_s`` (for the lag),
+    and the NIS of the measurements in the same window (``nis_dof`` each).
+
+    ``velocity_rmse_mps``, ``velocity_lag_ms`` (:func:`lag_s`; NaN where it cannot be told),
+    ``nees_mean`` (1 dof, the samples with a positive finite variance) and ``nis_mean``, each
+    with its two-sided ``probability`` chi-square interval (:func:`chi2_mean_interval`) and
+    sample count.  NaN where there are no samples."""
+    v_est, v_true = np.asarray(v_est, float), np.asarray(v_true, float)
+    var = np.asarray(v_std, float) ** 2
+    nis = np.asarray(nis, float)
+    err = v_est - v_true
+    ok = np.isfinite(var) & (var > 0.0)
+    e = nees(err[ok], var[ok])
+    lag = lag_s(t_s, v_est, t_true_s, v_true_fine)
+    return {
+        "velocity_rmse_mps": float(np.sqrt(np.mean(err**2))) if len(err) else math.nan,
+        "velocity_lag_ms": lag * 1e3,
+        "nees_mean": float(e.mean()) if len(e) else math.nan,
+        "nees_interval": list(chi2_mean_interval(1, len(e), probability)),
+        "nees_samples": len(e),
+        "nis_mean": float(nis.mean()) if len(nis) else math.nan,
+        "nis_interval": list(chi2_mean_interval(nis_dof, len(nis), probability)),
+        "nis_samples": len(nis),
+    }
