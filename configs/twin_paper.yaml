@@ -122,6 +122,16 @@ servo:
   position_noise_rad: 5.9e-4
 bars:
   velocity_rmse_mps: 0.03         # issue 4: the estimator's forward-velocity RMSE on the default scenario
+  # `twin fly --check` and `twin legs check` (each seed): the velocity estimator over the
+  # flight's walking part (twin/flights/estimator_check.py); issue 11's bars (README, "The
+  # velocity estimator")
+  estimator:
+    # the two-sided chi-square interval the mean NEES (forward velocity, 1 dof) and the mean
+    # NIS (3 dof) must fall in: Bar-Shalom, Li, Kirubarajan (2001) sec. 5.4's 95 %.  One
+    # flight's samples are correlated in time, which makes it a strict test (README)
+    interval_probability: 0.95
+    velocity_rmse_mps: 0.02       # issue 11: the forward-velocity RMSE
+    velocity_lag_ms: 10.0         # issue 11: the estimate at most 10 ms late (or early)
   # `twin legs check`: issue 9's acceptance of a walking policy in the twin's own flight (the
   # default scenario, the measured loop, each seed); every figure is the issue's
   walking:

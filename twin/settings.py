@@ -179,10 +179,21 @@ class WalkingBarsConfig(_Strict):
     paper_return_pct: Annotated[float, Field(ge=0.0, le=100.0)]  # `twin legs eval`, paper env
 
 
+class EstimatorBarsConfig(_Strict):
+    """What ``twin fly --check`` and ``twin legs check`` (each seed) hold the velocity estimator
+    to over the flight's walking part (``twin.flights.estimator_check``): its mean NEES and
+    mean NIS inside their two-sided chi-square intervals, its RMSE and lag under their bars."""
+
+    interval_probability: Annotated[float, Field(gt=0.0, lt=1.0)]
+    velocity_rmse_mps: _Pos  # forward velocity, over the window
+    velocity_lag_ms: _Pos  # |lag| at most (the shift that best aligns estimate and truth)
+
+
 class BarsConfig(_Strict):
     """What ``twin fly --check`` holds a flight to, and ``twin legs check`` a walking policy."""
 
     velocity_rmse_mps: _Pos  # the estimator's forward-velocity RMSE over the whole flight
+    estimator: EstimatorBarsConfig
     walking: WalkingBarsConfig
 
 

@@ -15,6 +15,7 @@ from twin.flights.walk_check import flight_bars
 from twin.settings import load_setup
 
 BARS = load_setup(PAPER_TWIN).twin.bars.walking
+ESTIMATOR = load_setup(PAPER_TWIN).twin.bars.estimator
 
 
 def _segment(name: str, speed: float, stride: float) -> dict:
@@ -50,13 +51,28 @@ def _walking_flight() -> dict:
         "peak_tether_load_n": 30.0,
         "end": {"both_feet_down_frac": 1.0},
         "segments": [{"name": "takeoff", "window_s": 2.0, "velocity_rmse_mps": 0.002}, *segs],
+        # the estimator over the walking part (twin.flights.estimator_check)
+        "estimator": {
+            "consistency": {
+                "window": "walking",
+                "interval_probability": 0.95,
+                "velocity_rmse_mps": 0.0016,
+                "velocity_lag_ms": 0.1,
+                "nees_mean": 0.95,
+                "nees_interval": [0.89, 1.12],
+                "nees_samples": 600,
+                "nis_mean": 3.0,
+                "nis_interval": [2.91, 3.09],
+                "nis_samples": 2800,
+            }
+        },
     }
 
 
 def test_a_flight_that_walks_holds_every_bar() -> None:
-    held = flight_bars(_walking_flight(), BARS)
+    held = flight_bars(_walking_flight(), BARS, ESTIMATOR)
     assert all(held.values()), [k for k, v in held.items() if not v]
-    assert len(held) == 1 + 6 * len(BARS.segments) + 4
+    assert len(held) == 1 + 6 * len(BARS.segments) + 4 + 4
 
 
 @pytest.mark.parametrize(
@@ -75,20 +91,39 @@ def test_a_flight_that_walks_holds_every_bar() -> None:
 def test_each_bar_fails_alone(where, key, value, bar) -> None:
     flight = copy.deepcopy(_walking_flight())
     flight["segments"][where][key] = value
-    held = flight_bars(flight, BARS)
+    held = flight_bars(flight, BARS, ESTIMATOR)
     assert [k for k, v in held.items() if not v] == [bar]
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "bar"),
+    [
+        ("nees_mean", 0.39, "estimator mean NEES inside its 95 % interval"),
+        ("nis_mean", 3.2, "estimator mean NIS inside its 95 % interval"),
+        ("velocity_lag_ms", 15.0, "estimator |lag| <= 10 ms"),
+        ("velocity_rmse_mps", 0.025, "estimator velocity RMSE <= 0.02 m/s"),
+    ],
+)
+def test_each_estimator_bar_fails_alone(key, value, bar) -> None:
+    flight = copy.deepcopy(_walking_flight())
+    flight["estimator"]["consistency"][key] = value
+    held = flight_bars(flight, BARS, ESTIMATOR)
+    assert [k for k, v in held.items() if not v] == [bar]
+    # a summary that `twin legs check` did not make has no figures: they fail
+    flight["estimator"] = {}
+    assert sum(not v for v in flight_bars(flight, BARS, ESTIMATOR).values()) == 4
 
 
 def test_a_lost_flight_or_a_hard_stop_fails() -> None:
     flight = _walking_flight()
     flight["peak_tether_load_n"] = 2.5 * flight["weight_n"]
     flight["end"] = {"both_feet_down_frac": 0.9}
-    held = flight_bars(flight, BARS)
+    held = flight_bars(flight, BARS, ESTIMATOR)
     assert [k for k, v in held.items() if not v] == ["peak tether load", "stop: both feet down"]
     lost = _walking_flight()
     lost["completed"] = False
     lost["segments"] = lost["segments"][:2]  # it came down in the first walking segment
-    held = flight_bars(lost, BARS)
+    held = flight_bars(lost, BARS, ESTIMATOR)
     assert not held["completed"] and not held["walk_1.00 flown"]
     assert not held["stop: both feet down"] and not held["stride rises with speed"]
 
@@ -133,7 +168,10 @@ def test_check_of_the_paper_trained_policy(tmp_path) -> None:
         (run,) = s["flights"][loop]
         flight = json.loads((out / f"flight_{loop}_seed0.json").read_text())
         assert run["seed"] == 0 and run["completed"] == flight["completed"]
-        assert run["bars"] == flight_bars(flight, BARS)
+        assert run["bars"] == flight_bars(flight, BARS, ESTIMATOR)
+        # the estimator's figures of the flight, in its summary and the check's row
+        assert run["estimator"] == flight["estimator"]["consistency"]
+        assert run["estimator"]["nees_samples"] > 0
     shadow = s["flights"]["shadow"][0]
     assert shadow["completed"] and set(shadow["segments"]) == set(BARS.segments)
     assert not shadow["bars"]["walk_0.50 both feet off"]

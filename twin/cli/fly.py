@@ -29,6 +29,8 @@ def _fmt(v: Any, digits: int = 4) -> str:
 
 
 def _fly_table(s: dict[str, Any]) -> str:
+    from twin.flights.estimator_check import consistency_line
+
     keys = [
         ("speed_mps", "v (m/s)"),
         ("stance_foot_speed_mean_mps", "stance mean"),
@@ -61,6 +63,8 @@ def _fly_table(s: dict[str, Any]) -> str:
         f"{est['frames_dropped']} dropped",
         f"peak tether load {s['peak_tether_load_n']:.1f} N (robot weight {s['weight_n']:.2f} N)",
     ]
+    if "consistency" in est:
+        lines.append(consistency_line(est["consistency"]))
     lines += [f"  [{'ok' if ok else 'FAIL'}] {name}" for name, ok in s["bars"].items()]
     return "\n".join(lines)
 
@@ -86,6 +90,7 @@ def fly_cmd(
     from tqdm import tqdm
 
     from twin.flights import plots
+    from twin.flights.estimator_check import add_to_summary
     from twin.flights.fly import LOG_COLUMNS, fly, summarise
     from twin.robot import Robot
 
@@ -162,6 +167,8 @@ def fly_cmd(
     if compare:
         log("comparing with `twin legs eval` at the segment speeds ...")
     summary = summarise(setup, twin, rec, seed=seed, compare=compare)
+    # the estimator's consistency, RMSE and lag over the flight, and their bars (--check)
+    add_to_summary(summary, rec, setup.twin.bars.estimator)
     names = [s.name for s in setup.scenario.segments]
     walking = [
         i for i, s in enumerate(setup.scenario.segments) if s.legs == "policy" and s.speed_mps > 0

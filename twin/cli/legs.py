@@ -490,7 +490,10 @@ def bench_train_cmd(
 
 
 def _check_table(s: dict) -> str:
-    """The measured and shadow loops' flights, a row per seed and walking segment."""
+    """The measured and shadow loops' flights, a row per seed and walking segment, and the
+    estimator's line per flight."""
+    from twin.flights.estimator_check import consistency_line
+
     head = (
         f"{'loop':>8} {'seed':>4} {'segment':>10} {'median':>7} {'mid':>7} {'mean':>7} "
         f"{'off':>5} {'L/R on':>9} {'stride':>6} {'land/lift':>11} {'pitch':>6} {'hip p95':>7} "
@@ -523,6 +526,9 @@ def _check_table(s: dict) -> str:
                 f"{r['peak_tether_load_weights']:.2f} weights, both feet down "
                 f"{r['stop_both_feet_down_frac']:.2f} of the last second"
             )
+            if r.get("estimator"):
+                est = consistency_line(r["estimator"])
+                lines.append(f"{loop:>8} {r['seed']:>4} {'':>10} {est}")
     lines.append(f"paper env: {s['paper_env']['return_pct']:.1f} % of the maximum return")
     failed = [k for k, ok in s["bars"].items() if not ok]
     if not failed:
@@ -566,6 +572,7 @@ def check_cmd(
 
     from legs.evaluate import evaluate
     from legs.export import NumpyPolicy
+    from twin.flights.estimator_check import add_to_summary
     from twin.flights.fly import fly, summarise
     from twin.flights.walk_check import check_walking
     from twin.settings import load_setup
@@ -601,6 +608,7 @@ def check_cmd(
     def fly_one(s, seed: int) -> dict:
         twin, rec = fly(s, seed=seed)
         summary = summarise(s, twin, rec, seed=seed, compare=False)
+        add_to_summary(summary, rec, s.twin.bars.estimator)
         run.write_json(f"flight_{s.twin.policy.joint_angles}_seed{seed}", summary)
         return summary
 

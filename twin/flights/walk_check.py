@@ -5,7 +5,9 @@ and the Kalman filter, the policy in the loop) in the ``measured`` loop, where t
 and in the ``shadow`` loop, reported beside it (a ``+body`` policy observes the airframe and
 runs in the measured loop only); then ``twin legs eval`` scores the same policy in the paper's
 env.  Every bar is a figure of a flight's ``summary.json`` against ``bars.walking``
-(``configs/twin.yaml``).
+(``configs/twin.yaml``), and the estimator's consistency, RMSE and lag over the flight
+(``summary['estimator']['consistency']``, ``twin.flights.estimator_check``) against
+``bars.estimator``.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ from collections.abc import Callable
 from typing import Any
 
 from legs.env import observation_parts
-from twin.settings import Setup, WalkingBarsConfig
+from twin.flights.estimator_check import estimator_bars
+from twin.settings import EstimatorBarsConfig, Setup, WalkingBarsConfig
 
 LOOPS = ("measured", "shadow")
 
@@ -36,8 +39,11 @@ def _le(x: float | None, bar: float) -> bool:
     return x is not None and math.isfinite(x) and x <= bar
 
 
-def flight_bars(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, bool]:
-    """Each bar of one flight (a ``twin fly`` summary), named as the table prints it."""
+def flight_bars(
+    summary: dict[str, Any], bars: WalkingBarsConfig, estimator: EstimatorBarsConfig
+) -> dict[str, bool]:
+    """Each bar of one flight (a ``twin fly`` summary with the estimator's consistency),
+    named as the table prints it."""
     segs = {s["name"]: s for s in summary["segments"]}
     out = {"completed": bool(summary["completed"])}
     strides = []
@@ -74,6 +80,8 @@ def flight_bars(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, b
     out["velocity RMSE, every segment"] = all(
         _le(s["velocity_rmse_mps"], bars.segment_velocity_rmse_mps) for s in summary["segments"]
     )
+    # a summary without the figures (not made by `twin legs check`) fails them
+    out |= estimator_bars(summary["estimator"].get("consistency") or {}, estimator)
     return {k: bool(v) for k, v in out.items()}
 
 
@@ -107,6 +115,7 @@ def _row(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, Any]:
         "peak_tether_load_weights": summary["peak_tether_load_n"] / summary["weight_n"],
         "stop_both_feet_down_frac": summary["end"]["both_feet_down_frac"],
         "velocity_rmse_max_mps": max(s["velocity_rmse_mps"] for s in summary["segments"]),
+        "estimator": summary["estimator"].get("consistency"),
         "segments": walking,
     }
 
@@ -133,7 +142,7 @@ def check_walking(
         runs = []
         for seed in bars.seeds:
             summary = fly_one(_with_loop(setup, loop), seed)
-            held = flight_bars(summary, bars)
+            held = flight_bars(summary, bars, setup.twin.bars.estimator)
             runs.append({"seed": seed} | _row(summary, bars) | {"bars": held})
             if loop == "measured":
                 checks |= {f"seed {seed}: {k}": v for k, v in held.items()}

@@ -1,0 +1,107 @@
+"""The velocity estimator held to its bars in a flight (``twin fly --check``, ``twin legs
+check``): its consistency, RMSE and lag over the flight's walking part, from what the flight
+recorded (``twin.onboard.consistency.velocity_consistency``) against ``bars.estimator``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from twin.onboard.consistency import inside, velocity_consistency
+from twin.settings import EstimatorBarsConfig
+
+if TYPE_CHECKING:  # the flight's modules (the simulators) are not needed to judge a summary
+    from twin.flights.fly import FlightRecord
+
+NIS_DOF = 3  # a mocap frame's position
+
+
+def flight_consistency(rec: FlightRecord, probability: float) -> dict[str, Any]:
+    """The estimator's figures over the flight's walking part (the legs walking: the same
+    window as the summary's ``flight``), or over the whole flight where nothing walks: the
+    forward velocity the policy read (its NEES 1 dof) and the NIS of the mocap frames the
+    filter accepted, captured in the window."""
+    n = len(rec.v_true_step_mps)
+    walking = ~np.asarray(rec.ref.stand[:n], bool)
+    window = "walking" if walking.any() else "whole flight"
+    mask = walking if walking.any() else np.ones(n, bool)
+    pmask = mask[rec.policy_tick]
+    steps = np.flatnonzero(mask)
+    # each frame's capture time to its physics step (fly.py's summary takes the same)
+    k = np.clip(np.round(rec.nis[:, 0] / rec.dt_s).astype(int), 0, max(n - 1, 0))
+    nis = rec.nis[mask[k], 1] if len(rec.nis) and n else np.zeros(0)
+    figs = velocity_consistency(
+        rec.policy_tick[pmask] * rec.dt_s,
+        rec.v_est_mps[pmask],
+        rec.v_true_mps[pmask],
+        rec.v_std_mps[pmask],
+        nis,
+        t_true_s=steps * rec.dt_s,
+        v_true_fine=rec.v_true_step_mps[steps],
+        nis_dof=NIS_DOF,
+        probability=probability,
+    )
+    return {"window": window, "interval_probability": probability} | figs
+
+
+def _pct(p: float) -> str:
+    return f"{100.0 * p:g} %"
+
+
+def estimator_bars(figs: dict[str, Any], bars: EstimatorBarsConfig) -> dict[str, bool]:
+    """Each bar of :func:`flight_consistency`'s figures, named as the tables print them; a
+    figure the flight could not give (no samples, no lag told: NaN or None) fails."""
+
+    def num(key: str) -> float:
+        v = figs.get(key)
+        return math.nan if v is None else float(v)
+
+    def interval(key: str) -> tuple[float, float]:
+        lo, hi = figs.get(key) or (None, None)
+        return (math.nan if lo is None else lo, math.nan if hi is None else hi)
+
+    rmse, lag = num("velocity_rmse_mps"), num("velocity_lag_ms")
+    p = _pct(bars.interval_probability)
+    return {
+        f"estimator mean NEES inside its {p} interval": inside(
+            num("nees_mean"), interval("nees_interval")
+        ),
+        f"estimator mean NIS inside its {p} interval": inside(
+            num("nis_mean"), interval("nis_interval")
+        ),
+        f"estimator velocity RMSE <= {bars.velocity_rmse_mps:g} m/s": math.isfinite(rmse)
+        and rmse <= bars.velocity_rmse_mps,
+        f"estimator |lag| <= {bars.velocity_lag_ms:g} ms": math.isfinite(lag)
+        and abs(lag) <= bars.velocity_lag_ms,
+    }
+
+
+def consistency_line(figs: dict[str, Any]) -> str:
+    """One line of the figures, for the commands' tables."""
+
+    def f(v: Any, fmt: str) -> str:
+        return "-" if v is None or not math.isfinite(v) else format(v, fmt)
+
+    def iv(key: str) -> str:
+        lo, hi = figs.get(key) or (None, None)
+        return f"[{f(lo, '.2f')}, {f(hi, '.2f')}]"
+
+    return (
+        f"estimator ({figs['window']}, {figs['nees_samples']} estimates, "
+        f"{figs['nis_samples']} frames): RMSE {f(figs['velocity_rmse_mps'], '.4f')} m/s, "
+        f"lag {f(figs['velocity_lag_ms'], '.1f')} ms, "
+        f"NEES {f(figs['nees_mean'], '.2f')} {iv('nees_interval')}, "
+        f"NIS {f(figs['nis_mean'], '.2f')} {iv('nis_interval')} "
+        f"({_pct(figs['interval_probability'])})"
+    )
+
+
+def add_to_summary(summary: dict[str, Any], rec: FlightRecord, bars: EstimatorBarsConfig) -> None:
+    """``summary['estimator']['consistency']`` (:func:`flight_consistency`) and its bars in
+    ``summary['bars']``: what both commands add to a ``twin fly`` summary."""
+    figs = flight_consistency(rec, bars.interval_probability)
+    summary["estimator"]["consistency"] = figs
+    summary["bars"] |= estimator_bars(figs, bars)
