@@ -47,23 +47,35 @@ estimator:
   initial_velocity_std_mps: 1.0     # choice: the paper's walking speeds reach 1.0 m/s (paper.md, Fig. 5)
   initial_acceleration_std_mps2: 1.0  # choice: twice the controller's ~0.5 m/s^2 (constant_acceleration only)
   imu:                         # what the IMU-aided filter assumes of the accelerometer
-    # tuned, 2x the part's 0.0039: it also stands for what the accelerometer misses of the
-    # plant's motion (MuJoCo's implicit integrator moves the velocity by other than the
-    # acceleration it reports: over 10 ms walking 1.0 mm/s rms in x, 3.5 in z, against the
-    # noise's 0.4).  Default flight, seeds 0-3, in the loop, the vertical the same, mean
-    # forward-velocity NEES over the flight (95 % interval 0.89-1.12) and mean NIS (2.91-3.09): at 0.007 NEES 1.14-1.32, NIS
-    # 3.04-3.21; at 0.008 NEES 0.94-1.03, NIS 3.01-3.13; at 0.01 NEES 0.64-0.80, NIS 2.96-3.12.
-    # RMSE 0.0026-0.0029 m/s at each.  Measured again later on main (seeds 0-3, the twin as it
-    # flies after issues 10-12): at 0.008 NEES 1.07 and 1.17 on seeds 0 and 1 (seed 1 over
-    # 1.12); at 0.0085 NEES 0.98-1.05, NIS 2.94-3.05, all four inside, segment RMSE at most
-    # 0.0042 m/s; at 0.009 NEES 0.92-1.02, NIS 2.92-3.08.  `twin estimator tune` on a run
-    # folder searches it.
-    accel_noise_density_mps2_rthz: 0.0085
-    # tuned, world vertical: there the plant's motion and its accelerometer disagree 3.5 times as
-    # much as in x (above).  Default flight, seeds 0-3, with 0.008 horizontal: at 0.008 (the
-    # same) NEES 0.89-1.01, NIS 3.00-3.13 (seed 2 over 3.09); at 0.016 (seeds 0, 2) NIS 3.00 and
-    # 3.11; at 0.02 NEES 0.92-1.10, NIS 2.94-3.08, all four inside; at 0.024 (seeds 0, 2) NIS 2.91
-    # and 3.05.
-    vertical_noise_density_mps2_rthz: 0.02
+    # the part's own figure (imu: above, 0.0039), which the default flight's consistency asks
+    # for.  It was 0.0085, 2x the part's, measured on the paper walker's robot
+    # (configs/twin_paper.yaml) when it was the default: its stiff servos make MuJoCo's
+    # implicit integrator move the velocity by other than the acceleration its accelerometer
+    # reports, over 10 ms walking 1.0 mm/s rms in x and 3.4 in z (an equivalent white noise
+    # of 0.010 and 0.034 m/s^2/sqrt(Hz); seed 0, physics.npz: the CG's velocity step against
+    # the accelerometer's).  On the coupled walker (configs/twin.yaml, soft servos) that is
+    # 0.16 and 1.1 mm/s (0.0016 and 0.011), and at 0.0085 / 0.02 the default flight (`twin
+    # fly --seed N --json`, summary estimator.consistency: the walking part) had mean NEES
+    # 0.37-0.42 against 0.89-1.12 and NIS 2.82-2.95 against 2.91-3.09 on seeds 0-3 (three
+    # below), 0.40-0.42 and 2.78-2.86 on seeds 4-7: a variance 2.5x the squared error.  `twin
+    # estimator tune RUN` (40 trials, the likelihood of the truth, 3 dof, the whole flight) on
+    # each seed's run found 0.0040-0.0041 / 0.0050-0.0052.  In the loop, seeds 0-3, 0.005
+    # vertical: at 0.0044 NEES 0.77-0.84 (0.011 vertical), at 0.0041 0.85-0.92 (seeds 0, 2
+    # below), at 0.0039 0.91-0.98 and NIS 2.94-3.06, all four inside, RMSE 1.57-1.59 mm/s
+    # (was 1.76-1.87); at 0.0037 NEES 0.98-1.06 (below the part's noise: not taken).  Seeds
+    # 4-7 at 0.0039: NEES 0.95-1.12, NIS 2.89-2.99 (seed 5's NIS 0.02 below).  Over seeds 0-7
+    # the mean NEES is 0.99: consistent; one flight's scatters by about 0.07 (1 s batch
+    # means), more than the interval's 0.058 for independent samples.  The paper walker's
+    # flight is overconfident with it (NEES 2.9-3.2, NIS 3.18-3.25; at 0.0085 / 0.02 NEES
+    # 0.96-1.16, NIS 2.94-3.06).  Again after a change to the plant or the rates: `twin fly
+    # --seed N --json --no-compare --out R`, `twin estimator tune R`, then `twin fly --check`.
+    accel_noise_density_mps2_rthz: 0.0039
+    # the world vertical's, a little above the part's: there the coupled walker's integrator
+    # misses most (above).  The vertical velocity's NEES (seed 0's run replayed through the
+    # filter at the policy rate, the walking part, 1 dof): 1.56 at 0.0039, 1.09 at 0.005, 0.96
+    # at 0.0055, 0.86 at 0.006; `twin estimator tune` found 0.0050-0.0052 (above); in the loop
+    # at 0.0039 the forward NEES and the NIS within 0.01 and 0.02 of 0.005's.  It was 0.02
+    # (the paper walker's: NEES 0.89-1.01 / NIS 3.00-3.13 at 0.008, all four inside at 0.02).
+    vertical_noise_density_mps2_rthz: 0.005
     accel_bias_std_mps2: 0.05
     accel_bias_walk_mps2_rts: 0.0005
