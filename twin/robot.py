@@ -163,6 +163,7 @@ class Robot:
             else None
         )
         self._imu_block.clear()
+        self._frames: list = []  # arrived, for the estimator at the next policy tick
         self.state: PlantState | None = None
 
     def resolved_config(self) -> dict[str, Any]:
@@ -354,25 +355,34 @@ class Robot:
             self.time_us += self.dt_us
 
     def _intake(self, due: bool) -> None:
-        """What reaches the robot's computer this tick: mocap captures the CG at its rate, the
-        frames that have arrived and the accelerometer's readings since the last use (at a
-        frame, a full block or a policy tick, ``due``) go to the estimator."""
+        """What reaches the robot's computer this tick: mocap captures the CG at its rate; the
+        frames that have arrived and the accelerometer's readings go to the estimator at the
+        policy tick (``due``; or when the readings' block is full), in their order: the
+        estimate the policy reads is the one of every frame as it arrived (a frame is older
+        than the readings beside it by the mocap's latency, and the estimator integrates the
+        readings up to each frame's capture), with a few calls a policy step, not a few a
+        tick."""
         plant, t = self.plant, self.time_us
         if self.tick % self.mocap_ticks == 0:
             pos, yaw = plant.cg_pose_now()
             self.mocap.capture(t, pos, yaw)
-        frames = self.mocap.poll(t) if self.mocap_on else ()
-        prev = self.state  # the last tick's accelerometer: it held from then to now
-        imu = None
-        if prev is not None and self.imu is not None:
-            block = self._imu_block
-            block.add(prev.time_us, plant.imu_row)  # sensordata still holds prev's instant
-            if frames or block.full or due:
+        if self.mocap_on:
+            frames = self.mocap.poll(t)
+            if frames:
+                self._frames.extend(frames)
+        block = self._imu_block
+        if self.state is not None and self.imu is not None:
+            # the last tick's reading, held from its start (the plant's integrated IMU)
+            block.add(t - self.dt_us, plant.imu_reading())
+        if due or block.full:
+            imu = None
+            if len(block):
+                assert self.imu is not None
                 self.imu.read_block(block)
                 imu = block
-        self.onboard.sense(frames, imu)
-        if imu is not None:
-            imu.clear()
+            self.onboard.sense(self._frames, imu)
+            self._frames.clear()
+            block.clear()
 
     # --- readings ----------------------------------------------------------------------------
     def weight_n(self) -> float:

@@ -12,12 +12,12 @@ tick from time t:
    autopilot reads (:meth:`Plant.readings`) comes from here;
 2. JSBSim's force models at that state with the motor commands: rotor speeds and the battery
    advance a tick, the airframe's wrench comes out;
-3. the wrench and the servo targets go in and MuJoCo steps ``substeps`` times in one call
-   (``mj_step``: every sensor at the start of each step, the pose, the IMU, contact forces and
-   the tether load, then on by one physics step).
+3. the wrench and the servo targets go in and MuJoCo steps ``substeps`` times (``mj_step``:
+   every sensor at t, the pose, the IMU, contact forces and the tether load, then the tick's
+   other physics steps in one call, their sensors off: nobody reads them).
 
-:meth:`Plant.step` returns the :class:`PlantState` of the tick's last physics step's start (t
-in lockstep), every field of the same instant.  Frames: the state is in MuJoCo's world (x forward at the start, y left, z up, ground
+:meth:`Plant.step` returns the :class:`PlantState` of instant t, every field of the same
+instant.  Frames: the state is in MuJoCo's world (x forward at the start, y left, z up, ground
 at z = 0) and body FLU; the readings for an autopilot are NED / FRD, converted in
 ``aero.frames`` (DESIGN.md, Frames).
 """
@@ -51,6 +51,7 @@ from twin.cosim.scene import (
 )
 
 N_SERVOS = len(JOINTS)
+_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 READINGS_LEN = 14  # the layout of aero.Quadrotor.fast_readings, what FlightController reads
 
 
@@ -117,7 +118,35 @@ def cg_kinematics(
     out[13], out[14], out[15] = wx, wy, wz
 
 
+def tick_imu(tick0: np.ndarray, cg_now: np.ndarray, g: np.ndarray, dt_s: float, out: np.ndarray):
+    """An integrated IMU's reading of a tick into ``out``: the attitude at its start
+    (``tick0[0:4]``), then the specific force over it from the CG's change of velocity
+    (``tick0[4:7]`` at the start, ``cg_now[7:10]`` at the end, world), rotated into the body
+    (FLU) by that attitude; ``g``: gravity, world."""
+    w, x, y, z = tick0[0], tick0[1], tick0[2], tick0[3]
+    fx = (cg_now[7] - tick0[4]) / dt_s - g[0]
+    fy = (cg_now[8] - tick0[5]) / dt_s - g[1]
+    fz = (cg_now[9] - tick0[6]) / dt_s - g[2]
+    out[0], out[1], out[2], out[3] = w, x, y, z
+    # R^T f, R body to world (aero.frames.quat_to_rotmat)
+    out[4] = (1 - 2 * (y * y + z * z)) * fx + 2 * (x * y + w * z) * fy + 2 * (x * z - w * y) * fz
+    out[5] = 2 * (x * y - w * z) * fx + (1 - 2 * (x * x + z * z)) * fy + 2 * (y * z + w * x) * fz
+    out[6] = 2 * (x * z + w * y) * fx + 2 * (y * z - w * x) * fy + (1 - 2 * (x * x + y * y)) * fz
+
+
 _cg_kinematics_compiled = None
+_tick_imu_compiled = None
+
+
+def _compiled_tick_imu():
+    """:func:`tick_imu` compiled with numba (once per process, cached on disk): it runs every
+    tick."""
+    global _tick_imu_compiled
+    if _tick_imu_compiled is None:
+        import numba
+
+        _tick_imu_compiled = numba.njit(cache=True)(tick_imu)
+    return _tick_imu_compiled
 
 
 def _compiled_cg_kinematics():
@@ -427,20 +456,22 @@ class Plant:
             np.array(m.opt.gravity),
         )
         self._fill_readings = compiled_readings_from_sensors()
-        # the IMU's instant, one slice of sensordata: the attitude, then (FORCE_AT on) the
-        # accelerometer, as twin.onboard.imu.ImuBlock lays out a reading
-        q, a = self.idx.cg_quat, self.idx.accelerometer
-        if q.stop - q.start != 4 or a.start < q.stop:
-            raise ValueError("the scene's sensors must list cg_quat before the accelerometer")
-        self.imu_row = self.data.sensordata[q.start : a.stop]
-        self.imu_row_force_at = a.start - q.start
+        # the IMU's reading of the last tick, as twin.onboard.imu.ImuBlock lays it out: the
+        # attitude at the tick's start, then (FORCE_AT on) the specific force averaged over
+        # the tick, from the CG's change of velocity (an autopilot's integrated IMU: PX4's
+        # delta velocity over its sample, integrated from the sensor's kHz readings; a
+        # reading of the instant would alias the foot strikes at a tick of several ms)
+        self.imu_row = np.zeros(7)
+        self.imu_row_force_at = 4
+        self._tick0 = np.zeros(7)  # the last tick's start: quaternion, CG velocity (world)
+        self._g = np.array(m.opt.gravity)
         # the CG now: position, quaternion, velocity (world), velocity and rates (body FLU)
         self._cg_now = np.zeros(16)
         self._cg_flu = np.asarray(cg_flu, dtype=float)
         self._cg_kinematics = _compiled_cg_kinematics()
+        self._imu_kernel = _compiled_tick_imu()
         self._mj_step = mujoco.mj_step
-        self._nstep = substeps
-        self._last_substep_us = (substeps - 1) * self.physics_dt_us
+        self._rest = substeps - 1
         self.reset()
 
     # --- set-up ------------------------------------------------------------------------------
@@ -496,6 +527,14 @@ class Plant:
         r[12], r[13] = jsb[4], jsb[5]
         return r
 
+    def imu_reading(self) -> np.ndarray:
+        """The last tick's IMU reading (``imu_row``: attitude at its start, body FLU to world,
+        and the mean specific force over it, body FLU; +g up at rest).  A view, valid until
+        the next call."""
+        self._now()
+        self._imu_kernel(self._tick0, self._cg_now, self._g, self.dt_s, self.imu_row)
+        return self.imu_row
+
     def cg_pose_now(self) -> tuple[np.ndarray, float]:
         """The airframe CG's position (world, a view valid until the next step) and heading
         (counter-clockwise from x) now: what motion capture sees."""
@@ -506,11 +545,11 @@ class Plant:
     def step(self, motors, servos) -> PlantState:
         """One tick with four ESC duties in [0, 1] (rotors 0..3 as in
         ``aero.Quadrotor.set_esc``) and four servo targets (rad, ``legs.model.JOINTS``), held
-        over its physics steps.  Returns the state at the start of its last physics step (the
-        tick's start in lockstep)."""
+        over its physics steps.  Returns the state at the tick's start."""
         self._now()
         quad = self.quad
         quad.set_esc(motors)
+        self._tick0[:] = self._cg_now[3:10]
         _, _, z, qw, qx, qy, qz, _, _, _, u, v, w, _, _, _ = self._cg_now.tolist()
         # the edge: FLU and world to FRD and NED, as aero.frames.velocity_flu_to_frd and
         # quat_world_to_ned, written out (this runs every physics step)
@@ -520,15 +559,22 @@ class Plant:
         wr = self._wrench
         wr[0], wr[1], wr[2], wr[3], wr[4], wr[5] = fx, -fy, -fz, mx, -my, -mz
         self._servos[:] = servos
-        # one call: the tick's physics steps, each computing its sensors at its start (the
-        # last one's are the state returned), then on by a step
-        self._mj_step(self.model, self.data, self._nstep)
+        # the tick's first physics step computes every sensor at its start (the state
+        # returned: the tick's instant), the rest of the tick in one call without them
+        m, d = self.model, self.data
+        self._mj_step(m, d)
+        if self._rest:
+            opt = m.opt
+            flags = opt.disableflags
+            opt.disableflags = flags | _NO_SENSORS
+            self._mj_step(m, d, self._rest)
+            opt.disableflags = flags
         self._fresh = False
         # JSBSim's readings for the next instant (its step has ended there); the state
         # returned keeps this instant's until the next step
         self._jsb_next = quad.host_readings()
         state = self._state
-        state.time_us = self.time_us + self._last_substep_us
+        state.time_us = self.time_us
         self.time_us += self.dt_us
         return state
 

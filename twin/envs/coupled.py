@@ -238,8 +238,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         servo0 = idx.servos.start
         self._hips = np.array([servo0 + JOINTS.index("hip_L"), servo0 + JOINTS.index("hip_R")])
         n = self.frame_skip
-        # each tick's sensors of the policy step (its state: the start of its last physics
-        # step) and the hips' torques, for the reward
+        # each tick's sensors of the policy step (its state: the tick's start) and the hips'
+        # torques, for the reward
         self._sensors = np.zeros((n, plant.data.sensordata.size))
         self._hip_torque_buf = np.zeros((n, 2))
         self._sub = {

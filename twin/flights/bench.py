@@ -79,7 +79,10 @@ def bench_twin(twin: Robot, *, seconds: float) -> dict[str, float]:
             step(k)
             k += 1
         n += 100
-    twin_rate = n / (time.perf_counter() - t0)
+    # the twin's physics steps per second: its ticks times their MuJoCo steps (the raw
+    # engines run both at the physics rate, the figure the twin is held to)
+    sub = twin.substeps
+    twin_rate = n * sub / (time.perf_counter() - t0)
     both_raw = 1.0 / (1.0 / raw_jsbsim + 1.0 / raw_mujoco)
     budget = step_budget_us(twin, seconds=seconds)
     return {
@@ -87,18 +90,20 @@ def bench_twin(twin: Robot, *, seconds: float) -> dict[str, float]:
         "raw_mujoco_steps_per_s": raw_mujoco,
         "raw_both_steps_per_s": both_raw,
         "twin_steps_per_s": twin_rate,
-        "realtime_factor": twin_rate * dt_s,
+        "realtime_factor": twin_rate * twin.plant.physics_dt_s,
         "fraction_of_raw": twin_rate / both_raw,
-        "physics_rate_hz": 1.0 / dt_s,
+        "physics_rate_hz": 1.0 / twin.plant.physics_dt_s,
+        "autopilot_rate_hz": 1.0 / dt_s,
         "policy_loop": setup.twin.policy.joint_angles,
-        # where a step goes: the engines as the twin calls them, each alone (us); what is left
-        # of the twin's step is the Python between them, the mocap, the estimator, the policy
+        # where a physics step goes: the engines as the twin calls them, each alone, per
+        # physics step (us; JSBSim and the controller run once a tick); what is left of the
+        # twin's step is the Python between them, the mocap, the estimator, the policy
         "step_us": {
             "twin": 1e6 / twin_rate,
             **budget,
             "rest": 1e6 / twin_rate - sum(budget.values()),
         },
-        # 0.6 of the raw engines leaves this much per step
+        # 0.6 of the raw engines leaves this much per physics step
         "budget_at_0_6_us": 1e6 / (0.6 * both_raw),
     }
 
@@ -117,27 +122,28 @@ def _best_us(fn, seconds: float, chunk: int = 500) -> float:
 
 
 def step_budget_us(twin: Robot, *, seconds: float) -> dict[str, float]:
-    """The twin's step taken apart (us, each timed alone on copies, the twin untouched):
-    MuJoCo's step of the plant, JSBSim's force model with its property writes
-    (``Quadrotor.step_at``), the shadow's MuJoCo step (the shadow loop only) and the
-    controller's update."""
+    """The twin's physics step taken apart (us, each timed alone on copies, the twin
+    untouched): MuJoCo's step of the plant, JSBSim's force model with its property writes
+    (``Quadrotor.step_at``) and the controller's update over the physics steps of a tick, the
+    shadow's MuJoCo step (the shadow loop only, once a tick)."""
     plant = twin.plant
+    sub = twin.substeps
     m, d = plant.model, mujoco.MjData(plant.model)
     mujoco.mj_copyData(d, m, plant.data)
     out = {"plant_mujoco": _best_us(lambda: mujoco.mj_step(m, d), seconds)}
     quad = Quadrotor(plant.aero_config, host_propagation=True)
     quad.set_esc((quad.hover_duty(),) * N_ROTORS)
-    out["jsbsim_force_model"] = _best_us(
-        lambda: quad.step_at((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), 1.0), seconds
+    out["jsbsim_force_model"] = (
+        _best_us(lambda: quad.step_at((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), 1.0), seconds) / sub
     )
     shadow = twin.onboard.shadow
     if shadow is not None:
         sm, sd = shadow.model, mujoco.MjData(shadow.model)
         mujoco.mj_copyData(sd, sm, shadow.data)
-        out["shadow_mujoco"] = _best_us(lambda: mujoco.mj_step(sm, sd), seconds)
+        out["shadow_mujoco"] = _best_us(lambda: mujoco.mj_step(sm, sd), seconds) / sub
     fc = copy.deepcopy(twin.fc)
     r, sp = plant.readings().copy(), copy.deepcopy(twin.sp)
-    out["controller"] = _best_us(lambda: fc.update(r, sp), seconds)
+    out["controller"] = _best_us(lambda: fc.update(r, sp), seconds) / sub
     return out
 
 
