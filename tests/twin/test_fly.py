@@ -178,8 +178,8 @@ def test_a_body_state_policy_flies_in_the_measured_loop_on_the_autopilots_readin
     moves its hips with the airframe's pitch, exactly as that function computes it."""
     import tempfile
 
-    from twin.robot import Robot
     from twin.onboard.loop import body_state
+    from twin.robot import Robot
     from twin.scenario import reference
     from twin.settings import load_setup
 

@@ -31,9 +31,7 @@ def _record(env: PseudoLocomotionCoupledEnv) -> _Tape:
     begin, finish = robot.begin, robot.finish
 
     def recording_begin(sp, *, stand, ground=None, duties=None):
-        tape.setpoints.append(
-            (sp.position_ned_m, sp.velocity_ned_mps, sp.yaw_rad, stand, ground)
-        )
+        tape.setpoints.append((sp.position_ned_m, sp.velocity_ned_mps, sp.yaw_rad, stand, ground))
         obs = begin(sp, stand=stand, ground=ground, duties=duties)
         if obs is not None:
             tape.observations.append(obs.copy())
@@ -99,7 +97,9 @@ def test_the_env_and_a_flight_fly_the_same_robot_bit_for_bit() -> None:
     flight = Robot(env.setup, seed=0, policy=policy)
     (seed, kw), (pos, vel, settle_ticks, servos) = starts
     flight.reset(seed, **kw)
-    flight.settle(Setpoint(position_ned_m=pos, velocity_ned_mps=vel, yaw_rad=0.0), settle_ticks, servos)
+    flight.settle(
+        Setpoint(position_ned_m=pos, velocity_ned_mps=vel, yaw_rad=0.0), settle_ticks, servos
+    )
     sp = flight.sp
     states = []
     for pos, vel, yaw, stand, ground in tape.setpoints[:ticks]:

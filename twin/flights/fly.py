@@ -22,8 +22,8 @@ from legs.evaluate import run_constant_speed
 from legs.metrics import gait_metrics
 from twin.clock import Pacer
 from twin.cosim.plant import PlantState
-from twin.robot import Robot
 from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
+from twin.robot import Robot
 from twin.scenario import Reference
 from twin.settings import Setup
 

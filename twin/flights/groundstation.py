@@ -78,8 +78,8 @@ def loopback_sitl(
     tlog: Path | None = None,
 ):
     """The default twin served on ``udpout:127.0.0.1:PORT`` (a :class:`twin.flights.sitl.Sitl`)."""
-    from twin.robot import Robot
     from twin.flights.sitl import Sitl, load_sitl
+    from twin.robot import Robot
     from twin.settings import load_setup
 
     cfg = load_sitl()
