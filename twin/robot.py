@@ -114,6 +114,7 @@ class Robot:
             targets=setup.twin.policy.targets,
             seed=seed,
             observation=observation,
+            substeps=self.substeps,
         )
         self._needs_body = self.onboard.needs_body
         # the accelerometer's readings since the estimator last needed them (at a frame or a

@@ -219,3 +219,43 @@ def bench_cmd(
             v = ", ".join(f"{p} {_fmt(x, 1)}" for p, x in v.items())
         lines.append(f"{k:>24}: {_fmt(v, 3)}")
     finish(run, summary, json_, "\n".join(lines))
+
+
+def bench_rates_cmd(
+    config: ConfigOpt = None,
+    out: OutOpt = None,
+    json_: JsonOpt = False,
+    rate: Annotated[
+        float | None,
+        typer.Option(help="The autopilot's rate, Hz (default: the config's rates.autopilot_hz)."),
+    ] = None,
+    seeds: Annotated[str, typer.Option(help="Comma-separated seeds.")] = "0,1,2,3",
+) -> None:
+    """The robot at ``rates.autopilot_hz`` against the 1 kHz lockstep reference: the scenario
+    on each seed, every figure of ``twin legs check`` against its noise (twin/flights/rates.py);
+    exit code 1 if the rate moves one beyond it."""
+    from twin.errors import InputError
+    from twin.flights.rates import compare_rates
+
+    setup = _setup(config, None)
+    hz = rate if rate is not None else setup.twin.rates.autopilot_hz
+    if hz is None:
+        raise InputError(f"{setup.source}: rates.autopilot_hz: not set (lockstep); give --rate")
+    try:
+        seed_list = [int(s) for s in seeds.split(",") if s.strip()]
+    except ValueError:
+        raise InputError(f"--seeds: {seeds!r} is not a comma-separated list of integers") from None
+    if not seed_list:
+        raise InputError("--seeds: no seed given")
+    run = RunDir.create("bench-rates", out)
+    log(f"flying seeds {seed_list} in lockstep, at half the step and at {hz:g} Hz ...")
+    summary = compare_rates(setup, hz, seed_list)
+    lines = [f"{'figure':>46}   lockstep  half step  {f'{hz:g} Hz':>9}      noise"]
+    for name, f in summary["figures"].items():
+        mark = "" if f["within_noise"] else "  MOVED"
+        cols = (f["reference_mean"], f["half_step_mean"], f["rate_mean"], f["noise"])
+        lines.append(f"{name:>46}" + "".join(f"  {v:9.4g}" for v in cols) + mark)
+    lines.append(f"all within noise: {summary['all_within_noise']}")
+    finish(run, summary, json_, "\n".join(lines))
+    if not summary["all_within_noise"]:
+        raise typer.Exit(EXIT_CHECK_FAILED)

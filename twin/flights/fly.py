@@ -321,9 +321,10 @@ def summarise(
             v = seg.speed_mps
             if v not in legs_eval:
                 r = run_constant_speed(twin.policy, setup.legs, v, seed)
+                # the paper env records every physics step (the flight, every tick)
                 legs_eval[v] = gait_metrics(
-                    r.contact, r.foot_pos_m, r.foot_vel_mps, rec.dt_s, midstance_trim_s=trim,
-                    hip_pos_m=r.hip_pos_m,
+                    r.contact, r.foot_pos_m, r.foot_vel_mps, setup.legs.sim.physics_dt_s,
+                    midstance_trim_s=trim, hip_pos_m=r.hip_pos_m,
                 )  # fmt: skip
             row["legs_eval"] = legs_eval[v]  # the same keys, for the same policy
         segments.append(row)

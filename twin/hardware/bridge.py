@@ -101,6 +101,7 @@ class Bridge:
             self.policy,
             policy_ticks=setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz"),
             loop="shadow",  # on hardware the policy drives its own model (paper III.B)
+            substeps=setup.substeps,
         )
         self.onboard.estimator.nis_log = None  # runs for hours: no per-frame log
         self.stand_rad = self.onboard.zero_pose.copy()

@@ -74,12 +74,14 @@ class Onboard:
         targets: str = "hold",
         seed: int = 0,
         observation: str | None = None,
+        substeps: int = 1,
     ):
         """``lever_m``, ``ride_height_m``: the CG's height above the hip and the hip's ride
         height, for a ``+body`` policy's body state; ``stand``: how the legs stand,
         ``targets``: how the servo targets go between policy steps (``configs/twin.yaml``,
         ``policy.stand``, ``policy.targets``); ``seed``: the measured loop's readout noise
-        (``servo.position_noise_rad``), drawn again from it at each reset."""
+        (``servo.position_noise_rad``), drawn again from it at each reset; ``substeps``: the
+        physics steps of a tick (the shadow's model steps them each tick)."""
         if loop not in ("shadow", "measured"):
             raise ValueError(f"loop must be 'shadow' or 'measured', not {loop!r}")
         if stand not in ("zero_pose", "policy"):
@@ -131,6 +133,7 @@ class Onboard:
         self._ramp_from = np.zeros(len(JOINTS))
         self._out = np.zeros(len(JOINTS))
         self._shadow_step = mujoco.mj_step
+        self._substeps = substeps
         if self.shadow is not None:
             # the shadow's joint angles as a view into its qpos (its joints are consecutive)
             adr = self.shadow.idx.joint_qpos
@@ -266,7 +269,7 @@ class Onboard:
         shadow = self.shadow
         if shadow is not None and not stand:
             # the servos follow the shadow's joint angles, streamed every tick
-            self._shadow_step(shadow.model, shadow.data)
+            self._shadow_step(shadow.model, shadow.data, self._substeps)
             return self._shadow_joints
         if self.ramp:
             # a first-order hold: the new targets reached at the policy period's last tick
