@@ -47,35 +47,38 @@ estimator:
   initial_velocity_std_mps: 1.0     # choice: the paper's walking speeds reach 1.0 m/s (paper.md, Fig. 5)
   initial_acceleration_std_mps2: 1.0  # choice: twice the controller's ~0.5 m/s^2 (constant_acceleration only)
   imu:                         # what the IMU-aided filter assumes of the accelerometer
-    # the part's own figure (imu: above, 0.0039), which the default flight's consistency asks
-    # for.  It was 0.0085, 2x the part's, measured on the paper walker's robot
-    # (configs/twin_paper.yaml) when it was the default: its stiff servos make MuJoCo's
-    # implicit integrator move the velocity by other than the acceleration its accelerometer
-    # reports, over 10 ms walking 1.0 mm/s rms in x and 3.4 in z (an equivalent white noise
-    # of 0.010 and 0.034 m/s^2/sqrt(Hz); seed 0, physics.npz: the CG's velocity step against
-    # the accelerometer's).  On the coupled walker (configs/twin.yaml, soft servos) that is
-    # 0.16 and 1.1 mm/s (0.0016 and 0.011), and at 0.0085 / 0.02 the default flight (`twin
-    # fly --seed N --json`, summary estimator.consistency: the walking part) had mean NEES
-    # 0.37-0.42 against 0.89-1.12 and NIS 2.82-2.95 against 2.91-3.09 on seeds 0-3 (three
-    # below), 0.40-0.42 and 2.78-2.86 on seeds 4-7: a variance 2.5x the squared error.  `twin
-    # estimator tune RUN` (40 trials, the likelihood of the truth, 3 dof, the whole flight) on
-    # each seed's run found 0.0040-0.0041 / 0.0050-0.0052.  In the loop, seeds 0-3, 0.005
-    # vertical: at 0.0044 NEES 0.77-0.84 (0.011 vertical), at 0.0041 0.85-0.92 (seeds 0, 2
-    # below), at 0.0039 0.91-0.98 and NIS 2.94-3.06, all four inside, RMSE 1.57-1.59 mm/s
-    # (was 1.76-1.87); at 0.0037 NEES 0.98-1.06 (below the part's noise: not taken).  Seeds
-    # 4-7 at 0.0039: NEES 0.95-1.12, NIS 2.89-2.99 (seed 5's NIS 0.02 below).  Over seeds 0-7
-    # the mean NEES is 0.99: consistent; one flight's scatters by about 0.07 (1 s batch
-    # means), more than the interval's 0.058 for independent samples.  The paper walker's
-    # flight is overconfident with it (NEES 2.9-3.2, NIS 3.18-3.25; at 0.0085 / 0.02 NEES
-    # 0.96-1.16, NIS 2.94-3.06).  Again after a change to the plant or the rates: `twin fly
-    # --seed N --json --no-compare --out R`, `twin estimator tune R`, then `twin fly --check`.
+    # the part's own figure (imu: above): since the plant's IMU reads the specific force integrated
+    # over its tick (the CG's change of velocity, as an autopilot's delta velocity), the filter's
+    # strapdown prediction follows the plant's velocity and the part's noise is what is left.  It
+    # was 0.0085 / 0.02, tuned on the paper walker's robot when it was the default and the IMU read
+    # MuJoCo's accelerometer of the instant, which the implicit integrator's velocity steps did not
+    # follow (seed 0, physics.npz, the CG's velocity step against that accelerometer: over 10 ms
+    # walking 1.0 mm/s rms in x and 3.4 in z on the paper walker, an equivalent white noise of 0.010
+    # and 0.034 m/s^2/sqrt(Hz); 0.16 and 1.1 mm/s on the coupled walker).  Measured on the default
+    # flight, the robot at 200 Hz (`twin fly --check --no-compare --seed N`, summary
+    # estimator.consistency: the walking part, 95 % intervals NEES 0.89-1.12, NIS 2.91-3.09).  At
+    # 0.0085 / 0.02: seeds 0-3 mean NEES 0.39-0.43, NIS 2.83-2.96 (seeds 0, 1, 3 below), RMSE
+    # 1.81-1.91 mm/s; seeds 4-7 NEES 0.40-0.47, NIS 2.80-2.88: a variance 2.5x the squared error.
+    # With 0.005 vertical: at 0.0039 seeds 0-3 NEES 0.90-1.10, NIS 2.95-3.08, all four inside, RMSE
+    # 1.53-1.70 mm/s, lag under 0.1 ms; seeds 4-7 NEES 1.01-1.30 (seeds 5 and 7 over), NIS
+    # 2.94-3.01.  At 0.0041 seeds 0-7 NEES 0.84-1.21 (seeds 1 and 5 out), at 0.0043 0.80-1.12 (seeds
+    # 1, 4, 5 out): one flight's mean scatters by about 0.07 (1 s batch means), more than the
+    # interval's 0.058 for independent samples, and seeds 1 and 5 lie apart; over seeds 0-7 the mean
+    # NEES is 1.08 at 0.0039, 1.00 at 0.0041, 0.94 at 0.0043.  The robot at 1 kHz
+    # (rates.autopilot_hz) at 0.0039: NEES 0.89-0.96, NIS 2.93-3.05; at 500 Hz NEES 0.88-1.05 (seed
+    # 3 0.01 below).  The paper walker (twin_paper.yaml) at 200 Hz: NEES 0.49-0.70 at 0.0085 / 0.02,
+    # 1.05-4.8 and NIS 3.17-3.45 at 0.0039 / 0.005 (seed 0's walking RMSE 3.5 mm/s): overconfident
+    # at its foot strikes.  `twin estimator tune RUN` (40 trials, seed 0) finds 0.0037 / 0.0036
+    # (0.0041 / 0.0050 at 1 kHz), but it replays physics.npz's accelerometer of the instant, not the
+    # integrated one the filter read: not a guide until the flight records that. Again after a
+    # change to the plant or the rates: the two figures here, then `twin fly --check --no-compare
+    # --seed N` for N = 0-3 (4 s each).
     accel_noise_density_mps2_rthz: 0.0039
-    # the world vertical's, a little above the part's: there the coupled walker's integrator
-    # misses most (above).  The vertical velocity's NEES (seed 0's run replayed through the
-    # filter at the policy rate, the walking part, 1 dof): 1.56 at 0.0039, 1.09 at 0.005, 0.96
-    # at 0.0055, 0.86 at 0.006; `twin estimator tune` found 0.0050-0.0052 (above); in the loop
-    # at 0.0039 the forward NEES and the NIS within 0.01 and 0.02 of 0.005's.  It was 0.02
-    # (the paper walker's: NEES 0.89-1.01 / NIS 3.00-3.13 at 0.008, all four inside at 0.02).
+    # world vertical: with 0.0039 horizontal, seeds 0-3, the NIS 2.96-3.09 at 0.0039 (seed 2 0.004
+    # over), 2.96-3.09 at 0.0045 (seed 2 0.001 under its bar), 2.95-3.08 at 0.005; the forward NEES
+    # within 0.005 of 0.005's.  The price: the vertical velocity's own NEES (the estimator's
+    # covariance at the policy ticks, the walking part) 0.62-0.80 at 0.005 against 0.85-1.14 at
+    # 0.0039.  It was 0.02 (the paper walker's, above).
     vertical_noise_density_mps2_rthz: 0.005
     accel_bias_std_mps2: 0.05
     accel_bias_walk_mps2_rts: 0.0005
