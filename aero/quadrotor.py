@@ -7,6 +7,7 @@ calls it at the physics rate in lockstep with MuJoCo; ``state`` is built on dema
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -384,6 +385,13 @@ class Quadrotor:
             + f["quad/battery/used-ah"] / f["quad/battery/capacity-ah"]
         )
 
+    @staticmethod
+    @functools.cache
+    def _xml(path: Path) -> ET.Element:
+        """A model file's tree, parsed once per process (every reset reads the rotors' and
+        the propeller's: a training env resets a vehicle every episode).  Read only."""
+        return ET.parse(path).getroot()
+
     def _read_params(self) -> VehicleParams:
         f = self.fdm
         acdir = MODEL_ROOT / "aircraft" / MODEL_NAME
@@ -393,7 +401,7 @@ class Quadrotor:
             np.asarray(self.config.payload.attachment_frd_m, dtype=float) - self._cg_frd_m
         )
         rotors_xy, ccw = [], []
-        for i, eng in enumerate(ET.parse(acdir / "Propulsion.xml").getroot().iter("engine")):
+        for i, eng in enumerate(self._xml(acdir / "Propulsion.xml").iter("engine")):
             loc = eng.find("thruster/location")
             assert loc is not None and loc.get("unit") == "M"
             xyz = np.array([float(loc.findtext(k, "nan")) for k in ("x", "y", "z")])
@@ -402,7 +410,7 @@ class Quadrotor:
             # JSBSim's sense +1 turns clockwise seen from behind the thrust axis, which points
             # up here: so clockwise seen from below, counter-clockwise seen from above.
             ccw.append(f[f"propulsion/engine[{i}]/propeller-sense"] > 0)
-        prop = ET.parse(MODEL_ROOT / "engine" / "DJI_9450.xml").getroot()
+        prop = self._xml(MODEL_ROOT / "engine" / "DJI_9450.xml")
         diameter_in = float(prop.findtext("diameter", "nan"))
 
         def static_coeff(name: str) -> float:

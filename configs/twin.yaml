@@ -42,6 +42,17 @@ autopilot:
     vehicle_share: 0.75
     by_speed: {speeds_mps: [0.5, 1.0], shares: [0.75, 0.55]}
     height_offset_m: -0.003
+rates:
+  # The autopilot, the quadrotor's force model (JSBSim) and the IMU's integrated sample every
+  # 5th MuJoCo step, their outputs held between: PX4's SITL steps its physics lockstep at
+  # 250 Hz and ArduCopter's main loop runs at 400 Hz, but a tick must divide the mocap's 10 ms
+  # and the policy's 50 ms in whole 1 ms physics steps (4 ms and 2.5 ms do not): 200 or 500 Hz.
+  # `twin bench rates` (the default scenario, seeds 0-3, against the 1 kHz lockstep): every
+  # figure of `twin legs check` within its noise at 200 Hz and at 500 Hz; at 100 Hz the walk at
+  # 1.0 m/s pitches 5.7 deg against 2.6 and both feet are off 0.09 of it against 0.036.  200 Hz
+  # for the speed: a tick's Python runs a fifth as often (README, "The robot's rates").  The
+  # paper walker's robot (twin_paper.yaml) stays in lockstep
+  autopilot_hz: 200
 policy:
   joint_angles: measured
   # from scratch with the zero posture and a noise of e^-2, ramped targets scored -85 after 250k

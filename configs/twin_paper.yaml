@@ -17,15 +17,10 @@ coupling:
 rates:
   policy_hz: 20                   # paper III: the policy runs at 20 Hz
   log_hz: 100                     # DESIGN.md, Time: log 100 Hz
-  # The autopilot, the quadrotor's force model (JSBSim) and the IMU's integrated sample every
-  # 5th MuJoCo step, their outputs held between: PX4's SITL steps its physics lockstep at
-  # 250 Hz and ArduCopter's main loop runs at 400 Hz, but a tick must divide the mocap's 10 ms
-  # and the policy's 50 ms in whole 1 ms physics steps (4 ms and 2.5 ms do not): 200 or 500 Hz.
-  # `twin bench rates` (the default scenario, seeds 0-3, against the 1 kHz lockstep): every
-  # figure of `twin legs check` within its noise at 200 Hz and at 500 Hz; at 100 Hz the walk at
-  # 1.0 m/s pitches 5.7 deg against 2.6 and both feet are off 0.09 of it against 0.036.  200 Hz
-  # for the speed: a tick's Python runs a fifth as often (README, "The robot's rates")
-  autopilot_hz: 200
+  # the autopilot and the force model in lockstep with MuJoCo (autopilot_hz unset): the paper
+  # walker's shadow loop stands at stall torque and pitches the airframe 12-29 deg; at 200 Hz
+  # its flight came down on seed 0 (at 20.8 s; 500 Hz and 1 kHz: all of seeds 0-3 complete).
+  # configs/twin.yaml, the walking robot, runs at 200 Hz
 policy:
   # shadow: the paper's loop on the real robot (III.B): the policy drives its own training model
   # (kinematic body at the estimated velocity) and the servos follow that model's joint angles.

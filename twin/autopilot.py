@@ -65,6 +65,8 @@ class Autopilot:
         self.armed = False
         self._standing: bool | None = None
         self._share_now: float | None = None
+        self._share_key: tuple[bool, float] | None = None  # the last goal's inputs, and it
+        self._share_goal = 0.0
 
     @property
     def share(self) -> float:
@@ -115,11 +117,17 @@ class Autopilot:
         walking one at the speed setpoint otherwise (``by_speed``), moving towards it at
         ``share_rate_per_s`` (a step in the collective rocks the robot off its feet); the
         flight's first tick takes its own."""
-        standing, step = self._share_schedule  # type: ignore[misc]
-        goal = standing if pinned else self.ws.share_at(speed_mps)  # type: ignore[union-attr]
+        key = (pinned, speed_mps)
+        if key == self._share_key:
+            goal = self._share_goal  # the setpoint held: the same goal (most ticks)
+        else:
+            standing, _ = self._share_schedule  # type: ignore[misc]
+            goal = standing if pinned else self.ws.share_at(speed_mps)  # type: ignore[union-attr]
+            self._share_key, self._share_goal = key, goal
         now = self._share_now
         if now == goal:
             return
+        step = self._share_schedule[1]  # type: ignore[index]
         now = goal if now is None else now + min(max(goal - now, -step), step)
         self._share_now = now
         _, pos_p_z, vel_p_z = self.fc.weight_support

@@ -141,8 +141,8 @@ class Robot:
         """Standing start: the legs in the zero posture (or ``joint_angles_rad``, the servos
         holding it) with the feet on the ground, the hip at the ride height, the rotors
         still, the autopilot armed holding that position.  A reset robot flies as a new one:
-        a fresh JSBSim vehicle (``aero``: another configuration of it, e.g. randomised) and
-        every random stream from ``seed`` (default the robot's): the mocap's
+        its JSBSim vehicle reset (``aero``: another configuration of it, e.g. randomised, a new
+        vehicle) and every random stream from ``seed`` (default the robot's): the mocap's
         ``default_rng(seed)``, the IMU's and the servo readout's their own streams of it.
         ``mocap``: another mocap model's configuration."""
         if seed is not None:
@@ -151,7 +151,9 @@ class Robot:
         plant = self.plant
         self.tick = 0
         self.time_us = 0
-        plant.quad = Quadrotor(aero or plant.aero_config, host_propagation=True)
+        if aero is not None and aero != plant.quad.config:
+            plant.quad = Quadrotor(aero, host_propagation=True)
+        # (the plant's reset resets the vehicle: a reset vehicle flies, to the bit, as a new one)
         plant.reset(joint_angles_rad)
         self.arm()
         self.onboard.reset(seed, joint_angles_rad)
@@ -333,6 +335,62 @@ class Robot:
         self.time_us += self.dt_us
         self.state = state
         return state
+
+    def policy_step(
+        self,
+        action: np.ndarray,
+        setpoints: Sequence[tuple[tuple, tuple, bool]],
+        sensors_out: np.ndarray,
+        actuator_force_out: np.ndarray,
+        actuators: np.ndarray,
+        thrust_out: np.ndarray,
+        readings_out: np.ndarray | None = None,
+    ) -> np.ndarray | None:
+        """A driver's policy step from a policy tick begun (:meth:`begin`): :meth:`finish`
+        with ``action``, then :meth:`begin` and :meth:`finish` of each tick of the period, and
+        :meth:`begin` of the next policy tick; returns its observation.  ``setpoints``: for
+        each tick after the first and the next policy tick, the autopilot's (NED position,
+        NED velocity, pinned: the feet on the ground and the legs still) while the legs walk;
+        each tick's sensors into the rows of ``sensors_out`` and the forces of ``actuators``
+        into ``actuator_force_out``; after each :meth:`begin`, the autopilot's collective
+        thrust into ``thrust_out`` and (given) its readings into ``readings_out``.  The same
+        ticks as those calls one by one (a test proves it), with the Python between them
+        once."""
+        plant, onboard, ap, sp = self.plant, self.onboard, self.autopilot, self.sp
+        plant_step, readings, update, output = plant.step, plant.readings, ap.update, onboard.output
+        force = plant.data.actuator_force
+        fc = ap.fc
+        dt_us = self.dt_us
+        onboard.decide(action)
+        last = len(setpoints) - 1
+        for i, (pos, vel, pinned) in enumerate(setpoints):
+            # the tick's second half
+            self.servos = out = output(False)
+            state = plant_step(ap.duties, out)
+            sensors_out[i] = state.raw_sensors
+            actuator_force_out[i] = force[actuators]
+            self.tick += 1
+            self.time_us += dt_us
+            self.state = state
+            # and the next tick's first half
+            sp.position_ned_m, sp.velocity_ned_mps = pos, vel
+            r = readings()
+            update(r, sp, stand=False, pinned=pinned)
+            thrust_out[i] = fc.last_thrust_n
+            if readings_out is not None:
+                readings_out[i] = r
+            due = i == last
+            if due is not onboard.policy_due:
+                raise ValueError(f"{len(setpoints)} setpoints for a period of {self.policy_ticks}")
+            self._intake(due)
+        self._due, self._stand = True, False
+        body = self._needs_body
+        return onboard.observe(
+            self.time_us,
+            stand=False,
+            readings=plant.readings() if body else None,
+            yaw_ref_rad=self.fc.yaw_hold if body else 0.0,
+        )
 
     def step_duties(
         self, duties: Sequence[float], *, stand: bool, servos: np.ndarray | None = None

@@ -310,3 +310,10 @@ def with_physics_rate(setup: Setup, rate_hz: int) -> Setup:
     sim = setup.legs.sim.model_copy(update={"physics_dt_s": 1.0 / rate_hz})
     legs = setup.legs.model_copy(update={"sim": sim})
     return dataclasses.replace(setup, aero=aero, legs=legs)
+
+
+def with_autopilot_rate(setup: Setup, rate_hz: float | None) -> Setup:
+    """The same set-up with ``rates.autopilot_hz`` at ``rate_hz`` (None: the physics rate,
+    the engines in lockstep: an autopilot outside the twin, ArduPilot's SITL, steps it)."""
+    rates = setup.twin.rates.model_copy(update={"autopilot_hz": rate_hz})
+    return dataclasses.replace(setup, twin=setup.twin.model_copy(update={"rates": rates}))

@@ -25,7 +25,7 @@ from bridge.ardupilot_json import (
 from twin.errors import InputError
 from twin.flights.ardupilot import ArduPilotPhysics, check_motor_map, load_ardupilot, param_file
 from twin.robot import Robot
-from twin.settings import load_setup
+from twin.settings import load_setup, with_autopilot_rate
 
 G = 9.80665
 PWM_MIN = [1000] * 16  # ArduPilot disarmed: every motor at MOT_PWM_MIN
@@ -92,7 +92,7 @@ def _flat(reply: dict) -> list[float]:
 @pytest.fixture(scope="module")
 def physics():
     cfg, source = load_ardupilot()
-    twin = Robot(load_setup(None), seed=0)
+    twin = Robot(with_autopilot_rate(load_setup(None), None), seed=0)  # ArduPilot's ticks
     return ArduPilotPhysics(twin, cfg, source)
 
 
@@ -384,7 +384,8 @@ def test_the_param_file_matches_the_config():
     assert params["MOT_PWM_MIN"] == cfg.motors.pwm_min_us
     assert params["MOT_PWM_MAX"] == cfg.motors.pwm_max_us
     assert params["RNGFND1_MAX"] == cfg.rangefinder.max_m
-    # the frame rate SITL sends is a whole number of the plant's steps
-    dt_us = load_setup(None).dt_us
+    # the frame rate SITL sends is a whole number of the plant's physics steps (its ticks: the
+    # robot in lockstep with ArduPilot's loop)
+    dt_us = load_setup(None).aero.dt_us
     assert (1e6 / params["SIM_RATE_HZ"]) % dt_us == 0
     assert params["SERVO_32_ENABLE"] == 0

@@ -107,7 +107,7 @@ def test_clock_term_is_the_share_of_contacts_off_the_gait_clocks_pattern(setup, 
     )
     env = _env(setup, cfg, clock=True, record_substeps=True)
     gc = setup.legs.env.gait_clock
-    dt, physics_dt = env.dt, setup.legs.sim.physics_dt_s
+    dt, tick_dt = env.dt, env.plant.dt_s  # a policy step, a tick of the robot
     obs, _ = env.reset(seed=2)
     assert env.obs.kind == "extended+body+clock" and obs.shape == (21,)
     np.testing.assert_allclose(obs[-2:], [0.0, 1.0], atol=1e-7)  # the clock starts at reset
@@ -117,9 +117,9 @@ def test_clock_term_is_the_share_of_contacts_off_the_gait_clocks_pattern(setup, 
         obs, _, terminated, _, info = env.step(rng.uniform(-0.5, 0.5, 4))
         turn = 2 * np.pi * gc.frequency_hz * (k + 1) * dt
         np.testing.assert_allclose(obs[-2:], [np.sin(turn), np.cos(turn)], atol=1e-6)
-        # the step's physics steps, the left foot down the first duty of each cycle and the
+        # the step's ticks, the left foot down the first duty of each cycle and the
         # right half a cycle later
-        phase = gc.frequency_hz * (k * dt + physics_dt * np.arange(env.frame_skip))
+        phase = gc.frequency_hz * (k * dt + tick_dt * np.arange(env.frame_skip))
         wanted = np.c_[phase % 1.0 < gc.duty, (phase - 0.5) % 1.0 < gc.duty]
         moving = info["v_setpoint_mps"] >= setup.legs.env.reward.epsilon
         want = float(np.mean(info["substeps"]["contact"] != wanted)) if moving else 0.0

@@ -101,10 +101,11 @@ def test_the_twins_flights_walk_in_the_configured_walk_mode(mode) -> None:
     sp.velocity_ned_mps, sp.yaw_rad = (0.0, 0.0, 0.0), 0.0
     zero = np.zeros(4)
     ground = []
-    for k in range(3000):  # 3 s "walking" in place
+    ticks_per_s = round(1.0 / twin.dt_s)
+    for k in range(3 * ticks_per_s):  # 3 s "walking" in place
         twin.step_setpoint(sp, stand=False, servos=zero)
         assert sp.weight_support is (mode == "weight_support")
-        if k >= 2000:
+        if k >= 2 * ticks_per_s:
             ground.append(twin.ground_force_n())
     w = twin.weight_n()
     share = ap.weight_support.vehicle_share
@@ -118,7 +119,7 @@ def test_the_twins_flights_walk_in_the_configured_walk_mode(mode) -> None:
     ws = ap.weight_support
     ramp_steps = round(abs(share - ws.stand_share) / ws.share_rate_per_s / twin.plant.dt_s)
     stand, shares = [], []
-    for _ in range(ramp_steps + 1500):
+    for _ in range(ramp_steps + round(1.5 * ticks_per_s)):
         twin.step_setpoint(sp, stand=True)
         assert sp.weight_support is (mode == "weight_support")
         stand.append(twin.ground_force_n())
@@ -129,7 +130,9 @@ def test_the_twins_flights_walk_in_the_configured_walk_mode(mode) -> None:
         assert steps.max() == pytest.approx(ws.share_rate_per_s * twin.plant.dt_s)
         assert shares[ramp_steps // 2] == pytest.approx((share + ws.stand_share) / 2, abs=1e-3)
         assert shares[-1] == ws.stand_share
-        assert np.mean(stand[-500:]) == pytest.approx((1 - ws.stand_share) * w, rel=0.10)
+        assert np.mean(stand[-ticks_per_s // 2 :]) == pytest.approx(
+            (1 - ws.stand_share) * w, rel=0.10
+        )
         # walking again, back to the walking share at the same rate
         twin.step_setpoint(sp, stand=False, servos=zero)
         assert twin.fc.weight_support[0] == pytest.approx(ws.stand_share + steps.max())

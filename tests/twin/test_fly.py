@@ -83,7 +83,7 @@ def test_the_physics_record_matches_the_summary(flown) -> None:
     summary = json.loads((out / "summary.json").read_text())
     with np.load(out / "physics.npz") as z:
         load = np.linalg.norm(z["load_world_n"], axis=1)
-        assert len(load) == 4500
+        assert len(load) == round(4.5 / float(z["dt_s"]))  # every tick of the 4.5 s flight
         assert load.max() == pytest.approx(summary["peak_tether_load_n"])
 
 
@@ -116,13 +116,22 @@ def test_the_default_flight_ends_standing() -> None:
     assert end["ground_force_mean_n"] > 0 and end["ground_force_std_n"] < 0.2
 
 
-def test_a_record_is_one_instant(flown) -> None:
+def test_a_record_is_one_instant(tmp_path) -> None:
     """Position and velocity in a row are of the same instant: MuJoCo moves the hip (the free
-    base's origin) by the velocity a step ends with, so the position's forward difference is
-    the next row's velocity, to rounding (a row mixing t with t + dt would be a step off)."""
-    _, out = flown
-    with np.load(out / "physics.npz") as z:
-        pos, vel, dt = z["hip_pos_m"], z["hip_vel_mps"], float(z["dt_s"])
+    base's origin) by the velocity a step ends with, so in lockstep (a tick of one physics
+    step) the position's forward difference is the next row's velocity, to rounding (a row
+    mixing t with t + dt would be a step off)."""
+    import yaml
+
+    from twin.flights.fly import fly
+    from twin.settings import load_setup, with_autopilot_rate
+
+    scen = tmp_path / "short.yaml"
+    scen.write_text(yaml.safe_dump(SHORT))
+    setup = with_autopilot_rate(load_setup(scenario=scen), None)
+    _, rec = fly(setup, seed=0)
+    pos, vel, dt = rec.hip_pos_m, rec.hip_vel_mps, rec.dt_s
+    assert dt == setup.aero.dt_us * 1e-6
     np.testing.assert_allclose(np.diff(pos, axis=0) / dt, vel[1:], atol=1e-9)
 
 

@@ -17,34 +17,27 @@ from twin.robot import Robot
 
 @dataclass
 class _Tape:
-    """What the env asked of its robot: each tick's setpoint and ground flag, each policy
-    step's action, each tick's plant state."""
+    """What the env asked of its robot: each tick's setpoint, stand and ground flags (the
+    autopilot's update) and each tick's plant state."""
 
     setpoints: list = field(default_factory=list)
-    actions: list = field(default_factory=list)
     states: list = field(default_factory=list)
-    observations: list = field(default_factory=list)
 
 
 def _record(env: PseudoLocomotionCoupledEnv) -> _Tape:
     tape, robot = _Tape(), env.robot
-    begin, finish = robot.begin, robot.finish
+    update, step = robot.autopilot.update, robot.plant.step
 
-    def recording_begin(sp, *, stand, ground=None, duties=None):
-        tape.setpoints.append((sp.position_ned_m, sp.velocity_ned_mps, sp.yaw_rad, stand, ground))
-        obs = begin(sp, stand=stand, ground=ground, duties=duties)
-        if obs is not None:
-            tape.observations.append(obs.copy())
-        return obs
+    def recording_update(readings, sp, *, stand, pinned):
+        tape.setpoints.append((sp.position_ned_m, sp.velocity_ned_mps, sp.yaw_rad, stand, pinned))
+        return update(readings, sp, stand=stand, pinned=pinned)
 
-    def recording_finish(*, action=None, servos=None):
-        if action is not None:
-            tape.actions.append(np.array(action))
-        state = finish(action=action, servos=servos)
+    def recording_step(motors, servos):
+        state = step(motors, servos)
         tape.states.append((state.raw_sensors.copy(), state.raw_jsbsim.copy()))
         return state
 
-    robot.begin, robot.finish = recording_begin, recording_finish
+    robot.autopilot.update, robot.plant.step = recording_update, recording_step
     return tape
 
 
@@ -82,38 +75,38 @@ def test_the_env_and_a_flight_fly_the_same_robot_bit_for_bit() -> None:
     obs, _ = env.reset(seed=11)
     rng = np.random.default_rng(4)
     steps = 30  # 1.5 s, through Algorithm 2's first jump
-    observations = [obs]
+    observations, actions = [obs], []
     for _ in range(steps):
-        obs, _, terminated, _, _ = env.step(rng.uniform(-0.6, 0.6, 4))
+        actions.append(rng.uniform(-0.6, 0.6, 4))
+        obs, _, terminated, _, _ = env.step(actions[-1])
         observations.append(obs)
         assert not terminated
+    (seed, kw), (pos, vel, settle_ticks, servos) = starts
     ticks = steps * env.frame_skip
-    # the env began the next step's first tick: its setpoint and observation are on the tape
-    assert len(tape.setpoints) == ticks + 1 and len(tape.states) == ticks
-    np.testing.assert_array_equal(np.array(tape.observations), np.array(observations))
+    # the settle's ticks, the episode's, and the next step's first tick begun
+    assert len(tape.setpoints) == settle_ticks + ticks + 1
+    assert len(tape.states) == settle_ticks + ticks
 
     # the flight: a robot as `twin fly` builds it, on the env's set-up, the policy onboard
-    policy = _Replay(env.obs.kind, len(env.obs.low), tape.actions)
+    policy = _Replay(env.obs.kind, len(env.obs.low), actions)
     flight = Robot(env.setup, seed=0, policy=policy)
-    (seed, kw), (pos, vel, settle_ticks, servos) = starts
     flight.reset(seed, **kw)
-    flight.settle(
-        Setpoint(position_ned_m=pos, velocity_ned_mps=vel, yaw_rad=0.0), settle_ticks, servos
-    )
+    settle_sp = Setpoint(position_ned_m=pos, velocity_ned_mps=vel, yaw_rad=0.0)
+    flight.settle(settle_sp, settle_ticks, servos)
     sp = flight.sp
     states = []
-    for pos, vel, yaw, stand, ground in tape.setpoints[:ticks]:
+    for pos, vel, yaw, stand, pinned in tape.setpoints[settle_ticks : settle_ticks + ticks]:
         sp.position_ned_m, sp.velocity_ned_mps, sp.yaw_rad = pos, vel, yaw
-        s = flight.step_setpoint(sp, stand=stand, ground=ground)
+        s = flight.step_setpoint(sp, stand=stand, ground=pinned)
         states.append((s.raw_sensors.copy(), s.raw_jsbsim.copy()))
     # the onboard policy saw the env's observations, bit for bit
     assert len(policy.seen) == steps
     np.testing.assert_array_equal(np.array(policy.seen), np.array(observations[:steps]))
     # and the plant went through the same states, every tick
-    for (s_got, j_got), (s_want, j_want) in zip(states, tape.states, strict=True):
+    for (s_got, j_got), (s_want, j_want) in zip(states, tape.states[settle_ticks:], strict=True):
         np.testing.assert_array_equal(s_got, s_want)
         np.testing.assert_array_equal(j_got, j_want)
-    # (a test that could not fail would prove nothing: another action sequence differs)
+    # (a test that could not fail would prove nothing: other actions give other states)
     assert not np.array_equal(tape.states[-1][0], _other_episode_last_state(env))
 
 

@@ -28,6 +28,30 @@ def test_the_default_setup_loads_consistently() -> None:
     assert fast.dt_us == 500 and fast.legs.sim.frame_skip == 100
 
 
+def test_the_walking_robot_ticks_at_its_autopilots_rate() -> None:
+    """configs/twin.yaml: the autopilot, the force model and the IMU every 5th physics step
+    (rates.autopilot_hz 200); the loops count ticks."""
+    s = load_setup()
+    assert (s.substeps, s.dt_us, s.aero.dt_us) == (5, 5000, 1000)
+    assert s.ticks(20, "rates.policy_hz") == 10 and s.ticks(100, "mocap.rate_hz") == 2
+
+
+@pytest.mark.parametrize(
+    ("rate_hz", "key"),
+    [(300, "rates.autopilot_hz"), (250, "rates.policy_hz")],
+)
+def test_an_autopilot_rate_off_the_clock_is_one_line(rate_hz, key) -> None:
+    """300 Hz is no whole number of 1 ms physics steps; 250 Hz (PX4 SITL's) is, but the
+    policy's 50 ms is no whole number of its 4 ms ticks."""
+    from twin.robot import Robot
+    from twin.settings import with_autopilot_rate
+
+    s = with_autopilot_rate(load_setup(), rate_hz)
+    with pytest.raises(InputError, match=key) as err:
+        Robot(s)
+    assert "\n" not in str(err.value)
+
+
 def test_a_rate_that_is_not_whole_steps_is_bad_input() -> None:
     with pytest.raises(InputError, match=r"rates\.policy_hz: 30 Hz is not a whole number"):
         load_setup(PAPER_TWIN).ticks(30, "rates.policy_hz")
@@ -160,7 +184,10 @@ def test_the_default_twin_is_the_walking_robot_with_the_coupled_policy() -> None
             "policy": walking.twin.policy.model_copy(
                 update={"joint_angles": "shadow", "targets": "hold"}
             ),
+            # the walking robot's ticks at 200 Hz, the paper walker's in lockstep
+            "rates": paper.twin.rates,
         }
     )
+    assert walking.twin.rates.autopilot_hz == 200 and paper.twin.rates.autopilot_hz is None
     assert back == paper.twin
     assert walking.aero == paper.aero and walking.estimation == paper.estimation

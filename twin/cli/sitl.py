@@ -261,7 +261,7 @@ def _physics_for_ardupilot(
     from bridge.ardupilot_json import JsonPhysicsServer
     from twin.flights.ardupilot import ArduPilotPhysics, load_ardupilot, param_file, serve
     from twin.robot import Robot
-    from twin.settings import load_setup
+    from twin.settings import load_setup, with_autopilot_rate
 
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration: {duration:g} s must be > 0")
@@ -273,7 +273,8 @@ def _physics_for_ardupilot(
         update={k: v for k, v in (("host", host), ("port", port)) if v is not None}
     )
     cfg = cfg.model_copy(update={"listen": listen})
-    setup = load_setup(twin_config)
+    # ArduPilot's loop is the autopilot and its frames the ticks: the engines in lockstep
+    setup = with_autopilot_rate(load_setup(twin_config), None)
     frame: dict[str, Any] = {"count": -1, "pwm": (0, 0, 0, 0)}
     built: dict[str, ArduPilotPhysics] = {}
 

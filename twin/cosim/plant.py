@@ -535,6 +535,30 @@ class Plant:
         self._imu_kernel(self._tick0, self._cg_now, self._g, self.dt_s, self.imu_row)
         return self.imu_row
 
+    def imu_readings_from(self, vel_world_mps: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """:meth:`imu_reading` of recorded ticks (the CG's velocity, world, and attitude at
+        each): row k the reading over tick k, the last tick's its own instant's accelerometer
+        unknown (repeated from the one before)."""
+        n = len(vel_world_mps)
+        out = np.zeros((n, 3))
+        if n < 2:
+            return out
+        f = np.diff(vel_world_mps, axis=0) / self.dt_s - self._g  # world, per tick
+        q = quat[:-1]
+        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        fx, fy, fz = f[:, 0], f[:, 1], f[:, 2]
+        out[:-1, 0] = (
+            (1 - 2 * (y * y + z * z)) * fx + 2 * (x * y + w * z) * fy + 2 * (x * z - w * y) * fz
+        )
+        out[:-1, 1] = (
+            2 * (x * y - w * z) * fx + (1 - 2 * (x * x + z * z)) * fy + 2 * (y * z + w * x) * fz
+        )
+        out[:-1, 2] = (
+            2 * (x * z + w * y) * fx + 2 * (y * z - w * x) * fy + (1 - 2 * (x * x + y * y)) * fz
+        )
+        out[-1] = out[-2]
+        return out
+
     def cg_pose_now(self) -> tuple[np.ndarray, float]:
         """The airframe CG's position (world, a view valid until the next step) and heading
         (counter-clockwise from x) now: what motion capture sees."""

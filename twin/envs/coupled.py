@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from aero.frames import world_to_ned
-from aero.readings import Readings
+from aero.readings import N_READINGS, PITCH, VEL_NED, YAW, Readings, forward_speed
 from legs.env import observation_name, observation_parts
 from legs.model import JOINTS
 from legs.motion import BodyMotion, PaperMotion
@@ -199,7 +199,6 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         n0, e0, d0 = world_to_ned(np.array([0.0, 0.0, self.ride_height_m]))
         self._sp_origin_ned = (float(n0), float(e0), float(d0 - plant.lever_m))
         self._forward_ned = tuple(float(c) for c in world_to_ned(np.array([1.0, 0.0, 0.0])))
-        self._thrust_peak = 0.0
         # Algorithm 2 with the standing phases, or another source (the evaluation's constant
         # speed), which then has none
         self._paper_motion = body_motion is None
@@ -242,6 +241,14 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         # torques, for the reward
         self._sensors = np.zeros((n, plant.data.sensordata.size))
         self._hip_torque_buf = np.zeros((n, 2))
+        # the autopilot's collective thrust after each tick's first half (the last: the next
+        # policy tick's), the first tick's (begun at the step before), and with
+        # record_substeps its readings
+        self._thrust = np.zeros(n)
+        self._thrust_first = 0.0
+        self._readings_rows = np.zeros((n, N_READINGS))
+        self._readings_first = np.zeros(N_READINGS)
+        self._v_first = 0.0
         self._sub = {
             "pitch_rad": np.zeros(n),
             "v_true_mps": np.zeros(n),
@@ -303,28 +310,28 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._i += 1
         return 0.0 if self._standing else v
 
-    def _setpoint(self) -> bool:
+    def _setpoint(self) -> tuple[tuple, tuple, bool]:
         """The autopilot's setpoint for the coming tick: the velocity ramped toward the
-        command at ``setpoint_accel_mps2``, the position it integrates to; whether the robot
-        is at rest (the autopilot's standing schedule, as a flight's stands)."""
-        sp = self.sp
+        command at ``setpoint_accel_mps2``, the position it integrates to (NED); whether the
+        robot is at rest (the autopilot's standing schedule, as a flight's stands)."""
         dv = self._v_cmd - self._v_ref
         dv = max(-self._dv_max, min(self._dv_max, dv))
         self._v_ref += dv
         x = self._x_ref = self._x_ref + self._v_ref * self.plant.dt_s
         v = self._v_ref
         (n0, e0, d0), (fn, fe, fd) = self._sp_origin_ned, self._forward_ned
-        sp.position_ned_m = (n0 + x * fn, e0 + x * fe, d0 + x * fd)
-        sp.velocity_ned_mps = (v * fn, v * fe, v * fd)
-        return self._v_ref == 0.0 and self._v_cmd == 0.0
+        return (
+            (n0 + x * fn, e0 + x * fe, d0 + x * fd),
+            (v * fn, v * fe, v * fd),
+            self._v_ref == 0.0 and self._v_cmd == 0.0,
+        )
 
     def _begin(self) -> np.ndarray | None:
         """The coming tick's setpoint and its first half on the robot."""
-        at_rest = self._setpoint()
-        obs = self.robot.begin(self.sp, stand=False, ground=at_rest)
-        thrust = self.robot.fc.last_thrust_n
-        if thrust > self._thrust_peak:
-            self._thrust_peak = thrust
+        sp = self.sp
+        sp.position_ned_m, sp.velocity_ned_mps, at_rest = self._setpoint()
+        obs = self.robot.begin(sp, stand=False, ground=at_rest)
+        self._thrust_first = self.robot.fc.last_thrust_n
         return obs
 
     def _observation(self, obs: np.ndarray | None) -> np.ndarray:
@@ -347,33 +354,45 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._reset_state()
         self._prev_action = self.obs.targets_to_action(q0)
         targets = self.obs.action_to_targets(self._prev_action)
-        self._setpoint()
-        self.robot.settle(self.sp, self._settle_ticks, targets)
+        sp = self.sp
+        sp.position_ned_m, sp.velocity_ned_mps, _ = self._setpoint()  # at rest: the origin
+        self.robot.settle(sp, self._settle_ticks, targets)
         self._v_cmd = self._next_command()
-        self._thrust_peak = 0.0
         obs = self._observation(self._begin())
+        self._readings_first = self._readings.array.copy()
+        self._v_first = self._v_ref
         return obs, self._info_now({}, 1.0)
 
     def step(self, action: np.ndarray):
         action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        robot, sub, n = self.robot, self._sub, self.frame_skip
-        sensors, hips, force = self._sensors, self._hips, self.plant.data.actuator_force
+        n, sub = self.frame_skip, self._sub
         record = self.record_substeps
-        r = self._readings
-        for i in range(n):
-            if i:
-                self._begin()
+        # the period's ticks after its first (begun) at this command, then the next policy
+        # tick's at the next (Algorithm 2's draw: the env's only use of its random stream in
+        # a step, so drawn before the physics as after it)
+        i_now = self._i
+        setpoints = []
+        for k in range(n):
+            if k == n - 1:
+                v_body = self._v_ref  # Algorithm 1's v_body: the setpoint the step ends at
+                self._v_cmd = self._next_command()
+            setpoints.append(self._setpoint())
             if record:
-                sub["pitch_rad"][i] = r.pitch_rad
-                sub["v_true_mps"][i] = r.forward_speed_mps
-                sub["v_setpoint_mps"][i] = self._v_ref
-            state = robot.finish(action=action if i == 0 else None)
-            sensors[i] = state.raw_sensors
-            self._hip_torque_buf[i] = force[hips]
-        self.plant.readings()  # the readings' view at the step's end
-        margin = 1.0 - self._thrust_peak / self.fc.max_collective_thrust_n(r.battery_v, r.battery_a)
-        # the task's phase: Algorithm 1's v_body is the setpoint the step ends at
-        terms = self._get_rew(self._v_ref, action)
+                sub["v_setpoint_mps"][(k + 1) % n] = self._v_ref
+        obs = self.robot.policy_step(
+            action,
+            setpoints,
+            self._sensors,
+            self._hip_torque_buf,
+            self._hips,
+            self._thrust,
+            self._readings_rows if record else None,
+        )
+        r = self._readings
+        peak = max(self._thrust_first, float(self._thrust[:-1].max()) if n > 1 else 0.0)
+        self._thrust_first = float(self._thrust[-1])
+        margin = 1.0 - peak / self.fc.max_collective_thrust_n(r.battery_v, r.battery_a)
+        terms = self._get_rew(v_body, action)
         reward = float(sum(terms.values()))
         score = terms["alive"] + terms["foot_speed"] + terms["no_support"]
         self._prev_action = action
@@ -382,20 +401,25 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         if fell:
             # the steps the fall leaves are scored as Algorithm 1 scores a robot without
             # support: falling must never pay more than staying up with both feet off
-            lost = -self._rcfg.beta * max(self._episode_steps - self._i, 0)
+            lost = -self._rcfg.beta * max(self._episode_steps - (i_now + 1), 0)
             terms["no_support"] += lost
             reward += lost
             score += lost
         self._episode_score += score
-        # the next policy step: its command, its first tick and the observation there; the
-        # info of the same instant
-        self._v_cmd = self._next_command()
-        self._thrust_peak = 0.0
-        obs = self._observation(self._begin())
+        obs = self._observation(obs)
         info = self._info_now(terms, margin) | {"score": score, "fell": fell}
         if record:
             s = self._sensors
             touch = s[:, self._s_touch]
+            rows = np.roll(self._readings_rows, 1, axis=0)  # row k: tick k's (the first's last)
+            rows[0] = self._readings_first
+            self._readings_first = self._readings_rows[-1].copy()
+            sub["pitch_rad"][:] = rows[:, PITCH]
+            sub["v_true_mps"][:] = forward_speed(
+                rows[:, VEL_NED.start], rows[:, VEL_NED.start + 1], rows[:, YAW]
+            )
+            sub["v_setpoint_mps"][0] = self._v_first
+            self._v_first = self._v_ref
             info["substeps"] = {k: v.copy() for k, v in sub.items()} | {
                 "foot_pos_m": s[:, self._s_footpos].reshape(-1, 2, 3).copy(),
                 "hip_pos_m": s[:, self._s_hippos].copy(),

@@ -81,7 +81,7 @@ def run_constant_speed(
     cat = {k: np.concatenate([s[k] for s in keep]) for k in keep[0]}
     inside = (cat["hip_pos_m"][:, 0] >= x0) & (cat["hip_pos_m"][:, 0] <= x1)
     cat = {k: v[inside] for k, v in cat.items()}
-    dt = legs.sim.physics_dt_s
+    dt = env.plant.dt_s  # the substeps are the robot's ticks
     stall = legs.servo.stall_torque_nm
     m = gait_metrics(
         cat["contact"], cat["foot_pos_m"], cat["foot_vel_mps"], dt,

@@ -24,7 +24,7 @@ from aero.readings import Readings
 from bridge.ardupilot_json import JsonPhysicsServer, pack_servo_packet
 from twin.flights.ardupilot import ArduPilotPhysics, load_ardupilot
 from twin.robot import Robot
-from twin.settings import load_setup
+from twin.settings import load_setup, with_autopilot_rate
 
 _RATE_HZ = 1000  # configs/ardupilot/twin-quadx.parm SIM_RATE_HZ
 _CLIMB_M = 0.3  # the take-off height above the start
@@ -32,7 +32,7 @@ _CLIMB_M = 0.3  # the take-off height above the start
 
 def bench_ardupilot(frames: int, *, seed: int = 0, log=lambda _m: None) -> dict[str, Any]:
     cfg, source = load_ardupilot()
-    twin = Robot(load_setup(None), seed=seed)
+    twin = Robot(with_autopilot_rate(load_setup(None), None), seed=seed)  # ArduPilot's ticks
     physics = ArduPilotPhysics(twin, cfg, source)
     step_s: list[float] = []
     perf = time.perf_counter

@@ -1,11 +1,11 @@
 """``twin fly``: fly a scripted scenario with the whole twin in the loop and report how the legs
 walked, how well the estimator tracked the body, and what the tether carried.
 
-The run writes as it goes: ``flight.csv`` (the log rate), then ``physics.npz`` (every physics
-step of the feet and the body), ``summary.json`` and the plots.  Figures per segment are taken
-over its *steady* part (the reference speed and height at the segment's value for the scenario's
-``settle_s``); the stance-foot figures use the same definitions and keys as ``twin legs eval``
-(``legs.metrics.gait_metrics``).
+The run writes as it goes: ``flight.csv`` (the log rate), then ``physics.npz`` (every tick of
+the robot, ``rates.autopilot_hz``, of the feet and the body), ``summary.json`` and the plots.
+Figures per segment are taken over its *steady* part (the reference speed and height at the
+segment's value for the scenario's ``settle_s``); the stance-foot figures use the same
+definitions and keys as ``twin legs eval`` (``legs.metrics.gait_metrics``).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ class FlightRecord:
     cg_pos_m: np.ndarray  # (n, 3) what the mocap tracks, world: the truth for tuning the estimator
     cg_vel_mps: np.ndarray  # (n, 3)
     cg_quat: np.ndarray  # (n, 4) body FLU to world
-    accel_flu_mps2: np.ndarray  # (n, 3) the plant's exact accelerometer (specific force)
+    accel_flu_mps2: np.ndarray  # (n, 3) the exact IMU reading over each tick (Plant.imu_reading)
     wall_s: float
     lost: tuple[float, str] | None  # when and why the flight ended early
     fell_behind: int  # --realtime: checks (every 0.1 s) that found the loop behind the clock
@@ -168,7 +168,7 @@ def fly(
         cg_pos_m=states["position_m"],
         cg_vel_mps=vel,
         cg_quat=states["quat"],
-        accel_flu_mps2=sens[:, plant.idx.accelerometer],
+        accel_flu_mps2=plant.imu_readings_from(vel, states["quat"]),
         wall_s=wall_s,
         lost=lost,
         fell_behind=pacer.fell_behind,

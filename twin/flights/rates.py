@@ -17,7 +17,6 @@ A rate holds when it moves no figure's mean over the seeds by more than its nois
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -26,17 +25,11 @@ import numpy as np
 
 from twin.flights.estimator_check import flight_consistency
 from twin.flights.fly import fly, summarise
-from twin.settings import BarsConfig, Setup, with_physics_rate
+from twin.settings import BarsConfig, Setup, with_autopilot_rate, with_physics_rate
 
 NOISE_STDS = 2.0  # the seeds' scatter: two standard deviations
 BAR_RESOLUTION = 0.05  # of a figure's bar
 VALUE_RESOLUTION = 0.01  # of an unbarred figure's value
-
-
-def with_autopilot_rate(setup: Setup, rate_hz: float | None) -> Setup:
-    """``setup`` with ``rates.autopilot_hz`` (None: the physics rate, lockstep)."""
-    rates = setup.twin.rates.model_copy(update={"autopilot_hz": rate_hz})
-    return dataclasses.replace(setup, twin=setup.twin.model_copy(update={"rates": rates}))
 
 
 def flight_figures(setup: Setup, seed: int) -> dict[str, float]:

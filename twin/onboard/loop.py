@@ -132,6 +132,8 @@ class Onboard:
         # ramped: the targets the servos have now, from the last policy step's toward _targets
         self._ramp_from = np.zeros(len(JOINTS))
         self._out = np.zeros(len(JOINTS))
+        # the ramp's fraction at each tick of a policy period, reached at its last
+        self._ramp_f = (np.arange(policy_ticks) + 1)[:, None] / policy_ticks
         self._shadow_step = mujoco.mj_step
         self._substeps = substeps
         if self.shadow is not None:
@@ -159,8 +161,9 @@ class Onboard:
         start = self.zero_pose if pose is None else np.asarray(pose, dtype=float)
         self.prev_action = self.obs.targets_to_action(start)
         self._targets[:] = self.obs.action_to_targets(self.prev_action) if pose is not None else 0
-        self._out[:] = self._targets
+        self._out = self._targets.copy()
         self._ramp_from[:] = self._targets
+        self._ramp_rows = np.tile(self._targets, (self.policy_ticks, 1))
         self.v_forward_est = 0.0
         self.v_forward_std = float("inf")
         self.v_forward_stale = True
@@ -253,6 +256,9 @@ class Onboard:
                 action = self.policy.act(self.observation)
             self.prev_action = action
             self._targets[:] = self.obs.action_to_targets(action)
+        if self.ramp:
+            # the period's ramp at once, a row per tick (the same arithmetic as one a tick)
+            self._ramp_rows = self._ramp_from + (self._targets - self._ramp_from) * self._ramp_f
         self.policy_steps += 1
         shadow = self.shadow
         if shadow is not None:
@@ -273,8 +279,6 @@ class Onboard:
             return self._shadow_joints
         if self.ramp:
             # a first-order hold: the new targets reached at the policy period's last tick
-            f = (phase + 1) / self.policy_ticks
-            np.multiply(self._targets - self._ramp_from, f, out=self._out)
-            self._out += self._ramp_from
+            self._out = self._ramp_rows[phase]
             return self._out
         return self._targets
