@@ -38,6 +38,7 @@ from aero.frames import (
     yaw_many,
 )
 from aero.quadrotor import G0_MPS2, Quadrotor
+from aero.readings import BATTERY_A, BATTERY_V, N_READINGS
 from legs.config import LegsConfig
 from legs.model import JOINTS, LegModel
 from twin.cosim.scene import (
@@ -52,7 +53,6 @@ from twin.cosim.scene import (
 
 N_SERVOS = len(JOINTS)
 _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-READINGS_LEN = 14  # the layout of aero.Quadrotor.fast_readings, what FlightController reads
 
 
 def _sensor(model: mujoco.MjModel, name: str) -> slice:
@@ -441,7 +441,7 @@ class Plant:
             raise ValueError("the scene has no CG site")
         self.mass_kg = float(m.body_mass.sum())  # the whole robot
         self.airframe_mass_kg = airframe.mass_kg
-        self._readings = np.zeros(READINGS_LEN)
+        self._readings = np.zeros(N_READINGS)
         self._jsb = np.zeros(7)
         # views: JSBSim's wrench goes straight into the motors' controls, where the state reads it
         self._wrench = self.data.ctrl[self.idx.wrench]
@@ -524,7 +524,7 @@ class Plant:
         r = self._readings
         self._fill_readings(r, self._cg_now, 0, 7, 3, 13)
         jsb = self._jsb
-        r[12], r[13] = jsb[4], jsb[5]
+        r[BATTERY_V], r[BATTERY_A] = jsb[4], jsb[5]
         return r
 
     def imu_reading(self) -> np.ndarray:

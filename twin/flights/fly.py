@@ -10,7 +10,6 @@ definitions and keys as ``twin legs eval`` (``legs.metrics.gait_metrics``).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -18,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from aero.frames import quat_to_euler, rotate
+from aero.readings import forward_speed
 from legs.evaluate import run_constant_speed
 from legs.metrics import gait_metrics
 from twin.clock import Pacer
@@ -120,7 +120,8 @@ def fly(
             pol_ticks.append(k)
             v_est.append(twin.v_forward_est)
             v_std.append(twin.v_forward_std)
-            v_true.append(forward_speed(state.velocity_mps, state.yaw_rad))
+            v = state.velocity_mps
+            v_true.append(float(forward_speed(v[0], v[1], state.yaw_rad)))
         if k % log_every == 0:
             why = lost_reason(twin, state)
             if why is not None:
@@ -163,7 +164,7 @@ def fly(
         v_est_mps=np.array(v_est),
         v_true_mps=np.array(v_true),
         v_std_mps=np.array(v_std),
-        v_true_step_mps=vel[:, 0] * np.cos(yaw) + vel[:, 1] * np.sin(yaw),
+        v_true_step_mps=forward_speed(vel[:, 0], vel[:, 1], yaw),
         nis=np.array(nis, dtype=float).reshape(-1, 2),
         cg_pos_m=states["position_m"],
         cg_vel_mps=vel,
@@ -174,11 +175,6 @@ def fly(
         fell_behind=pacer.fell_behind,
     )
     return twin, record
-
-
-def forward_speed(vel_world: np.ndarray, yaw_rad: float) -> float:
-    """The velocity's component along the heading (m/s)."""
-    return float(vel_world[0] * math.cos(yaw_rad) + vel_world[1] * math.sin(yaw_rad))
 
 
 def lost_reason(twin: Robot, state: PlantState) -> str | None:
@@ -217,7 +213,7 @@ def _log_row(twin: Robot, ref: Reference, k: int, state: PlantState) -> list:
         yaw,
         roll,
         pitch,
-        forward_speed(state.velocity_mps, yaw),
+        float(forward_speed(state.velocity_mps[0], state.velocity_mps[1], yaw)),
         twin.v_forward_est,
         twin.v_forward_std,
         float(state.airframe_wrench_flu[2]),

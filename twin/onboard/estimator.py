@@ -70,6 +70,7 @@ from scipy.stats import chi2
 
 from aero.frames import quat_yaw
 from aero.quadrotor import G0_MPS2
+from aero.readings import forward_speed
 from twin.config import default_config, read_yaml, validate
 from twin.onboard.imu import ImuBlock, ImuConfig, ImuSample
 from twin.onboard.mocap import MocapConfig, MocapFrame
@@ -336,7 +337,7 @@ class Estimate:
     def forward_velocity(self, yaw_rad: float | None = None) -> float:
         """Velocity along the heading ``yaw_rad`` (default: the last measured yaw), m/s."""
         yaw = self.yaw_rad if yaw_rad is None else yaw_rad
-        return float(self.velocity_mps[0] * math.cos(yaw) + self.velocity_mps[1] * math.sin(yaw))
+        return float(forward_speed(self.velocity_mps[0], self.velocity_mps[1], yaw))
 
     def forward_velocity_std(self, yaw_rad: float | None = None) -> float:
         """Standard deviation of ``forward_velocity``: ``sqrt(h^T P_v h)``, m/s."""

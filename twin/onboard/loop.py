@@ -25,6 +25,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from aero.readings import Readings
 from legs.config import LegsConfig
 from legs.env import Observation, check_policy_clock, observation_parts
 from legs.export import NumpyPolicy
@@ -47,10 +48,13 @@ def body_state(
     (the CG ``lever_m`` above the hip when level), the vertical speed (up), pitch and pitch rate
     (FRD: nose up positive), the heading error from ``yaw_ref_rad`` (NED yaw, the heading the
     autopilot is asked to hold; wrapped to [-pi, pi)) and the yaw rate (FRD)."""
-    r = readings
-    hip_up = -r[2] - lever_m * math.cos(r[6]) * math.cos(r[7])
-    heading = (r[8] - yaw_ref_rad + math.pi) % (2.0 * math.pi) - math.pi
-    return np.array([hip_up - ride_height_m, -r[5], r[7], r[10], heading, r[11]])
+    r = Readings(readings)
+    hip_up = r.height_m - lever_m * r.tilt_cos
+    heading = (r.yaw_rad - yaw_ref_rad + math.pi) % (2.0 * math.pi) - math.pi
+    return np.array(
+        [hip_up - ride_height_m, r.climb_rate_mps, r.pitch_rad, r.pitch_rate_radps, heading,
+         r.yaw_rate_radps]
+    )  # fmt: skip
 
 
 class Onboard:
