@@ -472,14 +472,17 @@ def bench_train_cmd(
     ] = None,
 ) -> None:
     """The coupled env's steps/s and PPO's samples/s on it, with the paper env's as the
-    baseline, in one run (--config train_coupled.yaml)."""
+    baseline, in one run (--config: default train_walking.yaml, the recipe the default walker
+    trains on, on the default robot)."""
+    from twin.config import default_config
     from twin.envs.training import load_training
     from twin.flights.bench import bench_train
 
     if seconds <= 0:
         raise InputError("--seconds: must be > 0")
     opts = {"n_steps": n_steps, "n_envs": n_envs, "vec_env": vec_env}
-    tr = load_training(config, {k: v for k, v in opts.items() if v is not None})
+    path = config if config is not None else default_config("train_walking.yaml")
+    tr = load_training(path, {k: v for k, v in opts.items() if v is not None})
     run = RunDir.create("bench-train", out)
     run.write_config({"coupled": tr.coupled.model_dump(), "legs": tr.legs.model_dump()})
     log(f"measuring, {seconds:g} s per env and one PPO rollout each ...")

@@ -20,7 +20,6 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 _US_PER_S = 1_000_000
-_BLOCK = 256  # frames whose draws are made at once (2.6 s at 100 Hz)
 
 
 class MocapConfig(BaseModel):
@@ -100,7 +99,7 @@ class MocapModel:
     """The motion-capture system in the twin's clock loop.
 
     Each tick: ``if m.due(t): m.capture(t, pos, yaw)``, then ``for f in m.poll(t): ...``.
-    ``capture`` takes a fixed number of draws per frame (drawn in blocks of frames), so
+    ``capture`` draws everything random at capture time, a fixed number of draws per frame, so
     a seed gives the same stream whatever the fault rates. ``poll`` is O(1) when nothing
     arrives.
     """
@@ -114,14 +113,6 @@ class MocapModel:
         self._burst_left = 0  # frames still to drop in the current burst
         self._last_position_m = np.zeros(3)
         self._last_yaw_rad = 0.0
-        self._draw()
-
-    def _draw(self) -> None:
-        """The next :data:`_BLOCK` frames' draws at once (two calls of the generator, not two a
-        frame): seven normal and four uniform a frame, whatever the frame turns out to be."""
-        self._gauss = self._rng.standard_normal((_BLOCK, 7))
-        self._unif = self._rng.random((_BLOCK, 4))
-        self._drawn = 0
 
     def due(self, time_us: int) -> bool:
         """True when a capture happens at this tick (every capture period, exactly)."""
@@ -130,13 +121,8 @@ class MocapModel:
     def capture(self, time_us: int, position_m: np.ndarray, yaw_rad: float) -> MocapFrame:
         """Capture the true pose at ``time_us``; the frame arrives ``latency`` later."""
         cfg = self.cfg
-        k = self._drawn
-        if k == _BLOCK:
-            self._draw()
-            k = 0
-        self._drawn = k + 1
-        gauss = self._gauss[k]  # position noise (3), yaw noise, direction (3)
-        u = self._unif[k]  # dropout, burst start, outlier, burst length
+        gauss = self._rng.standard_normal(7)  # position noise (3), yaw noise, direction (3)
+        u = self._rng.random(4)  # dropout, burst start, outlier, burst length
         if self._burst_left > 0:
             self._burst_left -= 1
             valid = False
