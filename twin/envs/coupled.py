@@ -40,6 +40,54 @@ EXTRA_TERMS = (
 )
 
 
+def step_costs(touch_n, foot_vel, hip_torque, legs_share_n, phase, duty, clock_on, first, speed):
+    """A policy step's optional costs from its ticks' rows (``touch_n``: each foot's normal
+    force, ``foot_vel``: the feet's velocities, three a foot, ``hip_torque``: the hips'):
+    the hips' mean absolute torque, the ground force's mean excess over ``legs_share_n``, and
+    from row ``first`` on (the last: instant sampling) the share of rows with both feet off,
+    of feet off, and of feet whose contact is not the gait clock's at ``phase`` (cycles, a
+    row each; the left foot down the first ``duty``, the right half a cycle later) when
+    ``clock_on``; each foot's speed into ``speed`` (for Algorithm 1)."""
+    n = touch_n.shape[0]
+    hip = 0.0
+    excess = 0.0
+    for i in range(n):
+        hip += abs(hip_torque[i, 0]) + abs(hip_torque[i, 1])
+        e = touch_n[i, 0] + touch_n[i, 1] - legs_share_n
+        if e > 0.0:
+            excess += e
+        for f in range(2):
+            vx, vy, vz = foot_vel[i, 3 * f], foot_vel[i, 3 * f + 1], foot_vel[i, 3 * f + 2]
+            speed[i, f] = math.sqrt(vx * vx + vy * vy + vz * vz)
+    flight = 0
+    off = 0
+    miss = 0
+    for i in range(first, n):
+        left, right = touch_n[i, 0] > 0.0, touch_n[i, 1] > 0.0
+        if not left and not right:
+            flight += 1
+        off += (not left) + (not right)
+        if clock_on:
+            p = phase[i]
+            miss += (left != (p % 1.0 < duty)) + (right != ((p - 0.5) % 1.0 < duty))
+    m = n - first
+    return hip / (2 * n), excess / n, flight / m, off / (2 * m), miss / (2 * m)
+
+
+_step_costs_compiled = None
+
+
+def _compiled_step_costs():
+    """:func:`step_costs` compiled with numba (once per process, cached on disk): it runs
+    every policy step."""
+    global _step_costs_compiled
+    if _step_costs_compiled is None:
+        import numba
+
+        _step_costs_compiled = numba.njit(cache=True)(step_costs)
+    return _step_costs_compiled
+
+
 class PseudoLocomotionCoupledEnv(gym.Env):
     """Make the legs walk under a quadrotor that really carries them (issue 9).
 
@@ -249,6 +297,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._readings_rows = np.zeros((n, N_READINGS))
         self._readings_first = np.zeros(N_READINGS)
         self._v_first = 0.0
+        self._speed = np.zeros((n, 2))  # each foot's speed, a row a tick
+        self._cost_kernel = _compiled_step_costs()
         self._sub = {
             "pitch_rad": np.zeros(n),
             "v_true_mps": np.zeros(n),
@@ -438,17 +488,34 @@ class PseudoLocomotionCoupledEnv(gym.Env):
 
     def _get_rew(self, v_body: float, action: np.ndarray) -> dict[str, float]:
         rc = self._rcfg
-        kw = {"alpha": rc.alpha, "beta": rc.beta, "epsilon": rc.epsilon}
         s = self._sensors
         touch_n = s[:, self._s_touch]
-        touch = touch_n > 0.0
-        speed = np.linalg.norm(s[:, self._s_footvel].reshape(-1, 2, 3), axis=2)
-        if self.reward_sampling == "instant":
-            touch, speed = touch[-1:], speed[-1:]
-        terms = reward_terms_mean(v_body, touch, speed, **kw)
+        gc = self._clock
+        clock_on = gc is not None and v_body >= rc.epsilon
+        phase = self._step * self._clock_step + self._clock_sub
+        first = len(s) - 1 if self.reward_sampling == "instant" else 0
+        speed = self._speed
+        hip, excess, flight, feet_off, clock = self._cost_kernel(
+            touch_n,
+            s[:, self._s_footvel],
+            self._hip_torque_buf,
+            self.legs_share_n,
+            phase,
+            gc.duty if gc is not None else 0.0,
+            clock_on,
+            first,
+            speed,
+        )
+        terms = reward_terms_mean(
+            v_body,
+            touch_n[first:] > 0.0,
+            speed[first:],
+            alpha=rc.alpha,
+            beta=rc.beta,
+            epsilon=rc.epsilon,
+        )
         w = self._terms_w
-        hip = float(np.mean(np.abs(self._hip_torque_buf))) / self._stall
-        excess = np.maximum(touch_n.sum(axis=1) - self.legs_share_n, 0.0)
+        hip /= self._stall
         da = action - self._prev_action
         r = self._readings
         q = r.pitch_rate_radps
@@ -456,7 +523,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         # what the gait would pay)
         self._costs = {
             "hip_torque": hip * hip,
-            "ground_force": float(np.mean(excess)) / self._weight_n,
+            "ground_force": excess / self._weight_n,
             "action_rate": float(da @ da),
             "pitch_rate": q * q,
             # the airframe's pitch at the step's end: a gait whose stance legs tow the body
@@ -464,30 +531,20 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             "pitch": r.pitch_rad**2,
             # a flight phase, both feet off: Algorithm 1 pays it as a step without support
             # (-beta) when the body moves; the term weighs it beyond that, stopped or moving
-            "flight": float(np.mean(~touch.any(axis=1))),
+            "flight": flight,
             # each foot off the ground, the share of the feet (0: both down, 1: both up): a
             # walk's stances overlap (each foot down over half the stride or more), which
             # Algorithm 1, asking for one foot, does not ask for
-            "feet_off": float(np.mean(~touch)),
-            "clock": self._clock_cost(v_body, touch),
+            "feet_off": feet_off,
+            # the share of the step's ticks and feet whose contact is not the gait clock's
+            # (the left foot down the first ``duty`` of each cycle, the right half a cycle
+            # later; legs.env.Observation counts the same steps), while the body moves:
+            # standing, Algorithm 1 asks for both feet down whatever the clock
+            "clock": clock,
         }
         for k, c in self._costs.items():
             terms[k] = -getattr(w, k) * c
         return terms
-
-    def _clock_cost(self, v_body: float, touch: np.ndarray) -> float:
-        """The share of the step's ticks and feet whose contact is not the gait clock's (the
-        left foot down the first ``duty`` of each cycle, the right half a cycle later;
-        legs.env.Observation counts the same steps), while the body moves: standing,
-        Algorithm 1 asks for both feet down whatever the clock."""
-        gc = self._clock
-        if gc is None or v_body < self._rcfg.epsilon:
-            return 0.0
-        phase = self._step * self._clock_step + self._clock_sub
-        if len(touch) == 1:  # instant sampling: the step's last tick
-            phase = phase[-1:]
-        wanted = np.stack([phase % 1.0 < gc.duty, (phase - 0.5) % 1.0 < gc.duty], axis=1)
-        return float(np.mean(touch != wanted))
 
     def _info_now(self, terms: dict[str, float], margin: float) -> dict[str, Any]:
         r = self._readings
