@@ -297,7 +297,7 @@ class Robot:
         autopilot outside the twin), the mocap's frames and the accelerometer to the onboard
         loop.  At a policy tick, returns the policy's observation (None standing in the zero
         posture, and between policy ticks)."""
-        plant, t = self.plant, self.time_us
+        plant = self.plant
         if duties is None:
             pinned = stand if ground is None else ground  # the feet on the ground, legs still
             self.autopilot.update(plant.readings(), sp, stand=stand, pinned=pinned)
@@ -309,13 +309,17 @@ class Robot:
         self._stand = stand
         if not due:
             return None
-        # a +body policy's body state: the autopilot's readings (the view fc.update read) and
-        # the heading the built-in autopilot holds
+        return self._observe(stand)
+
+    def _observe(self, stand: bool) -> np.ndarray | None:
+        """The onboard loop's observation at this policy tick; a +body policy's body state
+        from the autopilot's readings (the view fc.update read) and the heading the built-in
+        autopilot holds."""
         body = self._needs_body
-        return onboard.observe(
-            t,
+        return self.onboard.observe(
+            self.time_us,
             stand=stand,
-            readings=plant.readings() if body else None,
+            readings=self.plant.readings() if body else None,
             yaw_ref_rad=self.fc.yaw_hold if body else 0.0,
         )
 
@@ -384,13 +388,7 @@ class Robot:
                 raise ValueError(f"{len(setpoints)} setpoints for a period of {self.policy_ticks}")
             self._intake(due)
         self._due, self._stand = True, False
-        body = self._needs_body
-        return onboard.observe(
-            self.time_us,
-            stand=False,
-            readings=plant.readings() if body else None,
-            yaw_ref_rad=self.fc.yaw_hold if body else 0.0,
-        )
+        return self._observe(False)
 
     def step_duties(
         self, duties: Sequence[float], *, stand: bool, servos: np.ndarray | None = None

@@ -50,6 +50,7 @@ from twin.cosim.scene import (
     CouplingConfig,
     scene_spec,
 )
+from twin.jit import compiled
 
 N_SERVOS = len(JOINTS)
 _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
@@ -132,32 +133,6 @@ def tick_imu(tick0: np.ndarray, cg_now: np.ndarray, g: np.ndarray, dt_s: float, 
     out[4] = (1 - 2 * (y * y + z * z)) * fx + 2 * (x * y + w * z) * fy + 2 * (x * z - w * y) * fz
     out[5] = 2 * (x * y - w * z) * fx + (1 - 2 * (x * x + z * z)) * fy + 2 * (y * z + w * x) * fz
     out[6] = 2 * (x * z + w * y) * fx + 2 * (y * z - w * x) * fy + (1 - 2 * (x * x + y * y)) * fz
-
-
-_cg_kinematics_compiled = None
-_tick_imu_compiled = None
-
-
-def _compiled_tick_imu():
-    """:func:`tick_imu` compiled with numba (once per process, cached on disk): it runs every
-    tick."""
-    global _tick_imu_compiled
-    if _tick_imu_compiled is None:
-        import numba
-
-        _tick_imu_compiled = numba.njit(cache=True)(tick_imu)
-    return _tick_imu_compiled
-
-
-def _compiled_cg_kinematics():
-    """:func:`cg_kinematics` compiled with numba (once per process, cached on disk): it runs
-    every physics step."""
-    global _cg_kinematics_compiled
-    if _cg_kinematics_compiled is None:
-        import numba
-
-        _cg_kinematics_compiled = numba.njit(cache=True)(cg_kinematics)
-    return _cg_kinematics_compiled
 
 
 class PlantState:
@@ -468,8 +443,8 @@ class Plant:
         # the CG now: position, quaternion, velocity (world), velocity and rates (body FLU)
         self._cg_now = np.zeros(16)
         self._cg_flu = np.asarray(cg_flu, dtype=float)
-        self._cg_kinematics = _compiled_cg_kinematics()
-        self._imu_kernel = _compiled_tick_imu()
+        self._cg_kinematics = compiled(cg_kinematics)  # every tick
+        self._imu_kernel = compiled(tick_imu)
         self._mj_step = mujoco.mj_step
         self._rest = substeps - 1
         self.reset()

@@ -24,6 +24,7 @@ from legs.motion import BodyMotion, PaperMotion
 from legs.reward import reward_terms_mean
 from twin.envs.config import CoupledFile, RandomisationConfig, load_coupled
 from twin.envs.randomise import Randomiser
+from twin.jit import compiled
 from twin.onboard.loop import body_state
 from twin.robot import Robot
 from twin.settings import Setup, load_setup
@@ -72,20 +73,6 @@ def step_costs(touch_n, foot_vel, hip_torque, legs_share_n, phase, duty, clock_o
             miss += (left != (p % 1.0 < duty)) + (right != ((p - 0.5) % 1.0 < duty))
     m = n - first
     return hip / (2 * n), excess / n, flight / m, off / (2 * m), miss / (2 * m)
-
-
-_step_costs_compiled = None
-
-
-def _compiled_step_costs():
-    """:func:`step_costs` compiled with numba (once per process, cached on disk): it runs
-    every policy step."""
-    global _step_costs_compiled
-    if _step_costs_compiled is None:
-        import numba
-
-        _step_costs_compiled = numba.njit(cache=True)(step_costs)
-    return _step_costs_compiled
 
 
 class PseudoLocomotionCoupledEnv(gym.Env):
@@ -298,7 +285,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._readings_first = np.zeros(N_READINGS)
         self._v_first = 0.0
         self._speed = np.zeros((n, 2))  # each foot's speed, a row a tick
-        self._cost_kernel = _compiled_step_costs()
+        self._cost_kernel = compiled(step_costs)  # every policy step
         self._sub = {
             "pitch_rad": np.zeros(n),
             "v_true_mps": np.zeros(n),
