@@ -114,13 +114,13 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     counts for itself.
 
     **Rewards.** Algorithm 1 (``alive``, ``foot_speed``, ``no_support``), averaged over the
-    policy step's physics steps (``reward_sampling: interval``) or at its last one
-    (``instant``), with ``v_body`` the autopilot's velocity setpoint (the task's phase; the
-    body's own velocity never is below epsilon).  Optional terms (``reward_terms``, weight 0 =
-    off): ``hip_torque``, ``ground_force``, ``action_rate``, ``pitch_rate``, ``pitch``,
-    ``flight``, ``feet_off``, ``clock`` (the share of the step and the feet whose contact is
-    not the gait clock's pattern, while the body moves).  The reward is the sum of the terms in
-    ``info``; ``info["score"]`` is Algorithm 1's part, and
+    policy step's ticks (the robot's, ``rates.autopilot_hz``; ``reward_sampling: interval``) or
+    at its last one (``instant``), with ``v_body`` the autopilot's velocity setpoint (the task's
+    phase; the body's own velocity never is below epsilon).  Optional terms (``reward_terms``,
+    weight 0 = off): ``hip_torque``, ``ground_force``, ``action_rate``, ``pitch_rate``,
+    ``pitch``, ``flight``, ``feet_off``, ``clock`` (the share of the step and the feet whose
+    contact is not the gait clock's pattern, while the body moves).  The reward is the sum of
+    the terms in ``info``; ``info["score"]`` is Algorithm 1's part, and
     ``info["episode_score"]`` its running sum, the figure reported.
 
     **Starting state.** The robot standing at the ride height in the zero posture (plus
@@ -147,8 +147,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     passes ``randomise=False``), ``plant_seed`` (JSBSim's turbulence seed), ``body_motion``
     (another source of the velocity command than Algorithm 2, e.g. the evaluation's
     ``legs.motion.ConstantMotion``; no standing phases then), ``record_substeps`` (``info
-    ["substeps"]``: per physics step feet, hip, pitch, true and set velocity, contacts,
-    ground force; row i the state at the start of physics step i).
+    ["substeps"]``: per tick feet, hip, pitch, true and set velocity, contacts,
+    ground force; row i the state at the start of tick i).
 
     **Version history.** v0: first version.
     """

@@ -1,5 +1,5 @@
 """A policy on the coupled env, as ``twin legs eval`` measures one on the paper's: constant
-speeds (ramp from rest, the paper's window of body x from 5 to 10 m, every physics step) and
+speeds (ramp from rest, the paper's window of body x from 5 to 10 m, every tick of the robot) and
 seeded Algorithm-2 episodes scored by Algorithm 1.  Randomisation is always off here.
 
 Besides the gait metrics of :mod:`legs.metrics` (same keys, same definitions), each speed
