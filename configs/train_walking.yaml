@@ -42,3 +42,20 @@ train:
   # a fine-tune's action noise (the committed policy's had converged to e^-4.5): the clock's
   # fine-tune from Rd2 reset it to e^-3 (README, "The clock at the gait's own cadence")
   fine_tune_log_std: -3.0
+  # PPO's minibatch (legs.yaml: 64, paper Table I), chosen by the learning curve from scratch
+  # (docs/runs/minibatch_study.md): `twin legs train --env coupled --config <this file, with
+  # train.batch_size N> --seed S`, rollouts of 2048 x 4 envs, 10 epochs.  Algorithm 1's score
+  # (the episodes ending in the 50k samples before) at 100k / 200k / 300k / 600k, at c3f3a38,
+  # seeds 0 and 1: 64 -423 / -421 / -409 / -332 (seed 0); 256 -430 / -396 / -364 / -333 and
+  # -416 / -342 / -254 / -251; 1024 -422 / -376 / -343 / -232 and -426 / -386 / -330 / -207
+  # (seed 0 on to -150 at 900k); at 2af9e2b (the robot at 1 kHz), 300k: 64 -394 / -376, 256
+  # -312 / -310, 1024 -364 / -334.  256 leads at 300k in three runs of four, then levels off or
+  # falls back as its critic begins to fit (explained variance 0 to 0.9 at 500-530k; 64's at
+  # 300k, the curve flat to 500k); 1024 rises on, the best from 500k on both seeds.  From scratch
+  # the optional terms cost 4.2-5.0 a step (flight, feet-off and clock 3.9-4.3), so a fall pays
+  # in the training reward (500-step episodes -2100 to -2600, falls within 100 steps -730 to
+  # -770; their scores -65 to -155 and -450 to -463).  1024's critic had not fit at 900k; redo
+  # this when the terms change.  Samples/s 808 / 1513-1528 / 1487-1516 (an update 1.51 / 0.53 /
+  # 0.30 s against a 5.7 s rollout).  `--resume` keeps the saved model's minibatch
+  # (walker_coupled_sb3.zip: 64); `--fine-tune` takes this one
+  batch_size: 1024
