@@ -239,7 +239,10 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
     assert (walking.legs.train.start_posture, walking.legs.train.log_std_init) == ("zero_pose", -2)
     assert walking.setup.twin.policy.targets == "ramp"
     start = {"start_posture": "zero_pose", "log_std_init": -2.0, "fine_tune_log_std": -3.0}
+    # and PPO's minibatch by the learning curve (docs/runs/minibatch_study.md)
+    start["batch_size"] = 1024
     assert walking.coupled.train == base.coupled.train | start
+    assert walking.legs.train.batch_size == 1024
     # the policy observes the gait clock (legs.yaml env.gait_clock)
     assert walking.coupled.env == base.coupled.env.model_copy(update={"clock": True})
     same = {
