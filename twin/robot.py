@@ -125,7 +125,7 @@ class Robot:
         # False: the robot's computer gets no mocap frames (a lost link; ``twin sitl`` tests)
         self.mocap_on = True
         self.servos: np.ndarray = np.zeros(4)  # the last tick's servo targets
-        self.mocap = MocapModel(est_cfg.mocap, np.random.default_rng(seed))
+        self.mocap: MocapModel  # and the IMU's model: made by reset, from the seed
         self.imu: ImuModel | None = None
         self._due = False
         self.reset()
@@ -365,6 +365,8 @@ class Robot:
         force = plant.data.actuator_force
         fc = ap.fc
         dt_us = self.dt_us
+        if len(setpoints) != self.policy_ticks:
+            raise ValueError(f"{len(setpoints)} setpoints for a period of {self.policy_ticks}")
         onboard.decide(action)
         last = len(setpoints) - 1
         for i, (pos, vel, pinned) in enumerate(setpoints):
@@ -383,10 +385,7 @@ class Robot:
             thrust_out[i] = fc.last_thrust_n
             if readings_out is not None:
                 readings_out[i] = r
-            due = i == last
-            if due is not onboard.policy_due:
-                raise ValueError(f"{len(setpoints)} setpoints for a period of {self.policy_ticks}")
-            self._intake(due)
+            self._intake(i == last)
         self._due, self._stand = True, False
         return self._observe(False)
 
