@@ -18,7 +18,7 @@ from legs.export import NumpyPolicy
 from legs.metrics import gait_metrics
 from twin.config import load
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,7 @@ from twin.onboard.estimator import (
 )
 from twin.onboard.mocap import MocapFrame, simulate
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 SAMPLE = REPO / "tests" / "data" / "motive_sample_take.csv"
 
 

@@ -20,7 +20,7 @@ from twin.hardware.servo_out import ServoOutput
 from twin.hardware.vehicle_in import VehicleLink
 from twin.settings import load_setup
 
-TAKE = Path(__file__).resolve().parents[1] / "data" / "motive_sample_take.csv"
+TAKE = Path(__file__).resolve().parents[2] / "data" / "motive_sample_take.csv"
 mavlink = mavutil.mavlink
 
 

@@ -20,7 +20,7 @@ from legs.train import train
 from twin.envs.training import load_training
 from twin.settings import load_setup
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 SMALL = {"n_envs": 1, "n_steps": 64, "batch_size": 32, "n_epochs": 1}
 
 

@@ -20,7 +20,7 @@ from twin.hardware.mocap_in import CsvReplay, NatNetSource, open_mocap
 from twin.motive import read_motive_csv
 from twin.settings import load_setup
 
-TAKE = Path(__file__).resolve().parents[1] / "data" / "motive_sample_take.csv"
+TAKE = Path(__file__).resolve().parents[2] / "data" / "motive_sample_take.csv"
 
 
 def _collect(src, n=20, timeout_s=3.0, every_s=0.002):

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 PAPER = REPO / "configs" / "twin_paper.yaml"  # the shadow loop, whose parts are timed apart
 
 

@@ -20,7 +20,7 @@ import pytest
 from twin.errors import InputError
 from twin.flights import video
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 N_FRAMES = 10
 
 # A red box on the base, in group 2 as the airframe's drawing is, falling onto a grey floor.

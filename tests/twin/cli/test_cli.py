@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 TWIN = str(Path(sys.executable).parent / "twin")  # the console script of this venv
-CLI_DIR = Path(__file__).resolve().parents[2] / "twin" / "cli"
+CLI_DIR = Path(__file__).resolve().parents[3] / "twin" / "cli"
 
 SEEDED = [
     ["legs", "train"],
