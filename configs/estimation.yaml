@@ -21,7 +21,7 @@ estimator:
   aiding: imu                  # none: mocap only (the paper's robot had no IMU link); imu: the accelerometer (imu: above, or HIGHRES_IMU + ATTITUDE over MAVLink) as the filter's input
   model: constant_velocity     # choice: the policy needs velocity only; constant_acceleration and singer are there for tuning (twin estimator tune)
   # choice, m^2/s^3, tuned twice, with measurement_noise_std_m below.  On a smooth 0-0.5-0.75-
-  # 1.0 m/s flight with 0.5 m/s^2 ramps (the ramp test in tests/twin/test_estimator.py) and R at
+  # 1.0 m/s flight with 0.5 m/s^2 ramps (the ramp test in tests/twin/onboard/test_estimator.py) and R at
   # the true 0.5 mm: RMSE 0.0144-0.0159 m/s over 0.005-0.02, 0.019 at 0.05, 0.046 at 1.  On the
   # twin's default flight (`twin fly`), whose airframe the walking legs shake by about 0.1 m/s at
   # 1.5-2 Hz and kick at every foot strike, replayed through this mocap model for seeds 0-2:

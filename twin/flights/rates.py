@@ -1,7 +1,7 @@
 """The robot's rates against the lockstep reference: the default scenario flown on the same
 seeds with the autopilot and the force model at the physics rate (1 kHz, JSBSim and MuJoCo in
 lockstep) and at another ``rates.autopilot_hz``, each figure of ``twin legs check`` compared
-with its noise (``twin bench rates``, ``tests/twin/test_rates.py``).
+with its noise (``twin bench rates``, ``tests/twin/flights/test_rates.py``).
 
 A figure's noise is the largest of
 - its scatter: twice the larger standard deviation over the seeds of the two runs (what a new

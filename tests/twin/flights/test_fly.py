@@ -327,7 +327,7 @@ def test_measured_loop_options_in_the_shadow_loop_are_one_line_exit_2(tmp_path, 
 def test_ramped_targets_slew_from_the_servos_last_to_the_policys_new() -> None:
     """``policy.targets: ramp`` in the twin's onboard loop: within each policy period the
     servos' targets go in equal steps from where they were to the policy's new targets, as the
-    coupled env trains (tests/twin/test_envs.py)."""
+    coupled env trains (tests/twin/envs/test_envs.py)."""
     twin, step, start = _flying(lambda cfg: cfg["policy"].update(targets="ramp"))
     n = twin.policy_ticks
     servos, goals = [], []
