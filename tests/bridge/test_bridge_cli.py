@@ -65,6 +65,7 @@ def test_a_policy_that_observes_the_body_is_one_line_exit_2(tmp_path):
     assert not (tmp_path / "run").exists() and not (tmp_path / "runs").exists()
 
 
+@pytest.mark.wallclock
 def test_a_take_to_a_relay_then_the_kill_signal(tmp_path):
     out = tmp_path / "run"
     # the relay is a thread of this process, not a servo: on a busy machine it may answer later

@@ -38,6 +38,7 @@ def test_bad_input_is_one_line_exit_2(args, names, tmp_path):
     assert len(lines) == 1 and lines[0].startswith("error: ") and names in lines[0], r.stderr
 
 
+@pytest.mark.wallclock
 def test_speedup_paces_faster_than_the_wall_clock(tmp_path):
     r = _twin(
         "sitl", "--duration", "2", "--speedup", "2", "--mavlink", "udpout:127.0.0.1:9",

@@ -15,6 +15,8 @@ import pytest
 
 from twin.flights.groundstation import Served, free_udp_port, loopback_sitl
 
+pytestmark = pytest.mark.wallclock  # every test here runs on the wall clock
+
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
 
 

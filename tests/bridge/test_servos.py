@@ -103,6 +103,7 @@ def test_ics_chain_over_a_pty_limits_and_rate(legs_cfg):
             out.close()
 
 
+@pytest.mark.wallclock
 def test_ics_servo_moves_at_the_datasheet_speed(legs_cfg):
     with IcsChain() as chain:
         out = _out(chain.name, legs_cfg, rate_limit_fraction=1.0)

@@ -17,6 +17,8 @@ from twin.hardware import load_hardware
 from twin.hardware.mocap_in import Pose
 from twin.hardware.vehicle_in import VehicleLink, vision_covariance
 
+pytestmark = pytest.mark.wallclock  # every test here runs on the wall clock
+
 mavlink = mavutil.mavlink
 
 

@@ -18,6 +18,8 @@ from twin.hardware.servo_out import ServoOutput
 from twin.hardware.vehicle_in import VehicleLink
 from twin.settings import load_setup
 
+pytestmark = pytest.mark.wallclock  # every test here runs on the wall clock
+
 # the script, in seconds of the bridge's clock
 MOCAP_OFF, MOCAP_ON, LINK_OFF, KILL, END = 1.6, 2.4, 3.1, 4.1, 4.6
 

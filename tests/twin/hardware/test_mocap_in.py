@@ -44,6 +44,7 @@ def _check_stream(poses, server):
     assert np.median(np.diff([p.capture_us for p in poses])) == pytest.approx(10_000, rel=0.2)
 
 
+@pytest.mark.wallclock
 def test_unicast_stream_into_the_world_frame():
     hw = load_hardware()
     with NatNetServer(speed_mps=0.5) as server:
@@ -65,6 +66,7 @@ def test_unicast_stream_into_the_world_frame():
             src.close()
 
 
+@pytest.mark.wallclock
 def test_multicast_stream_on_loopback():
     port = free_udp_port()
     hw = load_hardware()
@@ -81,6 +83,7 @@ def test_multicast_stream_on_loopback():
             src.close()
 
 
+@pytest.mark.wallclock
 def test_a_server_on_an_unsupported_bitstream_is_not_trusted():
     hw = load_hardware()
     with NatNetServer(version=(4, 1, 0, 0)) as server:
