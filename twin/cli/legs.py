@@ -166,10 +166,7 @@ def _train_coupled(config, out, seed, json_, timesteps, upd, resume, fine_tune) 
         total_timesteps=timesteps,
         resume=resume,
         fine_tune=fine_tune,
-        make_env=make_env,
-        score_key="episode_score",
-        extra_meta=tr.meta(),
-        observation=tr.meta()["observation"],
+        **tr.train_args(seed),
     )
     png = plot_learning_curve(
         run.path / "learning_curve.csv",

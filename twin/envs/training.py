@@ -63,6 +63,19 @@ class CoupledTraining:
 
         return make
 
+    def train_args(self, seed: int) -> dict:
+        """The keywords ``legs.train.train`` takes to train on this env (its envs, the score
+        the learning curve logs, the export's provenance and observation): the one place
+        ``twin legs train --env coupled`` and the training pipeline (twin/envs/pipeline.py)
+        build them, so that both train on the same envs."""
+        meta = self.meta()
+        return {
+            "make_env": self.make_env_factory(seed),
+            "score_key": "episode_score",
+            "extra_meta": meta,
+            "observation": meta["observation"],
+        }
+
     def meta(self) -> dict:
         """Provenance for the policy export."""
         env = self.coupled.env
