@@ -176,3 +176,44 @@ def parse_frame(payload: memoryview | bytes, version: tuple[int, int]) -> FrameO
     r.need(_SUFFIX.size, "frame suffix")
     _tc, _tcs, timestamp, mid, received, transmit, _params = _SUFFIX.unpack_from(r.buf, r.pos)
     return FrameOfData(frame_number, tuple(bodies), timestamp, mid, received, transmit)
+
+
+# --- the server's side: what a simulated Motive sends (``twin.flights.hil``, the tests) ---------
+def frame_packet(
+    frame_number: int,
+    bodies: list[tuple[int, tuple, tuple, bool]],
+    *,
+    timestamp_s: float,
+    stamps: tuple[int, int, int],
+    marker_set: tuple[str, list[tuple]] | None = ("all", [(0.1, 0.2, 0.3)]),
+) -> bytes:
+    """A ``NAT_FRAMEOFDATA`` packet in the NatNet 3.1 layout (the SDK PythonClient's unpacker,
+    section by section): ``bodies`` as (id, (x, y, z), (qx, qy, qz, qw), tracking valid), in
+    Motive's frame; ``stamps``: camera mid-exposure, data received, transmit (clock ticks)."""
+    p = _I32.pack(frame_number)
+    if marker_set is None:
+        p += _I32.pack(0)
+    else:
+        name, markers = marker_set
+        p += _I32.pack(1) + name.encode() + b"\0" + _I32.pack(len(markers))
+        p += b"".join(_VEC3.pack(*m) for m in markers)
+    p += _I32.pack(1) + _VEC3.pack(9.0, 9.0, 9.0)  # one unlabelled marker
+    p += _I32.pack(len(bodies))
+    for rid, pos, quat, valid in bodies:
+        p += _RIGID_BODY.pack(rid, *pos, *quat, 0.0002, 1 if valid else 0)
+    p += _I32.pack(0)  # skeletons
+    p += _I32.pack(1) + _LABELLED_MARKER.pack((1 << 16) | 1, 1.0, 2.0, 3.0, 0.01, 0, 0.0)
+    p += _I32.pack(0)  # force plates
+    p += _I32.pack(0)  # devices
+    p += _SUFFIX.pack(0, 0, timestamp_s, *stamps, 0)
+    p += _I32.pack(0)  # end of data (the C SDK's eod marker)
+    return packet(NAT_FRAMEOFDATA, p)
+
+
+def server_info_packet(version=(3, 1, 0, 0), clock_hz: int = 10_000_000) -> bytes:
+    """``NAT_SERVERINFO`` as Motive answers ``NAT_CONNECT``: its name, versions, the stamps'
+    clock, data port and multicast group."""
+    name = b"Motive".ljust(256, b"\0")
+    p = name + bytes((2, 3, 0, 0)) + bytes(version)
+    p += struct.pack("<QHB4s", clock_hz, DATA_PORT, 0, bytes((239, 255, 42, 99)))
+    return packet(NAT_SERVERINFO, p)

@@ -15,6 +15,8 @@ import threading
 import time
 import tty
 
+from bridge import natnet
+
 # KRS-2572HV datasheet: 0.13 s / 60 deg (configs/legs.yaml servo.no_load_speed_s_per_60deg);
 # ICS: 3500-11500 over 270 deg
 COUNTS_PER_DEG = 8000 / 270
@@ -174,43 +176,10 @@ class LineRelay(_PtyPeer):
 
 
 # --- NatNet ---------------------------------------------------------------------------------
-def natnet_frame(
-    frame_number: int,
-    bodies: list[tuple[int, tuple, tuple, bool]],
-    *,
-    timestamp_s: float,
-    stamps: tuple[int, int, int],
-    marker_set: tuple[str, list[tuple]] | None = ("all", [(0.1, 0.2, 0.3)]),
-) -> bytes:
-    """A NAT_FRAMEOFDATA packet in the NatNet 3.1 layout (NatNet SDK PythonClient's unpacker,
-    section by section): ``bodies`` as (id, (x, y, z), (qx, qy, qz, qw), tracking valid)."""
-    p = struct.pack("<i", frame_number)
-    if marker_set is None:
-        p += struct.pack("<i", 0)
-    else:
-        name, markers = marker_set
-        p += struct.pack("<i", 1) + name.encode() + b"\0" + struct.pack("<i", len(markers))
-        p += b"".join(struct.pack("<fff", *m) for m in markers)
-    p += struct.pack("<i", 1) + struct.pack("<fff", 9.0, 9.0, 9.0)  # one unlabelled marker
-    p += struct.pack("<i", len(bodies))
-    for rid, pos, quat, valid in bodies:
-        p += struct.pack("<i", rid) + struct.pack("<fff", *pos) + struct.pack("<ffff", *quat)
-        p += struct.pack("<f", 0.0002) + struct.pack("<h", 1 if valid else 0)
-    p += struct.pack("<i", 0)  # skeletons
-    p += struct.pack("<i", 1) + struct.pack("<i3ffhf", (1 << 16) | 1, 1.0, 2.0, 3.0, 0.01, 0, 0.0)
-    p += struct.pack("<i", 0)  # force plates
-    p += struct.pack("<i", 0)  # devices
-    p += struct.pack("<II", 0, 0) + struct.pack("<d", timestamp_s)
-    p += struct.pack("<QQQ", *stamps) + struct.pack("<h", 0)
-    p += struct.pack("<i", 0)  # end of data (the C SDK's eod marker)
-    return struct.pack("<HH", 7, len(p)) + p
-
-
-def natnet_server_info(version=(3, 1, 0, 0), clock_hz: int = 10_000_000) -> bytes:
-    name = b"Motive".ljust(256, b"\0")
-    p = name + bytes((2, 3, 0, 0)) + bytes(version)
-    p += struct.pack("<QHB4s", clock_hz, 1511, 0, socket.inet_aton("239.255.42.99"))
-    return struct.pack("<HH", 1, len(p)) + p
+# the packets as Motive sends them: bridge.natnet's own encoders (the package's simulated Motive
+# server, twin.flights.hil, sends the same bytes)
+natnet_frame = natnet.frame_packet
+natnet_server_info = natnet.server_info_packet
 
 
 class NatNetServer(_Peer):
