@@ -360,32 +360,68 @@ class Robot:
         thrust into ``thrust_out`` and (given) its readings into ``readings_out``.  The same
         ticks as those calls one by one (a test proves it), with the Python between them
         once."""
-        plant, onboard, ap, sp = self.plant, self.onboard, self.autopilot, self.sp
-        plant_step, readings, update, output = plant.step, plant.readings, ap.update, onboard.output
-        force = plant.data.actuator_force
-        fc = ap.fc
-        dt_us = self.dt_us
+        self._policy_begin(action, setpoints)
+        plant = self.plant
+        force, physics, drive, advance = (
+            plant.data.actuator_force,
+            plant.physics,
+            self._drive,
+            self._advance,
+        )
+        for i, setpoint in enumerate(setpoints):
+            drive()
+            physics()
+            advance(
+                i, setpoint, force, sensors_out, actuator_force_out, actuators, thrust_out,
+                readings_out,
+            )  # fmt: skip
+        return self._policy_end()
+
+    # the policy step's parts, which a batch of robots (twin.robot_batch) runs around one
+    # physics step of them all
+    def _policy_begin(self, action: np.ndarray, setpoints: Sequence) -> None:
+        """The policy tick's second half begins: the action."""
         if len(setpoints) != self.policy_ticks:
             raise ValueError(f"{len(setpoints)} setpoints for a period of {self.policy_ticks}")
-        onboard.decide(action)
-        last = len(setpoints) - 1
-        for i, (pos, vel, pinned) in enumerate(setpoints):
-            # the tick's second half
-            self.servos = out = output(False)
-            state = plant_step(ap.duties, out)
-            sensors_out[i] = state.raw_sensors
-            actuator_force_out[i] = force[actuators]
-            self.tick += 1
-            self.time_us += dt_us
-            self.state = state
-            # and the next tick's first half
-            sp.position_ned_m, sp.velocity_ned_mps = pos, vel
-            r = readings()
-            update(r, sp, stand=False, pinned=pinned)
-            thrust_out[i] = fc.last_thrust_n
-            if readings_out is not None:
-                readings_out[i] = r
-            self._intake(i == last)
+        self.onboard.decide(action)
+
+    def _drive(self) -> None:
+        """A tick's second half up to the physics: the servo targets and the force model."""
+        self.servos = out = self.onboard.output(False)
+        self.plant.force_model(self.autopilot.duties, out)
+
+    def _advance(
+        self,
+        i: int,
+        setpoint: tuple[tuple, tuple, bool],
+        force: np.ndarray,
+        sensors_out: np.ndarray,
+        actuator_force_out: np.ndarray,
+        actuators: np.ndarray,
+        thrust_out: np.ndarray,
+        readings_out: np.ndarray | None,
+    ) -> None:
+        """Tick ``i`` of the policy step stepped (``force``: MuJoCo's actuator forces after
+        it), then the next tick's first half at ``setpoint``."""
+        state = self.plant.stepped()
+        sensors_out[i] = state.raw_sensors
+        actuator_force_out[i] = force[actuators]
+        self.tick += 1
+        self.time_us += self.dt_us
+        self.state = state
+        pos, vel, pinned = setpoint
+        sp = self.sp
+        sp.position_ned_m, sp.velocity_ned_mps = pos, vel
+        r = self.plant.readings()
+        ap = self.autopilot
+        ap.update(r, sp, stand=False, pinned=pinned)
+        thrust_out[i] = ap.fc.last_thrust_n
+        if readings_out is not None:
+            readings_out[i] = r
+        self._intake(i == self.policy_ticks - 1)
+
+    def _policy_end(self) -> np.ndarray | None:
+        """The next policy tick begun: its observation."""
         self._due, self._stand = True, False
         return self._observe(False)
 

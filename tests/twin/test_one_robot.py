@@ -26,18 +26,19 @@ class _Tape:
 
 def _record(env: PseudoLocomotionCoupledEnv) -> _Tape:
     tape, robot = _Tape(), env.robot
-    update, step = robot.autopilot.update, robot.plant.step
+    update, stepped = robot.autopilot.update, robot.plant.stepped
 
     def recording_update(readings, sp, *, stand, pinned):
         tape.setpoints.append((sp.position_ned_m, sp.velocity_ned_mps, sp.yaw_rad, stand, pinned))
         return update(readings, sp, stand=stand, pinned=pinned)
 
-    def recording_step(motors, servos):
-        state = step(motors, servos)
+    def recording_stepped():
+        state = stepped()
         tape.states.append((state.raw_sensors.copy(), state.raw_jsbsim.copy()))
         return state
 
-    robot.autopilot.update, robot.plant.step = recording_update, recording_step
+    # every tick's plant step ends in stepped (Plant.step, or a policy step's parts)
+    robot.autopilot.update, robot.plant.stepped = recording_update, recording_stepped
     return tape
 
 

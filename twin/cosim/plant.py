@@ -53,7 +53,7 @@ from twin.cosim.scene import (
 from twin.jit import compiled
 
 N_SERVOS = len(JOINTS)
-_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)  # MuJoCo's flag: sensors off
 
 
 def _sensor(model: mujoco.MjModel, name: str) -> slice:
@@ -418,18 +418,6 @@ class Plant:
         self.airframe_mass_kg = airframe.mass_kg
         self._readings = np.zeros(N_READINGS)
         self._jsb = np.zeros(7)
-        # views: JSBSim's wrench goes straight into the motors' controls, where the state reads it
-        self._wrench = self.data.ctrl[self.idx.wrench]
-        self._servos = self.data.ctrl[self.idx.servos]
-        self._state = PlantState(
-            0,
-            self.data.sensordata,
-            self._jsb,
-            self._wrench,
-            self.idx,
-            -np.asarray(cg_flu),
-            np.array(m.opt.gravity),
-        )
         self._fill_readings = compiled_readings_from_sensors()
         # the IMU's reading of the last tick, as twin.onboard.imu.ImuBlock lays it out: the
         # attitude at the tick's start, then (FORCE_AT on) the specific force averaged over
@@ -447,6 +435,9 @@ class Plant:
         self._imu_kernel = compiled(tick_imu)
         self._mj_step = mujoco.mj_step
         self._rest = substeps - 1
+        self._hip_from_cg_flu = -np.asarray(cg_flu)
+        self.batched = False
+        self._own_state()
         self.reset()
 
     # --- set-up ------------------------------------------------------------------------------
@@ -455,6 +446,9 @@ class Plant:
         in the zero posture (or ``joint_angles_rad``) with the feet on the ground and their
         servos holding it, the rotors still."""
         pose = np.zeros(N_SERVOS) if joint_angles_rad is None else np.asarray(joint_angles_rad)
+        if self.batched:
+            self.batched = False
+            self._own_state()
         self.quad.reset()
         d, b = self.data, self._bq
         self.legs.reset(pose)
@@ -485,8 +479,9 @@ class Plant:
         """The CG's state now, from the free base's qpos and qvel (MuJoCo's sensors of this
         instant are only computed by the step that starts from it), and JSBSim's readings."""
         if not self._fresh:
-            d = self.data
-            self._cg_kinematics(d.qpos, d.qvel, self._bq, self._bv, self._cg_flu, self._cg_now)
+            self._cg_kinematics(
+                self._qpos, self._qvel, self._bq, self._bv, self._cg_flu, self._cg_now
+            )
             self._jsb[:] = self._jsb_next
             self._fresh = True
 
@@ -545,6 +540,28 @@ class Plant:
         """One tick with four ESC duties in [0, 1] (rotors 0..3 as in
         ``aero.Quadrotor.set_esc``) and four servo targets (rad, ``legs.model.JOINTS``), held
         over its physics steps.  Returns the state at the tick's start."""
+        self.force_model(motors, servos)
+        self.physics()
+        return self.stepped()
+
+    def physics(self) -> None:
+        """The tick's MuJoCo steps (:meth:`step`, between :meth:`force_model` and
+        :meth:`stepped`): the first computes every sensor at its start (the state returned: the
+        tick's instant), the rest of the tick in one call without them."""
+        m, d = self.model, self.data
+        self._mj_step(m, d)
+        if self._rest:
+            opt = m.opt
+            flags = opt.disableflags
+            opt.disableflags = flags | NO_SENSORS
+            self._mj_step(m, d, self._rest)
+            opt.disableflags = flags
+
+    def force_model(self, motors, servos) -> None:
+        """The tick's first part (:meth:`step`): JSBSim's force model at the state now with
+        the motor commands, its wrench and the servo targets into MuJoCo's controls.  Then
+        :meth:`physics` (or a batch's, ``twin.robot_batch``, for many plants at once) and
+        :meth:`stepped`."""
         self._now()
         quad = self.quad
         quad.set_esc(motors)
@@ -558,24 +575,48 @@ class Plant:
         wr = self._wrench
         wr[0], wr[1], wr[2], wr[3], wr[4], wr[5] = fx, -fy, -fz, mx, -my, -mz
         self._servos[:] = servos
-        # the tick's first physics step computes every sensor at its start (the state
-        # returned: the tick's instant), the rest of the tick in one call without them
-        m, d = self.model, self.data
-        self._mj_step(m, d)
-        if self._rest:
-            opt = m.opt
-            flags = opt.disableflags
-            opt.disableflags = flags | _NO_SENSORS
-            self._mj_step(m, d, self._rest)
-            opt.disableflags = flags
+
+    def stepped(self) -> PlantState:
+        """The tick's last part, its physics stepped: the state of the tick's instant."""
         self._fresh = False
         # JSBSim's readings for the next instant (its step has ended there); the state
         # returned keeps this instant's until the next step
-        self._jsb_next = quad.host_readings()
+        self._jsb_next = self.quad.host_readings()
         state = self._state
         state.time_us = self.time_us
         self.time_us += self.dt_us
         return state
+
+    # --- in a batch ---------------------------------------------------------------------------
+    def _own_state(self) -> None:
+        """The plant's MuJoCo state in its own MjData (its views: JSBSim's wrench goes straight
+        into the motors' controls, where the state reads it)."""
+        d = self.data
+        self._bind(d.qpos, d.qvel, d.ctrl)
+
+    def _bind(self, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray) -> None:
+        self._qpos, self._qvel = qpos, qvel
+        self._wrench = ctrl[self.idx.wrench]
+        self._servos = ctrl[self.idx.servos]
+        self._state = PlantState(
+            0,
+            self.data.sensordata,
+            self._jsb,
+            self._wrench,
+            self.idx,
+            self._hip_from_cg_flu,
+            self._g,
+        )
+        self._fresh = False
+
+    def attach(self, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray) -> None:
+        """Hand the MuJoCo state to a batch's row (``twin.robot_batch``: its live views of
+        this simulation's qpos, qvel and ctrl, the row loaded with this plant's state by the
+        caller): from now on the plant reads and writes them, and the batch steps the physics
+        between :meth:`force_model` and :meth:`stepped` (its sensors copied into this plant's
+        ``data.sensordata``).  :meth:`reset` takes the state back."""
+        self.batched = True
+        self._bind(qpos, qvel, ctrl)
 
     # --- readings ----------------------------------------------------------------------------
     def bolted_inertia_kgm2(self) -> tuple[float, float, float]:

@@ -401,6 +401,15 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         return obs, self._info_now({}, 1.0)
 
     def step(self, action: np.ndarray):
+        action, setpoints, v_body, i_now = self._step_begin(action)
+        obs = self.robot.policy_step(action, setpoints, *self._step_buffers())
+        return self._step_end(action, obs, v_body, i_now)
+
+    # the step's parts, which the batched env (twin.envs.batched) runs around one policy step
+    # of all its robots
+    def _step_begin(self, action: np.ndarray) -> tuple[np.ndarray, list, float, int]:
+        """The action clipped, the period's setpoints, Algorithm 1's ``v_body`` and the
+        command's count before the step."""
         action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         n, sub = self.frame_skip, self._sub
         record = self.record_substeps
@@ -409,6 +418,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         # a step, so drawn before the physics as after it)
         i_now = self._i
         setpoints = []
+        v_body = self._v_ref
         for k in range(n):
             if k == n - 1:
                 v_body = self._v_ref  # Algorithm 1's v_body: the setpoint the step ends at
@@ -416,15 +426,22 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             setpoints.append(self._setpoint())
             if record:
                 sub["v_setpoint_mps"][(k + 1) % n] = self._v_ref
-        obs = self.robot.policy_step(
-            action,
-            setpoints,
+        return action, setpoints, v_body, i_now
+
+    def _step_buffers(self) -> tuple:
+        """Where :meth:`twin.robot.Robot.policy_step` writes the ticks' rows."""
+        return (
             self._sensors,
             self._hip_torque_buf,
             self._hips,
             self._thrust,
-            self._readings_rows if record else None,
+            self._readings_rows if self.record_substeps else None,
         )
+
+    def _step_end(self, action: np.ndarray, obs: np.ndarray | None, v_body: float, i_now: int):
+        """The step's reward, end and info from its ticks' rows and the next observation."""
+        n, sub = self.frame_skip, self._sub
+        record = self.record_substeps
         r = self._readings
         peak = max(self._thrust_first, float(self._thrust[:-1].max()) if n > 1 else 0.0)
         self._thrust_first = float(self._thrust[-1])

@@ -334,11 +334,11 @@ def test_ramped_targets_slew_to_each_step_s_over_its_period(setup, coupled) -> N
         env.reset(seed=0)
         got = []
 
-        def recording(duties, targets, got=got, step=env.plant.step):
+        def recording(duties, targets, got=got, force_model=env.plant.force_model):
             got.append(np.array(targets))
-            return step(duties, targets)
+            return force_model(duties, targets)
 
-        env.plant.step = recording
+        env.plant.force_model = recording  # every tick's targets go in there
         a1, a2 = np.array([0.5, -0.5, 0.2, 0.1]), np.array([-0.5, 0.5, 0.0, -0.3])
         env.step(a1)
         env.step(a2)
