@@ -11,6 +11,8 @@ links:
   heartbeat_hz: 1                # MAVLink heartbeat: 1 Hz
   streams_hz:                    # SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM change them in flight
     ATTITUDE: 50                 # issue 10: 50 Hz where the autopilots stream it (PX4 onboard link 100 Hz)
+    ATTITUDE_QUATERNION: 50      # choice: as ATTITUDE; a companion computer asks more with SET_MESSAGE_INTERVAL
+    HIGHRES_IMU: 50              # choice: PX4 streams it on its onboard link (rate from memory, not checked here); the mean over each interval, the part's noise (configs/estimation.yaml imu); at most the vehicle's tick rate (twin.yaml rates.autopilot_hz)
     LOCAL_POSITION_NED: 50
     GLOBAL_POSITION_INT: 50
     SERVO_OUTPUT_RAW: 10         # the motors (servo1-4) and the legs' servo targets (servo5-8)

@@ -37,13 +37,17 @@ class LandedState(Enum):
 class Target:
     """The autopilot's setpoint for this step (NED, CG), and what the legs and the autopilot
     are told: ``stand`` holds the legs in the zero posture, ``ground`` that the feet are on
-    the ground (standing still at the floor)."""
+    the ground (standing still at the floor).  ``attitude_rad`` (roll, pitch, yaw, NED) and
+    ``thrust_n``: an attitude and collective thrust from outside (SET_ATTITUDE_TARGET) that
+    replace the position target while they are fresh; None otherwise."""
 
     position_ned_m: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     velocity_ned_mps: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     yaw_rad: float = 0.0
     stand: bool = True
     ground: bool = True
+    attitude_rad: tuple[float, float, float] | None = None
+    thrust_n: float | None = None
 
 
 @dataclass
@@ -96,6 +100,12 @@ class Guidance:
         self.want_disarm = False
         self._reset_to(position_ned_m, yaw_rad)
         self.landed_state = LandedState.ON_GROUND
+
+    def follow_vehicle(self, position_ned_m, yaw_rad: float) -> None:
+        """The reference where the vehicle is, still following setpoints: while an attitude
+        target flies it, so that a hold after it stops where the vehicle was."""
+        self._reset_to(position_ned_m, yaw_rad)
+        self.behaviour = Behaviour.GUIDED
 
     def _reset_to(self, position_ned_m, yaw_rad: float) -> None:
         t = self.target

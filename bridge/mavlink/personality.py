@@ -67,6 +67,9 @@ ARDUCOPTER = Personality(
         "LAND": (9, Behaviour.LAND),
         "POSHOLD": (16, Behaviour.HOLD),
         "BRAKE": (17, Behaviour.HOLD),
+        # attitude and thrust setpoints without a position estimate (SET_ATTITUDE_TARGET only;
+        # ArduCopter's mode 20, pymavlink's mode_mapping_acm)
+        "GUIDED_NOGPS": (20, Behaviour.GUIDED),
     },
     initial_mode="STABILIZE",
     version=(4, 5, 7),  # ArduCopter 4.5.7, the stable release its mode numbers are taken from

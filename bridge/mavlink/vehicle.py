@@ -4,11 +4,16 @@ station or an offboard API needs from it, answered as ArduCopter or PX4 answer.
 Served: heartbeat; commands (COMMAND_LONG and COMMAND_INT, each acknowledged to its sender)
 for arming with pre-arm checks, take-off, land, return, hold, mode changes, reposition,
 mission start, message intervals and requests; SET_MODE; position and velocity setpoints
-(SET_POSITION_TARGET_LOCAL_NED, and ArduPilot's guided MISSION_ITEM_INT with current 2); the
+(SET_POSITION_TARGET_LOCAL_NED, and ArduPilot's guided MISSION_ITEM_INT with current 2);
+attitude and thrust setpoints (SET_ATTITUDE_TARGET, in PX4's OFFBOARD and ArduCopter's GUIDED
+and GUIDED_NOGPS, the thrust normalised by the hover-thrust parameter, MPC_THR_HOVER or
+MOT_THST_HOVER, lost after ``failsafe.setpoint_timeout_s``); the
 mission protocol (upload, download, clear, set current) for the mission type; the parameter
 protocol over the autopilot's gains; TIMESYNC; telemetry streams at configured rates that
-SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM change.  Failsafes: ground-station heartbeat
-lost, setpoints lost, mocap lost.  MAVLink 2 signing with a key.
+SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM change, among them the accelerometer
+(HIGHRES_IMU: the mean specific force over the interval since the last one, stamped at its end
+on the vehicle's clock, with the simulated part's noise) and ATTITUDE_QUATERNION.
+Failsafes: ground-station heartbeat lost, setpoints lost, mocap lost.  MAVLink 2 signing with a key.
 
 The vehicle runs on the twin's clock (:meth:`Vehicle.step`, once per physics step); what it
 knows of the robot comes in as :class:`Telemetry`, what it wants as a
@@ -23,7 +28,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from aero.frames import geodetic_to_ned, ned_to_geodetic
+from aero.frames import euler_to_quat, geodetic_to_ned, ned_to_geodetic, quat_to_euler
 from bridge.config import SitlConfig
 from bridge.mavlink.guidance import MISSION_COMMANDS, Guidance, LandedState, MissionItem, Target
 from bridge.mavlink.link import Link, TLog, mavutil
@@ -36,6 +41,17 @@ _US = 1_000_000
 _IGNORE_POS = 0b111
 _IGNORE_VEL = 0b111000
 _IGNORE_YAW = 1 << 10
+# SET_ATTITUDE_TARGET type_mask bits (MAVLink common: ATTITUDE_TARGET_TYPEMASK): body roll,
+# pitch and yaw rate 1, 2, 4; throttle 64; attitude 128
+_ATT_IGNORE_THRUST = 1 << 6
+_ATT_IGNORE_ATTITUDE = 1 << 7
+# ArduCopter GUID_OPTIONS bit 3 (8): SET_ATTITUDE_TARGET's thrust is a thrust, not a climb rate
+# (ArduCopter mode_guided.cpp, Option::SetAttitudeTarget_ThrustAsThrust)
+_GUID_THRUST_AS_THRUST = 1 << 3
+# the hover-thrust parameter each personality normalises SET_ATTITUDE_TARGET's thrust by
+HOVER_THRUST_PARAM = {"px4": "MPC_THR_HOVER", "arducopter": "MOT_THST_HOVER"}
+# HIGHRES_IMU fields_updated: the accelerometer (bits 0-2) and the gyro (bits 3-5)
+_HIGHRES_ACC_GYRO = 0b111111
 _FRAMES_LOCAL = (mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_OFFSET_NED)
 _FRAMES_BODY = (mavlink.MAV_FRAME_BODY_NED, mavlink.MAV_FRAME_BODY_OFFSET_NED)
 _FRAMES_RELATIVE = (
@@ -106,6 +122,8 @@ class Telemetry:
     v_forward_std_mps: float = 0.0
     estimator_ok: bool = True  # initialised, and a frame accepted lately (not stale)
     estimator_initialised: bool = True
+    # the accelerometer over the last step: the mean specific force (body FRD, m/s^2), exact
+    specific_force_frd_mps2: tuple[float, float, float] = (0.0, 0.0, -9.80665)
 
 
 @dataclass
@@ -142,8 +160,17 @@ class Vehicle:
         tlog: Path | None,
         key: bytes | None = None,
         log: Callable[[str], None] = lambda _msg: None,
+        weight_n: float | None = None,
+        imu_noise: Callable[[int, tuple[float, float, float]], tuple[float, float, float]]
+        | None = None,
     ):
+        """``weight_n``: the vehicle's weight, which SET_ATTITUDE_TARGET's thrust at the
+        hover-thrust parameter carries (None: attitude targets refused); ``imu_noise``: the
+        accelerometer's part, turning (time us, exact mean specific force FRD) into what the
+        part reads (None: exact)."""
         self.cfg = cfg
+        self.weight_n = weight_n
+        self.imu_noise = imu_noise
         self.pers = PERSONALITIES[cfg.personality]
         self.params = params
         self._param_names = list(params)
@@ -176,6 +203,14 @@ class Vehicle:
         self._last_reached = -1
         self.sent: dict[str, int] = {}
         self._boot_wall = time.time()
+        # SET_ATTITUDE_TARGET: (roll, pitch, yaw NED, thrust N) and when it came (vehicle us)
+        self._attitude: tuple[float, float, float, float] | None = None
+        self._attitude_us = 0
+        self.attitude_targets = 0
+        self._refused_said: set[str] = set()
+        # the accelerometer's sum since the last HIGHRES_IMU, and that message's time
+        self._imu_sum = [0.0, 0.0, 0.0]
+        self._imu_n = 0
 
     def _steps(self, hz: float) -> int:
         return max(1, round(_US / hz / self.dt_us)) if hz > 0 else 0
@@ -194,6 +229,13 @@ class Vehicle:
         self._failsafes(tel.time_us)
         g = self.guidance
         target = g.update(tel.position_ned_m)
+        self._attitude_target(tel, target)
+        f = tel.specific_force_frd_mps2
+        s = self._imu_sum
+        s[0] += f[0]
+        s[1] += f[1]
+        s[2] += f[2]
+        self._imu_n += 1
         if self._pending_setpoint_wall is not None:  # the first step that uses the setpoint
             now = time.perf_counter()
             self.counters.setpoint_latency_us.append(int((now - self._pending_setpoint_wall) * _US))
@@ -447,6 +489,66 @@ class Vehicle:
         self.log(f"disarmed ({why})")
 
     # --- setpoints ---------------------------------------------------------------------------
+    def _attitude_target(self, tel: Telemetry, target: Target) -> None:
+        """A fresh attitude target replaces the position target, the reference kept where the
+        vehicle is; one older than ``failsafe.setpoint_timeout_s`` (PX4 COM_OF_LOSS_T) is lost:
+        the vehicle holds there."""
+        att = self._attitude
+        if att is not None and (not self.armed or not self._following()):
+            att = self._attitude = None  # another mode, a failsafe, disarmed
+        if att is None:
+            target.attitude_rad, target.thrust_n = None, None
+            return
+        if (tel.time_us - self._attitude_us) / _US > self.cfg.failsafe.setpoint_timeout_s:
+            self._attitude = None
+            target.attitude_rad, target.thrust_n = None, None
+            self._enter_failsafe(None, "attitude setpoints lost: holding", None)
+            self.guidance.hold()
+            self.guidance.behaviour = Behaviour.GUIDED  # the next setpoint resumes
+            return
+        self.guidance.follow_vehicle(tel.position_ned_m, tel.euler_rad[2])
+        target.attitude_rad, target.thrust_n = att[:3], att[3]
+
+    def _refuse(self, why: str) -> None:
+        """Say once why attitude targets are ignored."""
+        if why not in self._refused_said:
+            self._refused_said.add(why)
+            self._statustext(f"SET_ATTITUDE_TARGET ignored: {why}", mavlink.MAV_SEVERITY_WARNING)
+            self.log(f"SET_ATTITUDE_TARGET ignored: {why}")
+
+    def _on_set_attitude_target(self, link: Link, msg) -> None:
+        # PX4 takes it in OFFBOARD, ArduCopter in GUIDED and GUIDED_NOGPS (both: the GUIDED
+        # behaviour), armed; both need the attitude and the thrust (ArduCopter PR 2959)
+        if not self.armed or not self._following():
+            return
+        mask = msg.type_mask
+        if mask & (_ATT_IGNORE_THRUST | _ATT_IGNORE_ATTITUDE):
+            self._refuse("attitude and thrust are both needed")
+            return
+        if self.pers.name == "arducopter" and not (
+            int(self._param("GUID_OPTIONS", 0.0)) & _GUID_THRUST_AS_THRUST
+        ):
+            # ArduCopter reads the thrust as a climb rate then, which this vehicle does not fly
+            self._refuse("GUID_OPTIONS bit 3 (thrust as thrust) is not set")
+            return
+        if self.weight_n is None:
+            self._refuse("no thrust model")
+            return
+        q = tuple(float(v) for v in msg.q)
+        norm = math.sqrt(sum(v * v for v in q))
+        if not (math.isfinite(norm) and abs(norm - 1.0) < 1e-3 and math.isfinite(msg.thrust)):
+            self._refuse("the quaternion is not a unit quaternion")
+            return
+        hover = self._param(HOVER_THRUST_PARAM[self.pers.name], 0.5)
+        thrust = min(max(float(msg.thrust), 0.0), 1.0)
+        roll, pitch, yaw = quat_to_euler(q)
+        self._attitude = (roll, pitch, yaw, thrust / hover * self.weight_n)
+        self._attitude_us = self._tel.time_us
+        self.attitude_targets += 1
+        self._setpoint_us = self._tel.time_us
+        if self._pending_setpoint_wall is None:
+            self._pending_setpoint_wall = time.perf_counter()
+
     def _following(self) -> bool:
         return self.guidance.behaviour is Behaviour.GUIDED
 
@@ -819,6 +921,31 @@ class Vehicle:
         pr, qr, rr = tel.rates_frd_radps
         return self._mav().attitude_encode(self._time_boot_ms(tel), r, p, y, pr, qr, rr)
 
+    def _m_attitude_quaternion(self, tel: Telemetry):
+        q = euler_to_quat(*tel.euler_rad)
+        pr, qr, rr = tel.rates_frd_radps
+        return self._mav().attitude_quaternion_encode(
+            self._time_boot_ms(tel), *(float(v) for v in q), pr, qr, rr
+        )
+
+    def _m_highres_imu(self, tel: Telemetry):
+        # the mean over the steps since the last one (an autopilot's integrated IMU, as PX4's
+        # sensor_combined averages its samples over accelerometer_integral_dt), stamped at the
+        # end of that interval on the vehicle's clock; the part's noise for that interval
+        n = self._imu_n
+        if n == 0:
+            return None
+        s = self._imu_sum
+        mean = (s[0] / n, s[1] / n, s[2] / n)
+        self._imu_sum, self._imu_n = [0.0, 0.0, 0.0], 0
+        t_us = tel.time_us  # each step's reading is the tick before it: they end now
+        if self.imu_noise is not None:
+            mean = self.imu_noise(t_us, mean)
+        pr, qr, rr = tel.rates_frd_radps
+        return self._mav().highres_imu_encode(
+            t_us, *mean, pr, qr, rr, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, _HIGHRES_ACC_GYRO
+        )
+
     def _m_local_position_ned(self, tel: Telemetry):
         n, e, d = (tel.position_ned_m[k] - self.home_ned[k] for k in range(3))
         vn, ve, vd = tel.velocity_ned_mps
@@ -925,6 +1052,8 @@ class Vehicle:
 
 _STREAMABLE: dict[str, Callable[[Vehicle, Telemetry], object]] = {
     "ATTITUDE": Vehicle._m_attitude,
+    "ATTITUDE_QUATERNION": Vehicle._m_attitude_quaternion,
+    "HIGHRES_IMU": Vehicle._m_highres_imu,
     "LOCAL_POSITION_NED": Vehicle._m_local_position_ned,
     "GLOBAL_POSITION_INT": Vehicle._m_global_position_int,
     "GPS_RAW_INT": Vehicle._m_gps_raw_int,

@@ -19,20 +19,25 @@ import numpy as np
 from pydantic import ValidationError
 
 from aero.config import ControllerConfig
+from aero.controller import Mode
 from aero.readings import Readings
 from bridge.config import SitlConfig
 from bridge.mavlink.guidance import Target
 from bridge.mavlink.link import passphrase_key
-from bridge.mavlink.vehicle import Param, Telemetry, Vehicle
+from bridge.mavlink.vehicle import HOVER_THRUST_PARAM, Param, Telemetry, Vehicle
 from twin.clock import Pacer
 from twin.config import default_config, load
 from twin.errors import InputError
+from twin.onboard.imu import ImuModel
 from twin.robot import Robot
 
 _US = 1_000_000
 # how often the estimator's health (stale, initialised) is read for the vehicle: it predicts
 # the filter forward, too dear for every physics step
 _HEALTH_HZ = 10
+# the vehicle's accelerometer (HIGHRES_IMU): its own random stream of the seed, beside the
+# mocap's, the robot's IMU's and the servo readout's (twin.robot, twin.onboard)
+VEHICLE_IMU_STREAM = 3
 
 # The autopilot's gains as each personality names them, where the meaning and the unit are
 # the autopilot's own (ArduCopter's PSC_*/ATC_ANG_*, PX4's MPC_*/MC_*_P: m/s^2 per m/s, 1/s).
@@ -132,6 +137,9 @@ class Sitl:
         log: Callable[[str], None] = lambda _m: None,
     ):
         self.twin, self.cfg = twin, cfg
+        # servo targets from outside the robot's computer (a servo bus in the loop,
+        # twin.flights.hil): replace the onboard loop's while set
+        self.servos: np.ndarray | None = None
         twin.disarm()  # on the rig, motors off, until a ground station arms it
         # a served vehicle runs for hours: the estimator keeps no per-frame log (36 MB an hour)
         twin.onboard.estimator.nis_log = None
@@ -141,14 +149,46 @@ class Sitl:
             params["MIS_TAKEOFF_ALT"] = Param(
                 cfg.guidance.takeoff_alt_m, lambda v: v if v > 0 else None
             )
+        else:
+            # ArduCopter's default 0: SET_ATTITUDE_TARGET's thrust is a climb rate; bit 3 (8)
+            # makes it a thrust, which is what the bridge sends
+            params["GUID_OPTIONS"] = Param(0.0, lambda v: v if v == int(v) and v >= 0 else None)
+        # the hover thrust as the autopilot learns it (PX4 MPC_THR_HOVER, ArduCopter
+        # MOT_THST_HOVER): the robot's weight over the most the rotors give at the start
+        r0 = Readings(twin.plant.readings())
+        hover = twin.weight_n() / twin.fc.max_collective_thrust_n(r0.battery_v, r0.battery_a)
+        params[HOVER_THRUST_PARAM[cfg.personality]] = Param(
+            hover, lambda v: v if 0.0 < v < 1.0 else None
+        )
+        imu_cfg = twin.setup.estimation.imu
+        self._imu = (
+            ImuModel(imu_cfg, np.random.default_rng((twin.seed, VEHICLE_IMU_STREAM)))
+            if imu_cfg is not None
+            else None
+        )
         self.vehicle = Vehicle(
-            cfg, params, dt_us=twin.dt_us, home_ned_m=home, tlog=tlog, key=key, log=log
+            cfg,
+            params,
+            dt_us=twin.dt_us,
+            home_ned_m=home,
+            tlog=tlog,
+            key=key,
+            log=log,
+            weight_n=twin.weight_n(),
+            imu_noise=self._imu_noise if self._imu is not None else None,
         )
         self._health_every = twin.setup.ticks(_HEALTH_HZ, "sitl health check rate")
         self._estimator_ok = False
         self.tel = Telemetry(battery_cells=twin.plant.quad.battery_cells())
         self.busy_s = 0.0
         self.steps = 0
+
+    def _imu_noise(self, time_us: int, frd: tuple[float, float, float]):
+        """The vehicle's accelerometer part on an exact mean specific force (FRD)."""
+        assert self._imu is not None
+        f = self._imu.read(time_us, np.array([frd[0], -frd[1], -frd[2]]), (1.0, 0.0, 0.0, 0.0))
+        x, y, z = f.specific_force_flu_mps2.tolist()
+        return (x, -y, -z)
 
     def telemetry(self) -> Telemetry:
         """The robot as the vehicle sees it: the autopilot's readings, the legs, the estimate."""
@@ -160,6 +200,9 @@ class Sitl:
         tel.euler_rad = r.euler_rad
         tel.rates_frd_radps = r.rates_frd_radps
         tel.battery_v, tel.battery_a = r.battery_v, r.battery_a
+        if twin.state is not None:  # the last tick's accelerometer, the mean over it (FLU)
+            fx, fy, fz = twin.plant.imu_reading()[twin.plant.imu_row_force_at :][:3].tolist()
+            tel.specific_force_frd_mps2 = (fx, -fy, -fz)
         if self.steps % self._health_every == 0:
             est = twin.onboard.estimator.estimate(twin.time_us)
             self._estimator_ok = bool(est.initialised and not est.stale)
@@ -188,7 +231,16 @@ class Sitl:
         sp.position_ned_m = tuple(target.position_ned_m)
         sp.velocity_ned_mps = tuple(target.velocity_ned_mps)
         sp.yaw_rad = target.yaw_rad
-        twin.step_setpoint(sp, stand=target.stand, ground=target.ground)
+        if target.attitude_rad is not None:
+            # attitude and thrust from outside (SET_ATTITUDE_TARGET): the autopilot's attitude
+            # loop on them; the legs' state is the outside's, the vehicle takes them as walking
+            sp.mode = Mode.ATTITUDE
+            sp.roll_rad, sp.pitch_rad, sp.yaw_rad = target.attitude_rad
+            sp.thrust_n = target.thrust_n
+            twin.step_setpoint(sp, stand=False, ground=False, servos=self.servos)
+        else:
+            sp.mode, sp.thrust_n = Mode.POSITION, None
+            twin.step_setpoint(sp, stand=target.stand, ground=target.ground, servos=self.servos)
         self.steps += 1
         return target
 
