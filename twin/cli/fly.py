@@ -13,8 +13,6 @@ from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
 from twin.errors import EXIT_CHECK_FAILED
 from twin.runs import RunDir
 
-VIDEO_FPS = 25  # 40 ms a frame: a whole number of physics steps
-
 
 def _setup(config: Path | None, scenario: Path | None):
     from twin.settings import load_setup
@@ -79,6 +77,13 @@ def fly_cmd(
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
     video: Annotated[bool, typer.Option(help="Render flight.mp4 (MuJoCo offscreen).")] = False,
+    rerun: Annotated[
+        bool, typer.Option(help="Write flight.rrd, a Rerun recording (the extra: .[view]).")
+    ] = False,
+    view_config: Annotated[
+        Path | None,
+        typer.Option(help="The video's cameras and the recording (default: configs/view.yaml)."),
+    ] = None,
     realtime: Annotated[bool, typer.Option(help="Pace the loop to the wall clock.")] = False,
     check: Annotated[bool, typer.Option(help="Exit 1 unless every bar holds.")] = False,
     compare: Annotated[
@@ -92,9 +97,16 @@ def fly_cmd(
     from twin.flights import plots
     from twin.flights.estimator_check import add_to_summary
     from twin.flights.fly import LOG_COLUMNS, fly, summarise
+    from twin.flights.view_config import load_view
+    from twin.flights.watch import FlightWatch
     from twin.robot import Robot
 
     setup = _setup(config, scenario)
+    view = load_view(view_config)
+    if rerun:  # before any work: without the SDK, one line and no run folder
+        from twin.flights.rerun_log import require_rerun
+
+        require_rerun()
     run = RunDir.create("fly", out)
     twin = Robot(setup, seed=seed)
     run.write_config(twin.resolved_config())
@@ -107,41 +119,23 @@ def fly_cmd(
         bar.update(round(t_s - done[0], 1))
         done[0] = round(t_s, 1)
 
-    writer = None
-    on_frame = None
-    frame_every = 0
+    watch = FlightWatch(setup, view, run.path, video=video, rerun=rerun)
     with run.series("flight", LOG_COLUMNS) as series:
         try:
-            if video:
-                from twin.flights.video import VideoWriter
-
-                frame_every = setup.ticks(VIDEO_FPS, "video fps")
-
-                def on_frame(twin) -> None:
-                    nonlocal writer
-                    if writer is None:
-                        writer = VideoWriter(
-                            twin.plant.model,
-                            twin.plant.data,
-                            run.path / "flight.mp4",
-                            fps=VIDEO_FPS,
-                        )
-                    writer.capture()
-
             twin, rec = fly(
                 setup,
                 seed=seed,
                 twin=twin,
                 on_log_row=series.write,
-                on_frame=on_frame,
-                frame_every=frame_every,
+                on_frame=watch.on_frame if watch.frame_every else None,
+                frame_every=watch.frame_every,
                 realtime=realtime,
                 progress=progress,
             )
+            watched = watch.finish(rec)
         finally:
             bar.close()
-            if writer is not None:
-                writer.close()
+            watch.close()
     run.write_arrays(
         "physics",
         dt_s=rec.dt_s,
@@ -180,9 +174,7 @@ def fly_cmd(
         str(plots.plot_feet(rec, names, walking, p / "feet.png")),
         str(plots.plot_thrust_and_load(rec, names, twin.weight_n(), p / "thrust_load.png")),
     ]
-    if writer is not None:
-        summary["video"] = str(p / "flight.mp4")
-        summary["video_frames"] = writer.frames
+    summary |= watched
     finish(run, summary, json_, _fly_table(summary))
     if check and not all(summary["bars"].values()):
         raise typer.Exit(EXIT_CHECK_FAILED)

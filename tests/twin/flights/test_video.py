@@ -19,9 +19,11 @@ import pytest
 
 from twin.errors import InputError
 from twin.flights import video
+from twin.flights.view_config import load_view
 
 ROOT = Path(__file__).resolve().parents[3]
 N_FRAMES = 10
+VIDEO = load_view().video  # configs/view.yaml
 
 # A red box on the base, in group 2 as the airframe's drawing is, falling onto a grey floor.
 SCENE = """
@@ -41,13 +43,14 @@ RENDER = """
 import json, sys
 from pathlib import Path
 from twin.flights.video import prepare_offscreen_gl, VideoWriter, VideoError
+from twin.flights.view_config import load_view
 backend = prepare_offscreen_gl()
 import mujoco
 m = mujoco.MjModel.from_xml_string(sys.argv[1])
 d = mujoco.MjData(m)
 mujoco.mj_forward(m, d)
 try:
-    with VideoWriter(m, d, Path(sys.argv[2]), fps=25) as w:
+    with VideoWriter(m, d, Path(sys.argv[2]), load_view().video) as w:
         for _ in range(int(sys.argv[3])):
             w.capture()
             for _ in range(40):  # 40 ms of 1 ms steps: one frame at 25 fps
@@ -93,13 +96,13 @@ def test_writes_an_mp4_with_every_frame_and_the_scene_drawn(tmp_path):
 
     reader = imageio.get_reader(out, format="FFMPEG")
     try:
-        assert reader.get_meta_data()["fps"] == pytest.approx(25)
+        assert reader.get_meta_data()["fps"] == pytest.approx(VIDEO.fps)
         frames = [np.asarray(f) for f in reader]
     finally:
         reader.close()
     assert len(frames) == N_FRAMES
     for f in frames:
-        assert f.shape == (video.DEFAULT_HEIGHT_PX, video.DEFAULT_WIDTH_PX, 3)
+        assert f.shape == (VIDEO.height_px, VIDEO.width_px * len(VIDEO.views), 3)
         assert f.std() > 10  # not one colour: floor, sky and box
         r, g, b = (f[..., i].astype(int) for i in range(3))
         red = (r > 60) & (r > 3 * np.maximum(g, b))

@@ -1,0 +1,24 @@
+# How a run is looked at (twin/flights/view_config.py): the video of `twin fly --video` and the
+# Rerun recording of `--rerun` (twin fly, twin legs eval, twin sitl, twin bridge).
+video:
+  fps: 25                         # 40 ms a frame: a whole number of the robot's 5 ms ticks
+  width_px: 640                   # each view's; MuJoCo's default offscreen framebuffer
+  height_px: 480
+  # the robot's standing height (feet to the airframe's top, about 0.6 m) a third of the
+  # picture's height: the legs about 0.27 of it, a knee's stride readable (the camera's
+  # distance follows from this and MuJoCo's 45 deg field of view: about 2.2 m)
+  robot_height_fraction: 0.33
+  overlay: true
+  overlay_px: 14
+  views:
+    # the paper's Fig. 5 and 7: from the robot's right side, level with it, walking left to
+    # right across the picture
+    - {name: side, azimuth_deg: 90, elevation_deg: -8}
+    # a second view, side by side with the first: from behind (azimuth 0) or above
+    # (elevation -90)
+    # - {name: behind, azimuth_deg: 0, elevation_deg: -15}
+rerun:
+  application_id: quadbiped_twin
+  file_hz: 50                     # half the log rate (100 Hz): a stride (about 0.6 s) in 30 poses
+  live_hz: 10                     # twin bench sitl --rerun: its cost to the real-time loop
+  weight_arrow_m: 0.5
