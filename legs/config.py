@@ -172,7 +172,9 @@ class TrainConfig(_Strict):
 
     total_timesteps: int = Field(ge=1)
     n_envs: int = Field(ge=1)
-    vec_env: Literal["dummy", "subproc"]
+    # batched: the task's batched vector env, where it has one (the coupled env's robots in one
+    # batch, twin.envs.batched)
+    vec_env: Literal["dummy", "subproc", "batched"]
     torch_threads: int = Field(ge=1)
     learning_rate: float = Field(gt=0)
     n_epochs: int = Field(ge=1)

@@ -23,10 +23,17 @@ def theoretical_max_return(cfg: LegsConfig) -> float:
     return cfg.env.reward.alpha * cfg.env.episode_steps
 
 
-def make_vec_env(cfg: LegsConfig, seed: int, make_env: Callable[[int], Any] | None = None):
-    """``n_envs`` seeded envs in a Dummy- or SubprocVecEnv, with episode monitoring.
-    ``make_env(rank)``: builds env ``rank`` of another task (default ``PseudoLocomotion-v0``
-    from ``cfg``); each is wrapped in ``TimeLimit`` of ``env.episode_steps``."""
+def make_vec_env(
+    cfg: LegsConfig,
+    seed: int,
+    make_env: Callable[[int], Any] | None = None,
+    batched: Callable[[list], Any] | None = None,
+):
+    """``n_envs`` seeded envs in a Dummy- or SubprocVecEnv (``train.vec_env``), with episode
+    monitoring.  ``make_env(rank)``: builds env ``rank`` of another task (default
+    ``PseudoLocomotion-v0`` from ``cfg``); each is wrapped in ``TimeLimit`` of
+    ``env.episode_steps``.  ``batched``: that task's batched vector env (``vec_env:
+    batched``), given the envs' constructors."""
     from gymnasium.wrappers import TimeLimit
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
@@ -47,8 +54,13 @@ def make_vec_env(cfg: LegsConfig, seed: int, make_env: Callable[[int], Any] | No
 
         return make
 
-    cls = DummyVecEnv if t.vec_env == "dummy" else SubprocVecEnv
-    venv = cls([factory(i) for i in range(t.n_envs)])
+    fns = [factory(i) for i in range(t.n_envs)]
+    if t.vec_env == "batched":
+        if batched is None:
+            raise ValueError("train.vec_env: 'batched' needs an env with a batched form (coupled)")
+        venv = batched(fns)
+    else:
+        venv = (DummyVecEnv if t.vec_env == "dummy" else SubprocVecEnv)(fns)
     venv.seed(seed)
     return VecMonitor(venv)
 

@@ -102,6 +102,14 @@ class ReferenceGaitConfig(_Strict):
     press_m: _NonNeg  # the stance foot's target below the ground, from the measured hip
 
 
+class BatchConfig(_Strict):
+    """The batched vector env (``train.vec_env: batched``, twin/envs/batched.py): the envs'
+    robots in ``workers`` processes, each one ``mujoco.batch.Batch`` of ``threads`` threads."""
+
+    workers: Annotated[int, Field(ge=1)] = 1
+    threads: Annotated[int, Field(ge=1)] = 1
+
+
 class CoupledFile(_Strict):
     """The whole of ``configs/train_coupled.yaml``."""
 
@@ -113,6 +121,7 @@ class CoupledFile(_Strict):
     # of train.n_envs, how many are the paper's own env (PseudoLocomotion-v0 on the legs file as
     # written, the body state 0), trained beside the coupled ones (twin/envs/training.py)
     paper_envs: Annotated[int, Field(ge=0)] = 0
+    batch: BatchConfig = BatchConfig()
     train: dict[str, Any] = {}  # overrides of the legs' train section (legs/config.py)
 
 

@@ -20,6 +20,8 @@ _LEG_BODIES = ("thigh_L", "shin_L", "thigh_R", "shin_R")
 
 class Randomiser:
     """Draws an episode's figures into ``plant.model`` and gives the episode's mocap config.
+    :attr:`MODEL_FIELDS`: the MuJoCo model's fields it writes (a batch of robots gives each
+    its own, ``twin.robot_batch``).
 
     Scales apply to the nominal model as compiled (so draws never compound); the stall torque
     scales the servo's force limit and its joint damping together (the damping is stall torque
@@ -27,6 +29,17 @@ class Randomiser:
     airframe masses scale their inertias with them.  The autopilot is not told: it flies the
     nominal mass, as a real one would.
     """
+
+    MODEL_FIELDS = (
+        "actuator_gainprm",
+        "actuator_biasprm",
+        "actuator_dynprm",
+        "actuator_forcerange",
+        "dof_damping",
+        "body_mass",
+        "body_inertia",
+        "geom_friction",
+    )
 
     def __init__(
         self, cfg: RandomisationConfig, plant: Plant, mocap: MocapConfig, *, enabled: bool

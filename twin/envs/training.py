@@ -76,6 +76,18 @@ class CoupledTraining:
             "observation": meta["observation"],
         }
 
+    def batched_vec_env(self, env_fns: list):
+        """The batched vector env of ``env_fns`` (``train.vec_env: batched``) as the file's
+        ``batch`` section sets it (``legs.train.make_vec_env``'s ``batched``)."""
+        from twin.envs.batched import batched_vec_env
+
+        b = self.coupled.batch
+        if b.workers > len(env_fns):
+            raise InputError(
+                f"{self.source}: batch.workers: {b.workers} for train.n_envs {len(env_fns)}"
+            )
+        return batched_vec_env(env_fns, workers=b.workers, threads=b.threads)
+
     def meta(self) -> dict:
         """Provenance for the policy export."""
         env = self.coupled.env
