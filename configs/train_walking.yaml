@@ -59,3 +59,16 @@ train:
   # 0.30 s against a 5.7 s rollout).  `--resume` keeps the saved model's minibatch
   # (walker_coupled_sb3.zip: 64); `--fine-tune` takes this one
   batch_size: 1024
+  # the batched env (twin/envs/batched.py: the robots' MuJoCo in one mujoco.batch.Batch, each
+  # worker a batch): 16 envs of 512 steps, the rollout of legs.yaml's 4 x 2048, a quarter of
+  # them the paper's env (paper_envs below, as one of train_coupled.yaml's 4).  `twin bench
+  # train --json` gives its pace against the envs alone in subprocesses
+  vec_env: batched
+  n_envs: 16
+  n_steps: 512
+paper_envs: 4
+# the batched env's processes and each one's batch threads: on 2 cores, a worker a core (the
+# robots' Python, JSBSim and the estimator, runs in each; a batch's threads only its MuJoCo)
+batch:
+  workers: 2
+  threads: 1

@@ -275,6 +275,7 @@ def train(
     score_key: str | None = None,
     extra_meta: dict | None = None,
     observation: str | None = None,
+    batched: Callable[[list], Any] | None = None,
 ) -> dict:
     """Train (or resume) PPO; writes checkpoints, logs, the final model and its NumPy export.
 
@@ -284,14 +285,15 @@ def train(
     ``train.fine_tune_log_std``, that action noise).  ``make_env``,
     ``score_key``: another task (:func:`make_vec_env`, :func:`_episode_callback`);
     ``extra_meta``: more provenance for the export (its observation name, for one);
-    ``observation``: the kind that task's env gives (:func:`make_ppo`)."""
+    ``observation``: the kind that task's env gives (:func:`make_ppo`); ``batched``: its
+    batched vector env (:func:`make_vec_env`)."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     if resume is not None and fine_tune is not None:
         raise ValueError("resume or fine-tune, not both")
     t = cfg.train
     total = total_timesteps if total_timesteps is not None else t.total_timesteps
-    venv = make_vec_env(cfg, seed, make_env)
+    venv = make_vec_env(cfg, seed, make_env, batched)
     start_from = resume if resume is not None else fine_tune
     if start_from is not None:
         import torch

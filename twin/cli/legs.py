@@ -49,7 +49,7 @@ def train_cmd(
         int | None, typer.Option(help="Parallel envs (default: train.n_envs).")
     ] = None,
     vec_env: Annotated[
-        str | None, typer.Option(help="dummy or subproc (default: train.vec_env).")
+        str | None, typer.Option(help="dummy, subproc or batched (default: train.vec_env).")
     ] = None,
     observation: Annotated[str | None, typer.Option(help="paper or extended.")] = None,
     resume: Annotated[
@@ -454,6 +454,13 @@ def bench_cmd(
     finish(run, summary, json_, table)
 
 
+def _rounded(v):
+    """A bench figure (or a table of them) to three decimals."""
+    if isinstance(v, dict):
+        return {k: _rounded(x) for k, x in v.items()}
+    return round(v, 3) if isinstance(v, float) else v
+
+
 def bench_train_cmd(
     config: ConfigOpt = None,
     out: OutOpt = None,
@@ -465,26 +472,35 @@ def bench_train_cmd(
     ] = None,
     n_envs: Annotated[int | None, typer.Option(help="PPO's envs (default: train.n_envs).")] = None,
     vec_env: Annotated[
-        str | None, typer.Option(help="dummy or subproc (default: train.vec_env).")
+        str | None, typer.Option(help="dummy, subproc or batched (default: train.vec_env).")
     ] = None,
+    batch_sizes: Annotated[
+        str, typer.Option(help="The batched env's robots measured, comma-separated.")
+    ] = "1,4,16,64",
 ) -> None:
-    """The coupled env's steps/s and PPO's samples/s on it, with the paper env's as the
-    baseline, in one run (--config: default train_walking.yaml, the recipe the default walker
-    trains on, on the default robot)."""
+    """The coupled env's steps/s and PPO's samples/s on it, alone and batched, with the paper
+    env's as the baseline, in one run (--config: default train_walking.yaml, the recipe the
+    default walker trains on, on the default robot)."""
     from twin.config import default_config
     from twin.envs.training import load_training
     from twin.flights.bench import bench_train
 
     if seconds <= 0:
         raise InputError("--seconds: must be > 0")
+    try:
+        sizes = tuple(int(v) for v in batch_sizes.split(","))
+    except ValueError:
+        sizes = ()
+    if not sizes or min(sizes) < 1:
+        raise InputError(f"--batch-sizes: {batch_sizes!r}: whole numbers >= 1, comma-separated")
     opts = {"n_steps": n_steps, "n_envs": n_envs, "vec_env": vec_env}
     path = config if config is not None else default_config("train_walking.yaml")
     tr = load_training(path, {k: v for k, v in opts.items() if v is not None})
     run = RunDir.create("bench-train", out)
     run.write_config({"coupled": tr.coupled.model_dump(), "legs": tr.legs.model_dump()})
     log(f"measuring, {seconds:g} s per env and one PPO rollout each ...")
-    summary = bench_train(tr, seconds=seconds, seed=seed)
-    summary = {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
+    summary = bench_train(tr, seconds=seconds, seed=seed, sizes=sizes)
+    summary = {k: _rounded(v) for k, v in summary.items()}
     table = "\n".join(f"{k:>32}: {v}" for k, v in summary.items())
     finish(run, summary, json_, table)
 

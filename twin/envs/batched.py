@@ -158,9 +158,11 @@ def _worker(remote, parent_remote, env_fns: CloudpickleWrapper, threads: int) ->
 
 
 class SubprocBatchVecEnv(VecEnv):
-    """The envs of ``env_fns`` in ``workers`` processes (contiguous slices, as even as they
-    go), each a :class:`CoupledBatchVecEnv` of ``threads`` threads.  ``start_method``: as
-    SB3's ``SubprocVecEnv`` (default ``forkserver`` where available)."""
+    """The envs of ``env_fns`` in ``workers`` processes, each a :class:`CoupledBatchVecEnv`
+    of ``threads`` threads; worker ``w`` holds envs ``w``, ``w + workers``, ... (the paper's
+    envs, the last ranks, spread among them as the coupled ones are: a step waits for the
+    slowest worker).  ``start_method``: as SB3's ``SubprocVecEnv`` (default ``forkserver``
+    where available)."""
 
     def __init__(
         self,
@@ -173,8 +175,9 @@ class SubprocBatchVecEnv(VecEnv):
         n = len(env_fns)
         if not 1 <= workers <= n:
             raise ValueError(f"{workers} workers for {n} envs: between 1 and the envs' count")
-        bounds = np.linspace(0, n, workers + 1).round().astype(int)
-        self._slices = [range(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        self._slices = [list(range(w, n, workers)) for w in range(workers)]
+        # where each worker's envs go among all of them
+        self._order = np.argsort(np.concatenate(self._slices), kind="stable")
         if start_method is None:
             methods = mp.get_all_start_methods()
             start_method = "forkserver" if "forkserver" in methods else "spawn"
@@ -196,15 +199,18 @@ class SubprocBatchVecEnv(VecEnv):
 
     def step_async(self, actions: np.ndarray) -> None:
         for remote, sl in zip(self.remotes, self._slices, strict=True):
-            remote.send(("step", actions[sl.start : sl.stop]))
+            remote.send(("step", actions[sl]))
+
+    def _in_order(self, parts: list) -> np.ndarray:
+        return np.concatenate(parts)[self._order]
 
     def step_wait(self):
         parts = [remote.recv() for remote in self.remotes]
-        obs = np.concatenate([p[0] for p in parts])
-        rews = np.concatenate([p[1] for p in parts])
-        dones = np.concatenate([p[2] for p in parts])
+        obs = self._in_order([p[0] for p in parts])
+        rews = self._in_order([p[1] for p in parts])
+        dones = self._in_order([p[2] for p in parts])
         infos = [info for p in parts for info in p[3]]
-        return obs, rews, dones, infos
+        return obs, rews, dones, [infos[k] for k in self._order]
 
     def reset(self):
         for remote, sl in zip(self.remotes, self._slices, strict=True):
@@ -212,10 +218,11 @@ class SubprocBatchVecEnv(VecEnv):
             options = [self._options[j] for j in sl]
             remote.send(("reset", (seeds, options)))
         parts = [remote.recv() for remote in self.remotes]
-        self.reset_infos = [info for p in parts for info in p[1]]
+        infos = [info for p in parts for info in p[1]]
+        self.reset_infos = [infos[k] for k in self._order]
         self._reset_seeds()
         self._reset_options()
-        return np.concatenate([p[0] for p in parts])
+        return self._in_order([p[0] for p in parts])
 
     def close(self) -> None:
         if self.closed:
@@ -226,27 +233,30 @@ class SubprocBatchVecEnv(VecEnv):
             p.join()
         self.closed = True
 
-    def _by_worker(self, indices) -> list[tuple[Any, list[int]]]:
-        """(remote, local indices) for each worker holding some of ``indices``."""
+    def _by_worker(self, indices) -> list[tuple[Any, list[int], list[int]]]:
+        """(remote, its local indices, theirs among all) for each worker holding some of
+        ``indices``."""
         wanted = set(self._get_indices(indices))
         out = []
         for remote, sl in zip(self.remotes, self._slices, strict=True):
-            local = [j - sl.start for j in sl if j in wanted]
-            if local:
-                out.append((remote, local))
+            pairs = [(k, j) for k, j in enumerate(sl) if j in wanted]
+            if pairs:
+                out.append((remote, [k for k, _ in pairs], [j for _, j in pairs]))
         return out
 
     def _gather(self, cmd: str, make_data, indices) -> list[Any]:
+        """The workers' answers in the order of ``indices``."""
         targets = self._by_worker(indices)
-        for remote, local in targets:
+        for remote, local, _ in targets:
             remote.send((cmd, make_data(local)))
-        return [x for remote, _ in targets for x in remote.recv()]
+        got = {j: x for remote, _, js in targets for j, x in zip(js, remote.recv(), strict=True)}
+        return [got[j] for j in self._get_indices(indices)]
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
         return self._gather("get_attr", lambda local: (attr_name, local), indices)
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
-        for remote, local in self._by_worker(indices):
+        for remote, local, _ in self._by_worker(indices):
             remote.send(("set_attr", (attr_name, value, local)))
             remote.recv()
 

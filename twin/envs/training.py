@@ -74,6 +74,7 @@ class CoupledTraining:
             "score_key": "episode_score",
             "extra_meta": meta,
             "observation": meta["observation"],
+            "batched": self.batched_vec_env,
         }
 
     def batched_vec_env(self, env_fns: list):

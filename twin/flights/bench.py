@@ -162,12 +162,29 @@ def _env_rate(env, seconds: float, seed: int) -> float:
     return n / wall
 
 
-def _ppo_rate(cfg, seed: int, make_env=None, observation: str | None = None) -> float:
+def _vec_rate(venv, seconds: float, seed: int) -> float:
+    """Env steps per second (all envs' together) of a vector env under seeded random actions
+    (its episodes' ends and resets included); closes it."""
+    rng = np.random.default_rng(seed)
+    n = venv.num_envs
+    shape = (n, *venv.action_space.shape)
+    venv.reset()
+    venv.step(rng.uniform(-1.0, 1.0, shape))  # warm up
+    k, t0 = 0, time.perf_counter()
+    while (wall := time.perf_counter() - t0) < seconds or k == 0:
+        venv.step(rng.uniform(-1.0, 1.0, shape))
+        k += n
+    venv.close()
+    return k / wall
+
+
+def _ppo_rate(cfg, seed: int, make_env=None, observation: str | None = None, batched=None) -> float:
     """PPO's samples per second over one rollout and one update (legs.train's machinery;
-    ``observation``: the kind ``make_env``'s envs give)."""
+    ``observation``: the kind ``make_env``'s envs give; ``batched``: their batched vector
+    env, for ``vec_env: batched``)."""
     from legs.train import make_ppo, make_vec_env
 
-    venv = make_vec_env(cfg, seed, make_env)
+    venv = make_vec_env(cfg, seed, make_env, batched)
     model = make_ppo(cfg, venv, seed, None, observation)
     n = cfg.train.n_steps * cfg.train.n_envs
     t0 = time.perf_counter()
@@ -177,19 +194,46 @@ def _ppo_rate(cfg, seed: int, make_env=None, observation: str | None = None) -> 
     return rate
 
 
-def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
+# the batched env's sizes measured (the issue's 1, 4, 16 and 64 robots)
+BATCH_SIZES = (1, 4, 16, 64)
+
+
+def _with_train(training, **train):
+    """``training`` with its legs' train section updated."""
+    legs = training.legs
+    return replace(
+        training, legs=legs.model_copy(update={"train": legs.train.model_copy(update=train)})
+    )
+
+
+def bench_train(training, *, seconds: float, seed: int, sizes=BATCH_SIZES) -> dict:
     """``twin bench train``: the coupled env's steps per second and PPO's samples per second on
-    it, with the paper env's as the baseline, all in one run (``training``: a
-    :class:`twin.envs.training.CoupledTraining`; its legs config is PPO's for both, the paper
-    env's with legs.yaml's own envs and vector env)."""
+    it, alone and batched (``twin.envs.batched``, ``sizes`` robots, the file's ``batch``
+    workers and threads), with the paper env's as the baseline, all in one run
+    (``training``: a :class:`twin.envs.training.CoupledTraining`; its legs config is PPO's for
+    all, the paper env's with legs.yaml's own envs and vector env).  A training on the
+    batched env (``vec_env: batched``) is measured as it trains; the env alone, as PPO
+    trains on it without the batch: legs.yaml's envs in subprocesses, the same samples a
+    rollout."""
     from gymnasium.wrappers import TimeLimit
 
     from legs.env import PseudoLocomotionEnv
+    from legs.train import make_vec_env
 
     # the coupled env alone: paper_envs trained beside it would count the paper's samples
     training = replace(training, coupled=training.coupled.model_copy(update={"paper_envs": 0}))
     cfg = training.legs
     t = cfg.train
+    own = training.setup.legs.train
+    rollout = t.n_steps * t.n_envs
+    if t.vec_env == "batched":
+        batched_training = training
+        alone = _with_train(
+            training, vec_env="subproc", n_envs=own.n_envs, n_steps=rollout // own.n_envs
+        )
+    else:
+        alone = training
+        batched_training = _with_train(training, vec_env="batched")
     steps = cfg.env.episode_steps
     paper = TimeLimit(
         PseudoLocomotionEnv(
@@ -200,27 +244,65 @@ def bench_train(training, *, seconds: float, seed: int) -> dict[str, float]:
     coupled = TimeLimit(training.make_env_factory(seed)(), max_episode_steps=steps)
     paper_env = _env_rate(paper, seconds, seed)
     coupled_env = _env_rate(coupled, seconds, seed)
+    batch = training.coupled.batch
+    by_n = {}
+    for n in sizes:
+        sized = _with_train(batched_training, n_envs=n)
+        sized = replace(
+            sized,
+            coupled=sized.coupled.model_copy(
+                update={"batch": batch.model_copy(update={"workers": min(batch.workers, n)})}
+            ),
+        )
+        venv = make_vec_env(sized.legs, seed, sized.make_env_factory(seed), sized.batched_vec_env)
+        by_n[n] = _vec_rate(venv, seconds, seed)
     # the paper env's PPO runs as legs.yaml trains it (its envs, vector env and policy: on 2
-    # cores a DummyVecEnv beats subprocesses for an env that fast), the coupled one as configured
-    own = training.setup.legs.train
+    # cores a DummyVecEnv beats subprocesses for an env that fast), the coupled ones as
+    # configured
     paper_train = t.model_copy(
         update={"n_envs": own.n_envs, "vec_env": own.vec_env, "symmetric": own.symmetric}
     )
     paper_ppo = _ppo_rate(cfg.model_copy(update={"train": paper_train}), seed)
-    coupled_ppo = _ppo_rate(
-        cfg, seed, training.make_env_factory(seed), training.meta()["observation"]
+    kind = training.meta()["observation"]
+    coupled_ppo = _ppo_rate(alone.legs, seed, alone.make_env_factory(seed), kind)
+    bl = batched_training.legs
+    batched_ppo = _ppo_rate(
+        bl, seed, batched_training.make_env_factory(seed), kind, batched_training.batched_vec_env
     )
+    n_train = bl.train.n_envs
+    batched_env = (
+        by_n[n_train]
+        if n_train in by_n
+        else _vec_rate(
+            make_vec_env(
+                bl, seed, batched_training.make_env_factory(seed), batched_training.batched_vec_env
+            ),
+            seconds,
+            seed,
+        )
+    )
+    a = alone.legs.train
     return {
         "paper_env_steps_per_s": paper_env,
         "coupled_env_steps_per_s": coupled_env,
         "coupled_env_vs_paper": coupled_env / paper_env,
+        "batched_env_steps_per_s": batched_env,
+        "batched_env_vs_paper": batched_env / paper_env,
+        "batched_env_steps_per_s_by_n": {str(n): r for n, r in by_n.items()},
+        "batched_env_vs_paper_by_n": {str(n): r / paper_env for n, r in by_n.items()},
         "paper_ppo_samples_per_s": paper_ppo,
         "coupled_ppo_samples_per_s": coupled_ppo,
         "coupled_ppo_vs_paper": coupled_ppo / paper_ppo,
+        "batched_ppo_samples_per_s": batched_ppo,
+        "batched_ppo_vs_paper": batched_ppo / paper_ppo,
         "coupled_minutes_per_1m_samples": 1e6 / coupled_ppo / 60.0,
-        "ppo_samples_per_rollout": t.n_steps * t.n_envs,
-        "ppo_n_envs": t.n_envs,
-        "ppo_vec_env": t.vec_env,
+        "batched_minutes_per_1m_samples": 1e6 / batched_ppo / 60.0,
+        "ppo_samples_per_rollout": rollout,
+        "ppo_n_envs": a.n_envs,
+        "ppo_vec_env": a.vec_env,
+        "batched_n_envs": n_train,
+        "batched_workers": min(batch.workers, n_train),
+        "batched_threads": batch.threads,
         "paper_ppo_n_envs": own.n_envs,
         "paper_ppo_vec_env": own.vec_env,
     }

@@ -24,7 +24,7 @@ def _venv(vec_env: str, workers: int = 1):
     )
     batch = training.coupled.batch.model_copy(update={"workers": workers})
     training = training.__class__(
-        training.coupled.model_copy(update={"batch": batch}),
+        training.coupled.model_copy(update={"batch": batch, "paper_envs": 1}),
         training.setup,
         training.legs.model_copy(
             update={"env": training.legs.env.model_copy(update={"episode_steps": EPISODE_STEPS})}

@@ -114,13 +114,21 @@ def test_bench_train_prints_both_envs_and_their_ratios(tmp_path) -> None:
     out = tmp_path / "b"
     res = _twin(
         "bench", "train", "--json", "--seconds", "0.1", "--n-steps", "16", "--n-envs", "2",
-        "--vec-env", "subproc", "--out", str(out), cwd=tmp_path,
+        "--vec-env", "subproc", "--batch-sizes", "1,2", "--out", str(out), cwd=tmp_path,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
     s = json.loads(res.stdout)
     assert s == json.loads((out / "summary.json").read_text())
-    for k in ("paper_env_steps_per_s", "coupled_env_steps_per_s", "coupled_ppo_samples_per_s"):
+    for k in ("paper_env_steps_per_s", "coupled_env_steps_per_s", "coupled_ppo_samples_per_s",
+              "batched_env_steps_per_s", "batched_ppo_samples_per_s"):  # fmt: skip
         assert s[k] > 0
+    # the batched env against its sizes, the one training uses (--n-envs) among them
+    assert set(s["batched_env_steps_per_s_by_n"]) == {"1", "2"}
+    assert s["batched_env_steps_per_s"] == s["batched_env_steps_per_s_by_n"]["2"]
+    assert s["batched_n_envs"] == 2 and s["batched_threads"] >= 1
+    assert s["batched_ppo_vs_paper"] == pytest.approx(
+        s["batched_ppo_samples_per_s"] / s["paper_ppo_samples_per_s"], rel=1e-2
+    )
     assert s["coupled_env_vs_paper"] == pytest.approx(
         s["coupled_env_steps_per_s"] / s["paper_env_steps_per_s"], rel=1e-2
     )
@@ -241,8 +249,15 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
     start = {"start_posture": "zero_pose", "log_std_init": -2.0, "fine_tune_log_std": -3.0}
     # and PPO's minibatch by the learning curve (docs/runs/minibatch_study.md)
     start["batch_size"] = 1024
+    # on the batched env (twin/envs/batched.py): 16 envs, the rollout of 4 x 2048, a quarter of
+    # them the paper's env as one of the base's four, a worker process a core
+    start |= {"vec_env": "batched", "n_envs": 16, "n_steps": 512}
     assert walking.coupled.train == base.coupled.train | start
     assert walking.legs.train.batch_size == 1024
+    rollout = walking.legs.train.n_steps * walking.legs.train.n_envs
+    assert rollout == base.legs.train.n_steps * base.legs.train.n_envs
+    assert walking.coupled.paper_envs / 16 == base.coupled.paper_envs / base.legs.train.n_envs
+    assert (walking.coupled.batch.workers, walking.coupled.batch.threads) == (2, 1)
     # the policy observes the gait clock (legs.yaml env.gait_clock)
     assert walking.coupled.env == base.coupled.env.model_copy(update={"clock": True})
     same = {
@@ -250,6 +265,8 @@ def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> No
         "twin": base.coupled.twin,
         "reward_terms": base.coupled.reward_terms,
         "train": base.coupled.train,
+        "paper_envs": base.coupled.paper_envs,
+        "batch": base.coupled.batch,
     }
     assert walking.coupled.model_copy(update=same) == base.coupled
     want = base.legs.model_copy(
