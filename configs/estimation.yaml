@@ -82,3 +82,12 @@ estimator:
     vertical_noise_density_mps2_rthz: 0.005
     accel_bias_std_mps2: 0.05
     accel_bias_walk_mps2_rts: 0.0005
+    # an autopilot's integrated readings (HIGHRES_IMU over MAVLink, twin bridge): past the newest
+    # one, or over a gap, the acceleration it measured is held, its change a white jerk of this
+    # density (m^2/s^5).  Choice, by the link test (tests/twin/onboard/test_estimator_link.py,
+    # walking with 10 m/s^2 foot strikes, seeds 0-7, queries at every phase of the readings):
+    # mean NEES of a 200 Hz stream (the rate the bridge asks) 5.99 in 5.88-6.12 (1500: 7.15,
+    # 3000: 5.65); at 2500 the others are conservative (1 kHz about 4.9, 250 Hz about 5.0) and
+    # 100 Hz overconfident (about 11).  The twin's own readings hold until the next, always
+    # there: it does not apply to them
+    hold_jerk_psd_m2ps5: 2500

@@ -33,9 +33,18 @@ prediction, as in Groves, "Principles of GNSS, Inertial, and Multisensor Integra
 Navigation Systems", 2nd ed., Artech House 2013, ch. 14, loosely coupled; from memory, not
 checked here): each reading ``f`` with its attitude ``R`` (body to world) is held until the
 next, ``a = R (f - b) + g``, and over a hold of ``h``: ``v += a h``, ``p += v h`` with the new
-``v`` (the plant's semi-implicit integrator steps the same way). The accelerometer's white noise
-(density ``n``) makes the velocity a random walk (``Q`` of the constant-velocity model with
-``q = n^2``), the bias walks (``Q_b = w^2 h``). The prediction between frames is the product
+``v`` (the plant's semi-implicit integrator steps the same way).  An autopilot's integrated
+reading (``ImuSample.interval_us``: the mean over the interval that ends at its stamp) holds
+from its interval's start to the next reading's; where the next starts inside twice its
+interval (stamps that jitter) its specific force is scaled by its interval over that hold (its
+change of velocity is its own, gravity acts over the time that passes), past its interval (a
+gap, or the newest reading) its acceleration is held, its change a white jerk
+(``imu.hold_jerk_psd_m2ps5``).  A reading that arrives late (older than the last) is put in its
+place while the filter has not passed it (``imu_reordered``), else dropped (``imu_late``): the
+same live (:meth:`VelocityEstimator.add_imu`) as in a replay (:func:`run_series`, which feeds
+the readings in their order of arrival).  The accelerometer's white noise (density ``n``) makes
+the velocity a random walk (``Q`` of the constant-velocity model with ``q = n^2``), the bias
+walks (``Q_b = w^2 h``). The prediction between frames is the product
 of those holds, handed to filterpy's ``predict`` as ``F``, ``B u`` and ``Q``.
 
 Latency: a frame describes the body at its capture time. The filter is kept at the capture time
@@ -130,6 +139,10 @@ class ImuAidingConfig(BaseModel):
     vertical_noise_density_mps2_rthz: Annotated[float, Field(gt=0.0, le=1.0)] | None = None
     accel_bias_std_mps2: Annotated[float, Field(gt=0.0, le=5.0)]  # the prior on the bias
     accel_bias_walk_mps2_rts: Annotated[float, Field(ge=0.0, le=1.0)]
+    # an autopilot's integrated readings (ImuSample.interval_us): past the newest one the
+    # acceleration it measured is held, its change a white jerk of this spectral density
+    # (m^2/s^5); None: none (the twin's own readings hold until the next, always there)
+    hold_jerk_psd_m2ps5: Annotated[float, Field(ge=0.0, le=1e7)] | None = None
 
 
 class EstimatorConfig(BaseModel):
@@ -224,13 +237,19 @@ def transition(model: str, dt_s: float, psd: float, tau_s: float = 1.0):
     return np.kron(f, _EYE3), np.kron(q, _EYE3)
 
 
-def _imu_prediction_py(times, quats, forces, lo, n, t0, t1, g, q_acc, q_bias, f_out, u_out, q_out):
+def _imu_prediction_py(
+    times, quats, forces, intervals, lo, n, t0, t1, g, q_acc, q_bias, q_hold, f_out, u_out, q_out
+):
     """The IMU-aided prediction from ``t0`` to ``t1`` (us) over the readings ``[lo, n)``:
     ``x(t1) = F x(t0) + u``, ``P(t1) = F P F^T + Q``, into ``f_out``, ``u_out``, ``q_out``.
 
     Reading ``i`` (specific force ``forces[i]``, body FLU, with the attitude ``quats[i]``, body
     to world, w x y z) holds from ``times[i]`` to ``times[i + 1]``; the first also back to
-    ``t0``, the last on to ``t1``.  Its rotation matrix is ``aero.frames.quat_to_rotmat``'s,
+    ``t0``, the last on to ``t1``.  An integrated reading (``intervals[i]`` > 0 us) whose
+    next starts inside twice its interval has its force scaled by its interval over that hold
+    (its own change of velocity); past its interval (a gap, or the newest) it is held on, the
+    change of the acceleration it measured a white jerk of density ``q_hold`` over that span.
+    Its rotation matrix is ``aero.frames.quat_to_rotmat``'s,
     written out here because this loop is compiled (the IMU-aided tests check the two agree
     through the prediction's exactness)."""
     rot = np.zeros((3, 3))
@@ -251,6 +270,15 @@ def _imu_prediction_py(times, quats, forces, lo, n, t0, t1, g, q_acc, q_bias, f_
         if b_us <= a_us:
             continue
         h = (b_us - a_us) * 1e-6
+        k_f = 1.0
+        h_u = 0.0  # of this hold, past the reading's own interval (s)
+        d_i = intervals[i]
+        if d_i > 0:
+            if i + 1 < n and times[i] < times[i + 1] < times[i] + 2 * d_i:
+                k_f = d_i / (times[i + 1] - times[i])
+            end_i = times[i] + d_i
+            if b_us > end_i:
+                h_u = (b_us - max(a_us, end_i)) * 1e-6
         w, x, y, z = quats[i, 0], quats[i, 1], quats[i, 2], quats[i, 3]
         rot[0, 0], rot[0, 1], rot[0, 2] = (
             1 - 2 * (y * y + z * z),
@@ -268,7 +296,9 @@ def _imu_prediction_py(times, quats, forces, lo, n, t0, t1, g, q_acc, q_bias, f_
             1 - 2 * (x * x + y * y),
         )
         for r in range(3):
-            accw[r] = rot[r, 0] * forces[i, 0] + rot[r, 1] * forces[i, 1] + rot[r, 2] * forces[i, 2]
+            accw[r] = (
+                rot[r, 0] * forces[i, 0] + rot[r, 1] * forces[i, 1] + rot[r, 2] * forces[i, 2]
+            ) * k_f
         accw[2] -= g
         fk[:, :] = 0.0
         for k in range(9):
@@ -276,8 +306,8 @@ def _imu_prediction_py(times, quats, forces, lo, n, t0, t1, g, q_acc, q_bias, f_
         for r in range(3):
             fk[r, 3 + r] = h
             for c in range(3):
-                fk[r, 6 + c] = -h * h * rot[r, c]
-                fk[3 + r, 6 + c] = -h * rot[r, c]
+                fk[r, 6 + c] = -h * h * rot[r, c] * k_f
+                fk[3 + r, 6 + c] = -h * rot[r, c] * k_f
             dk[r] = h * h * accw[r]
             dk[3 + r] = h * accw[r]
             dk[6 + r] = 0.0
@@ -287,6 +317,11 @@ def _imu_prediction_py(times, quats, forces, lo, n, t0, t1, g, q_acc, q_bias, f_
             qk[r, 3 + r] = qk[3 + r, r] = q_acc[r] * h**2 / 2.0
             qk[3 + r, 3 + r] = q_acc[r] * h
             qk[6 + r, 6 + r] = q_bias * h
+            if h_u > 0.0:
+                qk[r, r] += q_hold * h_u**5 / 20.0
+                qk[r, 3 + r] += q_hold * h_u**4 / 8.0
+                qk[3 + r, r] += q_hold * h_u**4 / 8.0
+                qk[3 + r, 3 + r] += q_hold * h_u**3 / 3.0
         f_new = fk @ f_out
         f_out[:, :] = f_new
         u_new = fk @ u_out + dk
@@ -388,9 +423,11 @@ class VelocityEstimator:
             n_v = cfg.imu.vertical_noise_density_mps2_rthz or n_h
             self._q_acc = np.array([n_h**2, n_h**2, n_v**2])  # world x, y, z
             self._q_bias = cfg.imu.accel_bias_walk_mps2_rts**2
+            self._q_hold = cfg.imu.hold_jerk_psd_m2ps5 or 0.0
             self._imu_t = np.zeros(_IMU_BUFFER, dtype=np.int64)
             self._imu_quat = np.zeros((_IMU_BUFFER, 4))
             self._imu_force = np.zeros((_IMU_BUFFER, 3))
+            self._imu_d = np.zeros(_IMU_BUFFER, dtype=np.int64)  # integrated readings' intervals
             self._imu_f = np.eye(9)
             self._imu_u = np.zeros(9)
             self._imu_q = np.zeros((9, 9))
@@ -409,6 +446,8 @@ class VelocityEstimator:
         self.dropped = 0
         self.out_of_order = 0
         self.reinitialised = 0
+        self.imu_reordered = 0  # readings that came after a newer one, put in their place
+        self.imu_late = 0  # readings older than the filter's time (or repeated): dropped
         self.last_nis = float("nan")
         self.log_likelihood = 0.0
         self.log_likelihood_all = 0.0
@@ -440,19 +479,37 @@ class VelocityEstimator:
         return quat_yaw(w, x, y, z)
 
     def add_imu(self, sample: ImuSample) -> None:
-        """One accelerometer reading (``aiding: imu``; ignored otherwise). Readings must come in
-        time order, as they are taken, before the frames captured after them."""
+        """One accelerometer reading (``aiding: imu``; ignored otherwise), before the frames
+        captured after it.  One older than the last is put in its place while the filter has
+        not passed its start (``imu_reordered``), else dropped (``imu_late``), as are repeats."""
         if not self._imu_aided:
             return
+        d = int(sample.interval_us)
+        start = int(sample.time_us) - d
         n = self._imu_n
-        if n and sample.time_us <= self._imu_t[n - 1]:
-            return
+        i = n
+        if n and start <= self._imu_t[n - 1]:
+            i = int(np.searchsorted(self._imu_t[:n], start, side="left"))
+            if (i < n and self._imu_t[i] == start) or (self.initialised and start <= self._t_us):
+                self.imu_late += 1
+                return
+            self.imu_reordered += 1
         if n == _IMU_BUFFER:
             self._fold_imu()
+            i -= n - self._imu_n
             n = self._imu_n
-        self._imu_t[n] = sample.time_us
-        self._imu_quat[n] = sample.quat
-        self._imu_force[n] = sample.specific_force_flu_mps2
+            if i < 0:  # its place was folded into the filter
+                self.imu_late += 1
+                return
+        if i < n:  # in its place: the newer ones move up one
+            self._imu_t[i + 1 : n + 1] = self._imu_t[i:n].copy()
+            self._imu_quat[i + 1 : n + 1] = self._imu_quat[i:n].copy()
+            self._imu_force[i + 1 : n + 1] = self._imu_force[i:n].copy()
+            self._imu_d[i + 1 : n + 1] = self._imu_d[i:n].copy()
+        self._imu_t[i] = start
+        self._imu_quat[i] = sample.quat
+        self._imu_force[i] = sample.specific_force_flu_mps2
+        self._imu_d[i] = d
         self._imu_n = n + 1
         self._have_imu = True
 
@@ -473,6 +530,7 @@ class VelocityEstimator:
             self._imu_t[n : n + k] = times[i : i + k]
             self._imu_quat[n : n + k] = quat[i : i + k]
             self._imu_force[n : n + k] = force[i : i + k]
+            self._imu_d[n : n + k] = 0
             n += k
             i += k
             self._imu_n = n
@@ -499,6 +557,7 @@ class VelocityEstimator:
             self._imu_t[:m] = self._imu_t[j:n]
             self._imu_quat[:m] = self._imu_quat[j:n]
             self._imu_force[:m] = self._imu_force[j:n]
+            self._imu_d[:m] = self._imu_d[j:n]
             self._imu_n = m
             self._imu_lo = 0
 
@@ -523,6 +582,7 @@ class VelocityEstimator:
             self._imu_t,
             self._imu_quat,
             self._imu_force,
+            self._imu_d,
             self._imu_lo,
             self._imu_n,
             t0_us,
@@ -530,6 +590,7 @@ class VelocityEstimator:
             G0_MPS2,
             self._q_acc,
             self._q_bias,
+            self._q_hold,
             self._imu_f,
             self._imu_u,
             self._imu_q,
@@ -688,11 +749,15 @@ def estimate_series(
     estimate at each query time.
 
     Before each query, every frame that has arrived by then (``arrival_time_us <= t``) is fed
-    in arrival order, as the live loop would, each after the IMU readings taken before it
-    arrived. Query times must not decrease.
+    in arrival order, as the live loop would, each after the IMU readings that arrived before it
+    (``ImuSample.arrival_us``, default its stamp). Query times must not decrease.
     """
     est = VelocityEstimator(cfg)
     return run_series(est, frames, query_times_us, imu)
+
+
+def _arrival(sample: ImuSample) -> int:
+    return sample.time_us if sample.arrival_us is None else sample.arrival_us
 
 
 def run_series(
@@ -703,7 +768,10 @@ def run_series(
 ) -> list[Estimate]:
     """:func:`estimate_series` with a given (fresh) estimator, to read its counters after."""
     pending = sorted(frames, key=lambda f: f.arrival_time_us)  # stable: keeps capture order
-    readings = sorted(imu, key=lambda s: s.time_us)
+    # in their order of arrival, as the live loop took them (not sorted by stamp: a reading
+    # that came late is handled as add_imu handles it live)
+    readings = sorted(imu, key=_arrival)
+    arrivals = [_arrival(s) for s in readings]
     i = j = 0
     out = []
     last = None
@@ -714,12 +782,12 @@ def run_series(
         last = t
         while i < len(pending) and pending[i].arrival_time_us <= t:
             arrival = pending[i].arrival_time_us
-            while j < len(readings) and readings[j].time_us < arrival:
+            while j < len(readings) and arrivals[j] < arrival:
                 est.add_imu(readings[j])
                 j += 1
             est.update(pending[i])
             i += 1
-        while j < len(readings) and readings[j].time_us < t:
+        while j < len(readings) and arrivals[j] < t:
             est.add_imu(readings[j])
             j += 1
         out.append(est.estimate(t))

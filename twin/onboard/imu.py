@@ -42,11 +42,20 @@ class ImuConfig(BaseModel):
 class ImuSample:
     """One accelerometer reading: ``specific_force_flu_mps2`` (body FLU; +g up at rest) held
     from ``time_us`` until the next sample, with the attitude ``quat`` (w, x, y, z; body FLU to
-    world) of the same instant."""
+    world) of the same instant.
+
+    ``interval_us`` > 0: an autopilot's integrated reading instead, the mean specific force
+    over the ``interval_us`` that end at ``time_us`` (stamped at its end on the autopilot's
+    clock, PX4's sensor_combined and the built-in vehicle's HIGHRES_IMU): its change of velocity
+    is the force times that interval, wherever its neighbours' stamps fall.  ``arrival_us``:
+    when it reached the robot's computer (default ``time_us``), for a replay in the order the
+    live loop had (``twin.onboard.estimator.run_series``)."""
 
     time_us: int
     specific_force_flu_mps2: np.ndarray
     quat: np.ndarray
+    interval_us: int = 0
+    arrival_us: int | None = None
 
 
 class ImuModel:

@@ -252,8 +252,9 @@ def test_the_compiled_prediction_rotates_as_the_frames_module():
     f_body = rng.normal(size=3)
     f_out, u_out, q_out = np.zeros((9, 9)), np.zeros(9), np.zeros((9, 9))
     h = 0.002
-    _imu_prediction(np.array([0], dtype=np.int64), q[None, :], f_body[None, :], 0, 1, 0,
-                    round(h * 1e6), G, np.zeros(3), 0.0, f_out, u_out, q_out)  # fmt: skip
+    _imu_prediction(np.array([0], dtype=np.int64), q[None, :], f_body[None, :],
+                    np.zeros(1, dtype=np.int64), 0, 1, 0, round(h * 1e6), G, np.zeros(3), 0.0, 0.0,
+                    f_out, u_out, q_out)  # fmt: skip
     rot = quat_to_rotmat(q)
     np.testing.assert_allclose(f_out[3:6, 6:9], -h * rot, atol=1e-15)
     np.testing.assert_allclose(u_out[3:6], h * (rot @ f_body + np.array([0.0, 0.0, -G])))
@@ -358,6 +359,7 @@ def test_the_vertical_noise_density_is_the_world_z_axis():
     h = 0.01
     tilted = np.array([math.cos(0.2), math.sin(0.2), 0.0, 0.0])  # rolled: the body z is not up
     q_acc = np.array([1.0, 1.0, 4.0])
-    _imu_prediction(np.array([0], dtype=np.int64), tilted[None, :], np.zeros((1, 3)), 0, 1, 0,
-                    round(h * 1e6), G, q_acc, 0.0, f_out, u_out, q_out)  # fmt: skip
+    _imu_prediction(np.array([0], dtype=np.int64), tilted[None, :], np.zeros((1, 3)),
+                    np.zeros(1, dtype=np.int64), 0, 1, 0,
+                    round(h * 1e6), G, q_acc, 0.0, 0.0, f_out, u_out, q_out)  # fmt: skip
     np.testing.assert_allclose(np.diag(q_out)[3:6], [h, h, 4.0 * h], rtol=1e-12)
