@@ -20,5 +20,8 @@ video:
 rerun:
   application_id: quadbiped_twin
   file_hz: 50                     # half the log rate (100 Hz): a stride (about 0.6 s) in 30 poses
-  live_hz: 10                     # twin bench sitl --rerun: its cost to the real-time loop
+  live_hz: 10                     # twin bench sitl --rerun: its cost to the loop (docs/benchmarks.md)
   weight_arrow_m: 0.5
+  # samples sent in columns every second of simulated time: a call per entity per batch
+  # instead of one per sample (about 35 us of Python each); a live viewer lags by as much
+  batch_s: 1.0

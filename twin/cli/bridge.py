@@ -85,6 +85,17 @@ def bridge_cmd(
             "paper's shadow loop, which a policy that observes the body cannot run in).",
         ),
     ] = None,
+    rerun: Annotated[
+        str | None,
+        typer.Option(
+            help="Stream live to a Rerun viewer at this connect URL "
+            "(rerun+http://HOST:PORT/proxy; the extra .[view]): the onboard loop's legs, "
+            "estimate and mode, at configs/view.yaml's rate.",
+        ),
+    ] = None,
+    view_config: Annotated[
+        Path | None, typer.Option(help="The live stream's settings (default: configs/view.yaml).")
+    ] = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
@@ -117,6 +128,13 @@ def bridge_cmd(
             f"({policy.observation!r}), which the bridge's shadow loop does not give; "
             "--twin-config configs/twin_paper.yaml flies the paper-trained walker"
         )
+    if rerun is not None:  # before any device: one line, nothing opened
+        from twin.flights.rerun_log import check_live_url, require_rerun
+        from twin.flights.view_config import load_view
+
+        view = load_view(view_config)
+        check_live_url(rerun)
+        require_rerun()
     est = setup.estimation.mocap
     # every device opened before the run folder: bad input leaves nothing behind
     parts: list[Any] = []
@@ -169,11 +187,18 @@ def bridge_cmd(
         s: signal.signal(s, h)
         for s, h in ((signal.SIGINT, on_stop), (signal.SIGTERM, on_stop), (signal.SIGUSR1, on_kill))
     }
+    live = None
+    if rerun is not None:
+        from twin.flights.rerun_log import LiveStream, bridge_recording
+
+        live = LiveStream(bridge_recording(rerun, bridge, view.rerun), view.rerun.live_hz)
     log_every_us = 1_000_000 // _LOG_HZ
     state = {"log_us": 0, "status_us": 1_000_000, "mode": None}
     with run.series("bridge", BRIDGE_COLUMNS) as series:
 
         def on_tick(t) -> None:
+            if live is not None:
+                live.bridge_tick(bridge, t)
             if t.mode != state["mode"]:
                 log(
                     f"  t {t.time_us / 1e6:7.2f} s  legs {t.mode}"
@@ -212,6 +237,8 @@ def bridge_cmd(
             for s, h in old.items():
                 signal.signal(s, h)
             bridge.close()
+            if live is not None:
+                live.close()
     summary = {
         "mocap_source": mocap,
         "vehicle_url": vehicle,
@@ -219,4 +246,7 @@ def bridge_cmd(
         "seed": seed,
         **figures,
     }
+    if live is not None:  # the loop's busy time, from its headroom over the ticks it ran
+        busy_s = figures["loop_s"] / figures["headroom"] if figures["headroom"] else 0.0
+        summary["rerun"] = live.summary(rerun, busy_s)
     finish(run, summary, json_, _table(summary))

@@ -94,6 +94,16 @@ def sitl_cmd(
             help="With --physics-for: the address to listen on (default 0.0.0.0, every one).",
         ),
     ] = None,
+    rerun: Annotated[
+        str | None,
+        typer.Option(
+            help="Stream live to a Rerun viewer at this connect URL "
+            "(rerun+http://HOST:PORT/proxy; the extra .[view]), at configs/view.yaml's rate.",
+        ),
+    ] = None,
+    view_config: Annotated[
+        Path | None, typer.Option(help="The live stream's settings (default: configs/view.yaml).")
+    ] = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
@@ -110,6 +120,7 @@ def sitl_cmd(
             "--signing-key": signing_key is not None,
             "--speedup": speedup != 1.0,
             "--no-realtime": not realtime,  # lockstep: ArduPilot paces it
+            "--rerun": rerun is not None,
         }
         for name, on in given.items():
             if on:
@@ -144,8 +155,21 @@ def sitl_cmd(
 
     key = load_key(cfg, Path(cfg_path) if cfg_path else default_config("sitl.yaml"), signing_key)
     setup = load_setup(twin_config)
+    live = None
+    if rerun is not None:  # before any work: one line, no run folder
+        from twin.flights.rerun_log import check_live_url, require_rerun
+        from twin.flights.view_config import load_view
+
+        view = load_view(view_config)
+        check_live_url(rerun)
+        require_rerun()
     run = RunDir.create("sitl", out)
     twin = Robot(setup, seed=seed)
+    if rerun is not None:
+        from twin.flights.rerun_log import LiveStream, RobotRecording
+
+        rec = RobotRecording.live(rerun, twin.plant.model, view.rerun, weight_n=twin.weight_n())
+        live = LiveStream(rec, view.rerun.live_hz)
     try:
         sitl = Sitl(twin, cfg, tlog=run.path / "flight.tlog", key=key, log=log)
     except ValueError as exc:  # a connection string pymavlink cannot open
@@ -169,6 +193,8 @@ def sitl_cmd(
 
         def on_step(s: Sitl, target) -> None:
             tw, v = s.twin, s.vehicle
+            if live is not None:
+                live.robot(tw)
             g = v.guidance
             if not target.stand:
                 counts["walking"] += 1
@@ -206,6 +232,8 @@ def sitl_cmd(
             signal.signal(signal.SIGINT, old)
             signal.signal(signal.SIGTERM, old_term)
             sitl.close()
+            if live is not None:
+                live.close()
     dt = twin.dt_s
     summary = {
         "personality": cfg.personality,
@@ -217,6 +245,8 @@ def sitl_cmd(
         "airborne_s": counts["airborne"] * dt,
         "tlog": str(run.path / "flight.tlog"),
     }
+    if live is not None:
+        summary["rerun"] = live.summary(rerun, sitl.busy_s)
     finish(run, summary, json_, _table(summary))
 
 
@@ -372,20 +402,39 @@ def bench_cmd(
     garbage: Annotated[
         int, typer.Option(help="Bad frames a second at the vehicle while it walks.")
     ] = 0,
+    rerun: Annotated[
+        str | None,
+        typer.Option(
+            help="Also stream live to a Rerun viewer at this connect URL and measure its cost "
+            "(the extra .[view]).",
+        ),
+    ] = None,
+    view_config: Annotated[
+        Path | None, typer.Option(help="The live stream's settings (default: configs/view.yaml).")
+    ] = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
 ) -> None:
     """The MAVLink vehicle walking, flown by a ground station on loopback in real time: the
-    telemetry rates received, the setpoint-to-autopilot latency, the real-time headroom."""
+    telemetry rates received, the setpoint-to-autopilot latency, the real-time headroom; with
+    --rerun, the live stream's share of the loop's time."""
     from twin.flights.sitl_bench import bench_sitl
 
     if not (math.isfinite(walk_s) and walk_s > 0):
         raise InputError(f"--walk-s: {walk_s:g} must be > 0")
     if garbage < 0:
         raise InputError(f"--garbage: {garbage} must be >= 0")
+    view = None
+    if rerun is not None:  # before any work: one line, no run folder
+        from twin.flights.rerun_log import check_live_url, require_rerun
+        from twin.flights.view_config import load_view
+
+        view = load_view(view_config)
+        check_live_url(rerun)
+        require_rerun()
     run = RunDir.create("bench-sitl", out)
-    s = bench_sitl(walk_s, garbage_per_s=garbage, seed=seed, log=log)
+    s = bench_sitl(walk_s, garbage_per_s=garbage, seed=seed, log=log, rerun=rerun, view=view)
     lat = s["setpoint_latency_us"]
     table = "\n".join(
         [f"walking {s['walk_s']:.1f} s (legs walking {s['walking_frac']:.0%} of it), "
@@ -395,6 +444,8 @@ def bench_cmd(
         + [f"setpoint send -> autopilot: p50 {lat['p50']:.0f} us, p95 {lat['p95']:.0f} us, "
            f"max {lat['max']:.0f} us ({lat['used']} of {lat['sent']} used)",
            f"real-time headroom {s['headroom']:.1f}x, fell behind {s['fell_behind']} times"]
+        + ([f"rerun live stream at {s['rerun']['rate_hz']:g} Hz: {s['rerun']['frames']} frames, "
+            f"{s['rerun']['cost_frac']:.1%} of the loop's time"] if "rerun" in s else [])
     )  # fmt: skip
     finish(run, s, json_, table)
 

@@ -109,10 +109,11 @@ class Served:
     """``sitl`` flown paced to the wall clock in a thread, for a real peer (MAVProxy, MAVSDK)
     to fly; use as a context manager, which stops it."""
 
-    def __init__(self, sitl):
+    def __init__(self, sitl, on_step=None):
         import threading
 
         self.sitl = sitl
+        self._on_step = on_step  # Sitl.run's: called after each step (a live stream's)
         self._stop = False
         self.figures: dict | None = None
         self.error: BaseException | None = None
@@ -120,7 +121,9 @@ class Served:
 
     def _run(self) -> None:
         try:
-            self.figures = self.sitl.run(None, realtime=True, should_stop=lambda: self._stop)
+            self.figures = self.sitl.run(
+                None, realtime=True, should_stop=lambda: self._stop, on_step=self._on_step
+            )
         except BaseException as exc:  # noqa: BLE001 - reported to the test by __exit__
             self.error = exc
 

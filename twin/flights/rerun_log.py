@@ -21,6 +21,7 @@ The SDK (``rerun-sdk``, about 190 MB with its viewer) is the optional extra ``vi
 from __future__ import annotations
 
 import math
+import time
 import uuid
 from collections.abc import Mapping
 from pathlib import Path
@@ -35,11 +36,20 @@ if TYPE_CHECKING:
     import rerun as rr
 
     from twin.flights.view_config import RerunConfig
+    from twin.hardware.bridge import Bridge, Tick
     from twin.robot import Robot
 
 TIMELINE = "sim_time"
 FEET = ("L", "R")  # legs.model.SIDES: geoms foot_L, foot_R
 INSTALL_HINT = "pip install -e '.[view]' (rerun-sdk, the pin in pyproject.toml)"
+
+
+def check_live_url(url: str) -> None:
+    """A Rerun connect URL, or a one-line :class:`InputError` (before any work is done)."""
+    if not url.startswith(("rerun://", "rerun+http://", "rerun+https://")):
+        raise InputError(
+            f"--rerun: {url!r} is not a Rerun connect URL (rerun+http://HOST:PORT/proxy)"
+        )
 
 
 def require_rerun() -> Any:
@@ -58,17 +68,18 @@ def _xyzw(q_wxyz: np.ndarray) -> np.ndarray:
     return np.asarray(q_wxyz)[..., [1, 2, 3, 0]]
 
 
-def _quat_conj_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """conj(a) * b for (w, x, y, z) quaternions: b's rotation in a's frame."""
-    aw, ax, ay, az = a[0], -a[1], -a[2], -a[3]
-    bw, bx, by, bz = b
-    return np.array(
+def _quat_mul_many(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a * b for (n, 4) quaternions, w first."""
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    return np.stack(
         [
             aw * bw - ax * bx - ay * by - az * bz,
             aw * bx + ax * bw + ay * bz - az * by,
             aw * by - ax * bz + ay * bw + az * bx,
             aw * bz + ax * by - ay * bx + az * bw,
-        ]
+        ],
+        axis=1,
     )
 
 
@@ -113,6 +124,15 @@ class RobotRecording:
             if k == root:
                 self._paths[b] = "/".join(["world/robot", root_body, *reversed(chain)])
         self._root = root
+        self._bodies = np.array(list(self._paths), dtype=int)
+        # each body's parent's row in those (the root's: itself, its pose is the world's)
+        row = {b: i for i, b in enumerate(self._bodies)}
+        self._parent_rows = np.array(
+            [
+                i if b == root else row[int(model.body_parentid[b])]
+                for i, b in enumerate(self._bodies)
+            ]
+        )
         self._floor = {
             g
             for g in range(model.ngeom)
@@ -125,7 +145,15 @@ class RobotRecording:
         self._foot_path: list[np.ndarray] = []
         self._force6 = np.zeros(6)
         self.frames = 0
+        self._cols: dict[str, _Column] = {}
+        # the scene's samples since the last flush, raw: the poses are turned into the
+        # transforms at the flush, all at once
+        self._scene_t: list[float] = []
+        self._xpos: list[np.ndarray] = []
+        self._xquat: list[np.ndarray] = []
+        self._flushed_s = -math.inf
         self._log_shapes()
+        self._log_styles()
 
     # --- making one ---------------------------------------------------------------------
     @classmethod
@@ -145,11 +173,10 @@ class RobotRecording:
     def live(cls, url: str, model: mujoco.MjModel, cfg: RerunConfig, **kw) -> RobotRecording:
         """A recording streamed to the Rerun viewer (or relay) at ``url`` (its connect URL,
         ``rerun+http://HOST:PORT/proxy``); the feet's paths are left to the viewer's visible
-        time range (a stream that runs for hours keeps no path of its own)."""
-        if not url.startswith(("rerun://", "rerun+http://", "rerun+https://")):
-            raise InputError(
-                f"--rerun: {url!r} is not a Rerun connect URL (rerun+http://HOST:PORT/proxy)"
-            )
+        time range (a stream that runs for hours keeps no path of its own).  The SDK sends
+        from its own thread and drops nothing: a viewer that is not there yet gets what was
+        buffered when it comes."""
+        check_live_url(url)
         stream = cls._stream(cfg)
         stream.connect_grpc(url)
         return cls(stream, model, cfg, keep_paths=False, **kw)
@@ -199,29 +226,39 @@ class RobotRecording:
                 continue
             self.stream.log(path, shape, static=True)
 
+    def _log_styles(self) -> None:
+        """The sizes and colours of what moves, once (static): the samples carry only
+        positions and vectors."""
+        rr, s = self.rr, self.stream
+        red, blue = [(230, 60, 40)], [(60, 120, 230)]
+        for side in FEET:
+            s.log(f"world/feet/{side}", rr.Points3D.from_fields(radii=0.004), static=True)
+        s.log("world/contacts", rr.Points3D.from_fields(radii=0.006, colors=red), static=True)
+        s.log("world/ground_forces", rr.Arrows3D.from_fields(colors=red), static=True)
+        s.log("world/tether_load", rr.Arrows3D.from_fields(colors=blue), static=True)
+
     # --- logging ------------------------------------------------------------------------
     def set_time(self, t_s: float) -> None:
         self.stream.set_time(TIMELINE, duration=t_s)
+
+    def _row(self, path: str, kind: str, t_s: float, *values: Any) -> None:
+        col = self._cols.get(path)
+        if col is None:
+            col = self._cols[path] = _Column(kind)
+        col.add(t_s, values)
 
     def log_scene(self, t_s: float, data: mujoco.MjData) -> None:
         """The bodies' poses, the feet and the floor's contacts with their forces at ``t_s``
         (``data`` after a step: its positions and contacts computed)."""
         import mujoco
 
-        rr, s, m = self.rr, self.stream, self.model
-        self.set_time(t_s)
-        for b, path in self._paths.items():
-            if b == self._root:
-                pos, quat = data.xpos[b], data.xquat[b]
-            else:
-                p = int(m.body_parentid[b])
-                rot_p = data.xmat[p].reshape(3, 3)
-                pos = rot_p.T @ (data.xpos[b] - data.xpos[p])
-                quat = _quat_conj_mul(data.xquat[p], data.xquat[b])
-            s.log(path, rr.Transform3D(translation=pos, quaternion=rr.Quaternion(xyzw=_xyzw(quat))))
+        m = self.model
+        self._scene_t.append(t_s)
+        self._xpos.append(data.xpos[self._bodies].copy())
+        self._xquat.append(data.xquat[self._bodies].copy())
         feet = data.geom_xpos[self._feet]
         for i, side in enumerate(FEET):
-            s.log(f"world/feet/{side}", rr.Points3D([feet[i]], radii=0.004))
+            self._row(f"world/feet/{side}", "points", t_s, feet[i : i + 1].copy())
         if self._keep_paths:
             self._foot_path.append(feet.copy())
         points, forces = [], []
@@ -234,46 +271,32 @@ class RobotRecording:
                 world = c.frame.reshape(3, 3).T @ self._force6[:3]
                 points.append(c.pos.copy())
                 forces.append(world if c.geom1 in self._floor else -world)
-        if points:
-            s.log("world/contacts", rr.Points3D(points, radii=0.006, colors=[(230, 60, 40)]))
-            s.log(
-                "world/ground_forces",
-                rr.Arrows3D(
-                    origins=points, vectors=np.array(forces) * self._arrow_m_per_n,
-                    colors=[(230, 60, 40)],
-                ),
-            )  # fmt: skip
-        else:
-            s.log("world/contacts", rr.Clear(recursive=False))
-            s.log("world/ground_forces", rr.Clear(recursive=False))
+        pts = np.array(points).reshape(-1, 3)
+        self._row("world/contacts", "points", t_s, pts)
+        vec = np.array(forces).reshape(-1, 3) * self._arrow_m_per_n
+        self._row("world/ground_forces", "arrows", t_s, pts, vec)
         self.frames += 1
+        self._maybe_flush(t_s)
 
     def log_robot(self, robot: Robot, *, scalars: bool = True) -> None:
         """The twin's robot now: :meth:`log_scene` of its plant, the tether load at the hip,
         and with ``scalars`` its time series (:func:`robot_scalars`)."""
         state = robot.state
         t_s = robot.time_us * 1e-6
-        self.log_scene(t_s, robot.plant.data)
-        if state is None:
-            return
-        from aero.frames import rotate
+        if state is not None:
+            from aero.frames import rotate
 
-        load = rotate(state.quat, state.tether_force_flu_n)
-        self.stream.log(
-            "world/tether_load",
-            self.rr.Arrows3D(
-                origins=[state.hip_position_m], vectors=[load * self._arrow_m_per_n],
-                colors=[(60, 120, 230)],
-            ),
-        )  # fmt: skip
-        if scalars:
-            self.log_scalars(t_s, robot_scalars(robot))
+            load = rotate(state.quat, state.tether_force_flu_n) * self._arrow_m_per_n
+            hip = state.hip_position_m.reshape(1, 3).copy()
+            self._row("world/tether_load", "arrows", t_s, hip, load.reshape(1, 3))
+            if scalars:
+                self.log_scalars(t_s, robot_scalars(robot))
+        self.log_scene(t_s, robot.plant.data)
 
     def log_scalars(self, t_s: float, values: Mapping[str, float]) -> None:
         """One sample of each named series (``plots/<name>``) at ``t_s``."""
-        self.set_time(t_s)
         for name, v in values.items():
-            self.stream.log(f"plots/{name}", self.rr.Scalars(v))
+            self._row(f"plots/{name}", "scalar", t_s, v)
 
     def log_event(self, t_s: float, text: str) -> None:
         """A line in the recording's event log (``events``) at ``t_s``."""
@@ -290,8 +313,67 @@ class RobotRecording:
                 f"plots/{name}", indexes=[times], columns=rr.Scalars.columns(scalars=values)
             )
 
+    def _maybe_flush(self, t_s: float) -> None:
+        if t_s - self._flushed_s >= self.cfg.batch_s:
+            self.flush()
+            self._flushed_s = t_s
+
+    def flush(self) -> None:
+        """Send what was logged since the last flush: one column call per entity (a call per
+        sample costs about 35 us of Python each, twenty-odd per frame)."""
+        rr = self.rr
+        if self._scene_t:
+            self._send_transforms()
+        shared: dict[tuple[float, ...], list] = {}  # most entities have the scene's times
+        for path, col in self._cols.items():
+            if not col.t:
+                continue
+            key = tuple(col.t)
+            times = shared.get(key)
+            if times is None:
+                times = shared[key] = [rr.TimeColumn(TIMELINE, duration=np.array(col.t))]
+            if col.kind == "scalar":
+                cols = rr.Scalars.columns(scalars=np.array(col.a, dtype=float))
+            else:  # a batch per row, of any length (no contact: none)
+                lengths = [len(a) for a in col.a]
+                first = np.concatenate(col.a)
+                if col.kind == "points":
+                    cols = rr.Points3D.columns(positions=first).partition(lengths)
+                else:
+                    cols = rr.Arrows3D.columns(
+                        origins=first, vectors=np.concatenate(col.b)
+                    ).partition(lengths)
+            self.stream.send_columns(path, indexes=times, columns=cols)
+            col.clear()
+
+    def _send_transforms(self) -> None:
+        """Each body's pose relative to its parent (the root's in the world), for every
+        sample since the last flush."""
+        from aero.frames import rotate_many
+
+        rr = self.rr
+        pos = np.stack(self._xpos)  # (n, bodies, 3)
+        quat = np.stack(self._xquat)  # (n, bodies, 4), w first
+        n, nb = quat.shape[:2]
+        parent_pos, parent_quat = pos[:, self._parent_rows], quat[:, self._parent_rows]
+        inv = parent_quat * np.array([1.0, -1.0, -1.0, -1.0])
+        rel_pos = rotate_many(inv.reshape(-1, 4), (pos - parent_pos).reshape(-1, 3))
+        rel_quat = _quat_mul_many(inv.reshape(-1, 4), quat.reshape(-1, 4))
+        rel_pos, rel_quat = rel_pos.reshape(n, nb, 3), rel_quat.reshape(n, nb, 4)
+        root = self._parent_rows == np.arange(nb)
+        rel_pos[:, root], rel_quat[:, root] = pos[:, root], quat[:, root]
+        times = [rr.TimeColumn(TIMELINE, duration=np.array(self._scene_t))]
+        for i, b in enumerate(self._bodies):
+            cols = rr.Transform3D.columns(
+                translation=rel_pos[:, i], quaternion=_xyzw(rel_quat[:, i])
+            )
+            self.stream.send_columns(self._paths[int(b)], indexes=times, columns=cols)
+        self._scene_t, self._xpos, self._xquat = [], [], []
+
     def close(self) -> None:
-        """The feet's paths (a file recording's), then flush and end the stream."""
+        """What is left, the feet's paths (a file recording's), then flush and end the
+        stream."""
+        self.flush()
         if self._keep_paths and self._foot_path:
             path = np.stack(self._foot_path)  # (n, 2, 3)
             for i, side in enumerate(FEET):
@@ -302,6 +384,27 @@ class RobotRecording:
             self._foot_path = []
         self.stream.flush()
         self.stream.disconnect()
+
+
+class _Column:
+    """One entity's samples since the last flush: the times and one or two values each."""
+
+    __slots__ = ("kind", "t", "a", "b")
+
+    def __init__(self, kind: str):
+        self.kind = kind
+        self.t: list[float] = []
+        self.a: list[Any] = []
+        self.b: list[Any] = []
+
+    def add(self, t_s: float, values: tuple) -> None:
+        self.t.append(t_s)
+        self.a.append(values[0])
+        if len(values) > 1:
+            self.b.append(values[1])
+
+    def clear(self) -> None:
+        self.t, self.a, self.b = [], [], []
 
 
 def robot_scalars(robot: Robot) -> dict[str, float]:
@@ -336,3 +439,85 @@ def rotor_thrusts(robot: Robot, rpm: np.ndarray) -> dict[str, float]:
     k = robot.plant.quad.params.k_thrust
     w = np.asarray(rpm, dtype=float) * (2 * math.pi / 60)
     return {f"rotors/{i}/thrust_n": float(k * wi * wi) for i, wi in enumerate(w)}
+
+
+class LiveStream:
+    """A live recording for a loop paced to the wall clock (``twin sitl``, ``twin bridge``):
+    at most ``rate_hz`` samples per simulated second, each timed, so that its cost to the loop
+    can be told (:attr:`busy_s`, the seconds spent logging)."""
+
+    def __init__(self, recording: RobotRecording, rate_hz: float):
+        self.recording = recording
+        self.period_us = round(1e6 / rate_hz)
+        self.busy_s = 0.0
+        self._next_us = 0
+        self._mode: str | None = None
+
+    def _due(self, time_us: int) -> bool:
+        if time_us < self._next_us:
+            return False
+        # the next sample a period on, or now if the loop fell further behind than that
+        self._next_us = max(self._next_us + self.period_us, time_us)
+        return True
+
+    def robot(self, robot: Robot) -> None:
+        """``twin sitl``'s step callback: the robot, when a sample is due."""
+        if self._due(robot.time_us):
+            start = time.perf_counter()
+            self.recording.log_robot(robot)
+            self.busy_s += time.perf_counter() - start
+
+    def bridge_tick(self, bridge: Bridge, tick: Tick) -> None:
+        """``twin bridge``'s tick callback: the legs as the onboard loop's own model (the
+        shadow, paper III.B) has them, the estimate, the servo targets and the mocap's age,
+        and each change of mode as an event."""
+        if not self._due(tick.time_us):
+            return
+        from legs.model import JOINTS
+
+        start = time.perf_counter()
+        t_s = tick.time_us * 1e-6
+        rec = self.recording
+        rec.log_scene(t_s, bridge.onboard.shadow.data)
+        age = tick.mocap_age_s if math.isfinite(tick.mocap_age_s) else math.nan  # none yet
+        values = {"velocity/estimate_mps": tick.v_forward_est_mps, "mocap_age_s": age}
+        values |= {
+            f"servos/{j}_rad": float(v) for j, v in zip(JOINTS, tick.targets_rad, strict=True)
+        }
+        rec.log_scalars(t_s, values)
+        if tick.mode != self._mode:
+            rec.log_event(t_s, f"legs {tick.mode}" + (f" ({tick.why})" if tick.why else ""))
+            self._mode = tick.mode
+        self.busy_s += time.perf_counter() - start
+
+    @property
+    def frames(self) -> int:
+        return self.recording.frames
+
+    def summary(self, url: str, loop_busy_s: float) -> dict[str, Any]:
+        """What the run reports of its stream: where, how often, and its cost to the loop,
+        the seconds spent logging over the loop's own busy seconds (``loop_busy_s``, the
+        logging included)."""
+        own = loop_busy_s - self.busy_s
+        return {
+            "url": url,
+            "rate_hz": 1e6 / self.period_us,
+            "frames": self.frames,
+            "stream_s": self.busy_s,
+            "cost_frac": self.busy_s / own if own > 0 else math.inf,
+        }
+
+    def close(self) -> None:
+        self.recording.close()
+
+
+def bridge_recording(url: str, bridge: Bridge, cfg: RerunConfig) -> RobotRecording:
+    """``twin bridge``'s live recording: the onboard loop's own model of the legs (the
+    shadow), its forces drawn against that model's weight."""
+    import mujoco
+
+    from aero.quadrotor import G0_MPS2
+
+    model = bridge.onboard.shadow.model
+    weight_n = mujoco.mj_getTotalmass(model) * G0_MPS2
+    return RobotRecording.live(url, model, cfg, weight_n=weight_n)

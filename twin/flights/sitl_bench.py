@@ -13,26 +13,43 @@ from __future__ import annotations
 import random
 import time
 from collections import Counter
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from twin.flights.groundstation import GCS_COMPID, GCS_SYSID, Served, make_rig
+
+if TYPE_CHECKING:
+    from twin.flights.view_config import ViewConfig
 
 _STREAMS = ("ATTITUDE", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "HEARTBEAT")
 _SETPOINT_HZ = 10  # a ground station's or offboard API's usual stream (MAVSDK offboard: 20 Hz)
 
 
 def bench_sitl(
-    walk_s: float, *, garbage_per_s: int = 0, seed: int = 0, log=lambda _m: None
+    walk_s: float,
+    *,
+    garbage_per_s: int = 0,
+    seed: int = 0,
+    log=lambda _m: None,
+    rerun: str | None = None,
+    view: ViewConfig | None = None,
 ) -> dict[str, Any]:
     """Take off, descend to the floor walking at 0.5 m/s for ``walk_s`` seconds, land; count
-    what the station receives while walking."""
+    what the station receives while walking.  ``rerun``: a Rerun viewer's connect URL to
+    stream the robot to live (``view.rerun``'s rate), and what that costs the loop."""
     from bridge.mavlink.link import mavutil
 
     mv = mavutil.mavlink
     rig = make_rig(seed=seed)
     gcs, v = rig.gcs, rig.vehicle
+    live = None
+    if rerun is not None:
+        from twin.flights.rerun_log import LiveStream, RobotRecording
+
+        twin = rig.sitl.twin
+        rec = RobotRecording.live(rerun, twin.plant.model, view.rerun, weight_n=twin.weight_n())
+        live = LiveStream(rec, view.rerun.live_hz)
     rng = random.Random(seed)
     counts: Counter[str] = Counter()
     try:
@@ -40,7 +57,8 @@ def bench_sitl(
         bad = _bad_frames(rng)
         addr = next(iter(gcs.clients))
         sent_wall: list[float] = []
-        with Served(rig.sitl) as served:
+        on_step = (lambda s, _target: live.robot(s.twin)) if live is not None else None
+        with Served(rig.sitl, on_step) as served:
             rig.heartbeat()
             gcs.set_mode(4)  # GUIDED (ArduCopter)
             _wait(lambda: v.mode == "GUIDED", 10)
@@ -85,6 +103,11 @@ def bench_sitl(
             rig.command(mv.MAV_CMD_NAV_LAND)
             _wait(lambda: not v.armed, 20)
         cfg = rig.sitl.cfg
+        streamed = {}
+        if live is not None:
+            live.close()
+            # the whole served run's: its busy time includes the stream's
+            streamed = {"rerun": live.summary(rerun, rig.sitl.busy_s)}
         return {
             "walk_s": walk_wall,
             "walking_frac": walking / max(ticks, 1),
@@ -106,6 +129,7 @@ def bench_sitl(
             "garbage_per_s": garbage_per_s,
             "bad_frames": v.counters.bad,
             "landed_disarmed": not v.armed,
+            **streamed,
         }
     finally:
         rig.close()

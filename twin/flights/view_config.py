@@ -58,6 +58,9 @@ class RerunConfig(_Strict):
     live_hz: _Pos
     # an arrow of the robot's weight is this long (ground forces, the tether load)
     weight_arrow_m: _Pos
+    # samples go to Rerun in columns every batch_s of simulated time, one call per entity
+    # (a live viewer sees them that much later)
+    batch_s: _Pos
 
 
 class ViewConfig(_Strict):
