@@ -66,11 +66,12 @@ def tune_cmd(
     from twin.config import default_config
     from twin.estimation import sources, tuning
     from twin.onboard.estimator import load_estimation
+    from twin.studies import open_storage
 
     if objective not in tuning_objectives():
         raise InputError(f"--objective: {objective!r}: one of {', '.join(tuning_objectives())}")
-    if storage is not None:
-        _check_storage(storage)
+    # a bad URL is bad input before any work
+    store = open_storage(storage) if storage is not None else None
     est_path = config or default_config("estimation.yaml")
     files = load_estimation(est_path)
     if source.suffix.lower() == ".csv" and body is not None:
@@ -106,7 +107,7 @@ def tune_cmd(
         before,
         trials=trials,
         seed=seed,
-        storage=url,
+        storage=store or open_storage(url),
         imu=use_imu,
         search_r=search_r,
         objective_kind=objective,
@@ -158,17 +159,6 @@ def tuning_objectives() -> tuple[str, ...]:
     from twin.estimation.tuning import OBJECTIVES
 
     return OBJECTIVES
-
-
-def _check_storage(url: str) -> None:
-    """Open the Optuna storage once before any work: a bad URL is bad input."""
-    import optuna
-
-    try:
-        optuna.storages.RDBStorage(url)
-    except Exception as exc:  # noqa: BLE001 - SQLAlchemy's and Optuna's errors alike
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise InputError(f"--storage: {url}: cannot open ({first})") from None
 
 
 def _median_period_s(rec) -> float:

@@ -364,16 +364,17 @@ def tune(
     *,
     trials: int,
     seed: int,
-    storage: str,
+    storage: Any,
     study_name: str = "twin-estimator-tune",
     imu: bool = False,
     search_r: bool = False,
     objective_kind: str = "likelihood",
     progress=None,
 ) -> tuple[EstimatorConfig, Any]:
-    """Search with Optuna (TPE, seeded) in the RDB ``storage``; returns the best estimator and
-    the study.  A study of that name already in the storage is continued (several workers on
-    one PostgreSQL storage share it).  ``objective_kind``: one of ``OBJECTIVES``.
+    """Search with Optuna (TPE, seeded) in ``storage`` (an Optuna storage, as
+    ``twin.studies.open_storage`` opens one, or its URL); returns the best estimator and the
+    study.  A study of that name already in the storage is continued (several workers on one
+    PostgreSQL storage share it).  ``objective_kind``: one of ``OBJECTIVES``.
     ``search_r``: search R as well (recorded data whose mocap noise is not known); else R stays
     at the twin run's mocap noise or at ``base``'s."""
     import optuna
