@@ -37,10 +37,19 @@ class SpeedRecording:
         return np.column_stack([self.body_x_m, z, z])
 
 
+# after each step of a constant-speed walk: the env and the step's info (a recorder's hook)
+StepHook = Callable[[PseudoLocomotionEnv, dict], None]
+
+
 def run_constant_speed(
-    policy: NumpyPolicy, cfg: LegsConfig, speed_mps: float, seed: int
+    policy: NumpyPolicy,
+    cfg: LegsConfig,
+    speed_mps: float,
+    seed: int,
+    on_step: StepHook | None = None,
 ) -> SpeedRecording:
-    """Ramp from rest to ``speed_mps`` and walk until the body leaves the window."""
+    """Ramp from rest to ``speed_mps`` and walk until the body leaves the window;
+    ``on_step`` sees every step."""
     ev = cfg.eval
     motion = ConstantMotion(speed_mps, ev.ramp_accel_mps2, cfg.sim.policy_dt_s)
     check_policy_clock(getattr(policy, "meta", {}), cfg)
@@ -60,6 +69,8 @@ def run_constant_speed(
     max_steps = int(np.ceil((x1 / speed_mps + speed_mps / ev.ramp_accel_mps2) / env.dt)) + 10
     for _ in range(max_steps):
         obs, _, _, _, info = env.step(policy.act(obs))
+        if on_step is not None:
+            on_step(env, info)
         sub = info["substeps"]
         if sub["body_x_m"][-1] >= x0:
             keep.append(sub)
@@ -120,15 +131,17 @@ def evaluate(
     seed: int,
     on_progress: Callable[[str], None] = lambda _: None,
     on_recording: Callable[[SpeedRecording], None] = lambda _: None,
+    on_step: Callable[[float], StepHook | None] = lambda _: None,
 ) -> tuple[dict, list[SpeedRecording]]:
     """The summary of ``twin legs eval`` and the recordings it came from.
 
     ``on_progress`` is called after each part (each speed, then the episodes) with its name,
-    ``on_recording`` with each speed's recording as soon as it is done (to write it as it goes).
+    ``on_recording`` with each speed's recording as soon as it is done (to write it as it goes),
+    ``on_step`` with each speed before its walk, for the hook that sees its steps (or None).
     """
     recs, rows = [], []
     for v in speeds_mps:
-        rec = run_constant_speed(policy, cfg, v, seed)
+        rec = run_constant_speed(policy, cfg, v, seed, on_step(v))
         m = gait_metrics(
             rec.contact,
             rec.foot_pos_m,

@@ -207,6 +207,16 @@ def eval_cmd(
             "train_coupled.yaml; no randomisation)."
         ),
     ] = "paper",
+    rerun: Annotated[
+        bool,
+        typer.Option(
+            help="Write eval_<speed>mps.rrd, a Rerun recording of each walk (the paper's env; "
+            "the extra .[view])."
+        ),
+    ] = False,
+    view_config: Annotated[
+        Path | None, typer.Option(help="The recording's settings (default: configs/view.yaml).")
+    ] = None,
 ) -> None:
     """Evaluate a policy at constant speeds (paper Fig. 5) and on Algorithm-2 episodes."""
     from legs.evaluate import SERIES_COLUMNS, check_bars, evaluate, series_rows
@@ -215,6 +225,14 @@ def eval_cmd(
 
     if env not in ("paper", "coupled"):
         raise InputError(f"--env: {env!r}: must be paper or coupled")
+    if rerun:  # before any work: one line, no run folder
+        from twin.flights.rerun_log import require_rerun
+        from twin.flights.view_config import load_view
+
+        if env != "paper":
+            raise InputError("--rerun: the paper's env only (the coupled robot: twin fly --rerun)")
+        view = load_view(view_config)
+        require_rerun()
     path = policy or SHIPPED_POLICY
     if env == "coupled" and str(policy) == "reference":
         _eval_coupled(config, out, seed, json_, None, path, speeds, episodes)
@@ -261,15 +279,27 @@ def eval_cmd(
                 for row in series_rows(rec):
                     ts.write(row)
 
-        summary, recs = evaluate(
-            pol,
-            cfg,
-            speeds_mps=speed_list,
-            episodes=n_ep,
-            seed=seed,
-            on_progress=progress,
-            on_recording=write_series,
-        )
+        recordings = None
+        if rerun:
+            from twin.flights.watch import EvalRecordings
+
+            recordings = EvalRecordings(run.path, view.rerun)
+        try:
+            summary, recs = evaluate(
+                pol,
+                cfg,
+                speeds_mps=speed_list,
+                episodes=n_ep,
+                seed=seed,
+                on_progress=progress,
+                on_recording=write_series,
+                on_step=recordings.hook if recordings is not None else lambda _v: None,
+            )
+        finally:
+            if recordings is not None:
+                recordings.close()
+    if recordings is not None:
+        summary["rerun"] = [str(p) for p in recordings.paths]
     summary["policy"] = str(path)
     summary["policy_meta"] = pol.meta
     summary["pass"] = check_bars(summary, cfg)

@@ -124,6 +124,7 @@ class RobotRecording:
             if k == root:
                 self._paths[b] = "/".join(["world/robot", root_body, *reversed(chain)])
         self._root = root
+        self.root_id = root
         self._bodies = np.array(list(self._paths), dtype=int)
         # each body's parent's row in those (the root's: itself, its pose is the world's)
         row = {b: i for i, b in enumerate(self._bodies)}

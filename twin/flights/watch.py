@@ -11,10 +11,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from legs.env import PseudoLocomotionEnv
+    from legs.evaluate import StepHook
     from twin.flights.fly import FlightRecord
     from twin.flights.rerun_log import RobotRecording
     from twin.flights.video import VideoWriter
-    from twin.flights.view_config import ViewConfig
+    from twin.flights.view_config import RerunConfig, ViewConfig
     from twin.robot import Robot
     from twin.settings import Setup
 
@@ -143,3 +145,54 @@ def send_flight_series(
     starts = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
     for k in starts:
         recording.log_event(k * rec.dt_s, f"segment {segment_names[int(seg[k])]}")
+
+
+class EvalRecordings:
+    """``twin legs eval --rerun``: a recording of each speed's walk on the paper's env
+    (``eval_<speed>mps.rrd`` in the run folder, beside its ``feet_<speed>mps.csv``), a
+    sample per policy step: the bodies, feet, contacts and ground forces, and the body's
+    speed, pitch and height.  Pass :meth:`hook` as ``legs.evaluate.evaluate``'s ``on_step``."""
+
+    def __init__(self, folder: Path, cfg: RerunConfig):
+        self.folder, self.cfg = folder, cfg
+        self.paths: list[Path] = []
+        self._rec: RobotRecording | None = None
+
+    def hook(self, speed_mps: float) -> StepHook:
+        self.close()
+        path = self.folder / f"eval_{speed_mps:g}mps.rrd"
+        steps = [0]
+
+        def on_step(env: PseudoLocomotionEnv, info: dict) -> None:
+            import mujoco
+
+            from aero.frames import quat_to_euler
+            from aero.quadrotor import G0_MPS2
+            from twin.flights.rerun_log import RobotRecording
+
+            legs = env.legs
+            if self._rec is None:
+                weight_n = mujoco.mj_getTotalmass(legs.model) * G0_MPS2
+                self._rec = RobotRecording.to_file(path, legs.model, self.cfg, weight_n=weight_n)
+                self.paths.append(path)
+            steps[0] += 1
+            t_s = steps[0] * env.dt
+            data = legs.data
+            base = self._rec.root_id
+            pitch = math.degrees(quat_to_euler(data.xquat[base])[1])
+            self._rec.log_scene(t_s, data)
+            self._rec.log_scalars(
+                t_s,
+                {
+                    "velocity/true_mps": float(info["v_body_mps"]),
+                    "pitch_deg": pitch,
+                    "height/hip_m": float(data.xpos[base][2]),
+                },
+            )
+
+        return on_step
+
+    def close(self) -> None:
+        if self._rec is not None:
+            self._rec.close()
+            self._rec = None
