@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import multiprocessing as mp
 from collections.abc import Callable, Sequence
-from copy import deepcopy
 from typing import Any
 
 import gymnasium as gym
@@ -101,11 +100,13 @@ class CoupledBatchVecEnv(DummyVecEnv):
                 self.batch.take(k)  # type: ignore[union-attr]
         for j in self._alone:
             self._finish(j, *self.envs[j].step(actions[j]))
+        # each step's infos are new dicts of new arrays (the envs build them afresh): the
+        # DummyVecEnv's deep copy of them would copy what nobody else holds
         return (
             self._obs_from_buf(),
             np.copy(self.buf_rews),
             np.copy(self.buf_dones),
-            deepcopy(self.buf_infos),
+            list(self.buf_infos),
         )
 
     def _finish(self, j: int, obs, reward, terminated, truncated, info) -> None:
