@@ -616,11 +616,8 @@ def check_cmd(
     paper env's return, each against bars.walking; exit code 1 if a bar fails."""
     import dataclasses
 
-    from legs.evaluate import evaluate
     from legs.export import NumpyPolicy
-    from twin.flights.estimator_check import add_to_summary
-    from twin.flights.fly import fly, summarise
-    from twin.flights.walk_check import check_walking
+    from twin.flights.walk_check import check_policy, with_seeds
     from twin.settings import load_setup
 
     setup = load_setup(config, scenario=scenario)
@@ -632,7 +629,6 @@ def check_cmd(
         pol = NumpyPolicy.load(setup.policy_path)
     except Exception as exc:  # a wrong or damaged file: say which, not a traceback
         raise InputError(f"policy: {setup.policy_path}: not a policy export ({exc})") from None
-    bars = setup.twin.bars.walking
     if seeds is not None:
         try:
             seed_list = [int(s) for s in seeds.split(",") if s.strip()]
@@ -641,38 +637,18 @@ def check_cmd(
             raise InputError(msg) from None
         if not seed_list:
             raise InputError(f"--seeds: {seeds!r}: give one or more seeds")
-        walking = bars.model_copy(update={"seeds": seed_list})
-        twin_bars = setup.twin.bars.model_copy(update={"walking": walking})
-        setup = dataclasses.replace(setup, twin=setup.twin.model_copy(update={"bars": twin_bars}))
+        setup = with_seeds(setup, seed_list)
     n_ep = episodes if episodes is not None else setup.legs.eval.episodes
     if n_ep < 1:
         raise InputError("--episodes: must be >= 1")
     run = RunDir.create("legs-check", out)
     run.write_config({"twin": setup.twin.model_dump(), "policy": str(setup.policy_path)})
     log(f"checking {setup.policy_path} in the twin's flight, in {run.path} ...")
-
-    def fly_one(s, seed: int) -> dict:
-        twin, rec = fly(s, seed=seed)
-        summary = summarise(s, twin, rec, seed=seed, compare=False)
-        add_to_summary(summary, rec, s.twin.bars.estimator)
-        run.write_json(f"flight_{s.twin.policy.joint_angles}_seed{seed}", summary)
-        return summary
-
-    # the paper's env as `twin legs eval` has it: the legs' file as written, without the
-    # twin's servo settings (those are the robot's, not the paper's body)
-    paper_legs = setup.paper_legs
-
-    def paper_eval() -> dict:
-        summary, _ = evaluate(
-            pol, paper_legs, speeds_mps=paper_legs.eval.speeds_mps, episodes=n_ep, seed=0
-        )
-        return summary
-
-    summary = check_walking(
+    summary = check_policy(
         setup,
-        observation=pol.observation,
-        fly_one=fly_one,
-        paper_eval=paper_eval,
+        pol.observation,
+        episodes=n_ep,
+        write_json=run.write_json,
         on_progress=log,
     )
     finish(run, summary, json_, _check_table(summary))

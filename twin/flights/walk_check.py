@@ -34,6 +34,13 @@ def _with_loop(setup: Setup, loop: str) -> Setup:
     return dataclasses.replace(setup, twin=setup.twin.model_copy(update={"policy": pol}))
 
 
+def with_seeds(setup: Setup, seeds: list[int]) -> Setup:
+    """``setup`` with ``bars.walking.seeds`` at ``seeds`` (``twin legs check --seeds``)."""
+    walking = setup.twin.bars.walking.model_copy(update={"seeds": list(seeds)})
+    bars = setup.twin.bars.model_copy(update={"walking": walking})
+    return dataclasses.replace(setup, twin=setup.twin.model_copy(update={"bars": bars}))
+
+
 def _le(x: float | None, bar: float) -> bool:
     """``x <= bar``; a figure the flight could not give (no steps: None or NaN) fails."""
     return x is not None and math.isfinite(x) and x <= bar
@@ -159,3 +166,46 @@ def check_walking(
         "bars": checks,
         "all": all(checks.values()),
     }
+
+
+def check_policy(
+    setup: Setup,
+    observation: str,
+    *,
+    episodes: int,
+    write_json: Callable[[str, dict[str, Any]], Any] = lambda _n, _s: None,
+    on_progress: Callable[[str], None] = lambda _: None,
+) -> dict[str, Any]:
+    """``twin legs check`` of ``setup``'s policy (an ``observation`` export): each seed's
+    ``twin fly`` (its summary given to ``write_json(name, summary)``) and the paper env's
+    return over ``episodes`` Algorithm-2 episodes; the summary of :func:`check_walking`."""
+    from legs.evaluate import evaluate
+    from legs.export import NumpyPolicy
+    from twin.flights.estimator_check import add_to_summary
+    from twin.flights.fly import fly, summarise
+
+    def fly_one(s: Setup, seed: int) -> dict:
+        twin, rec = fly(s, seed=seed)
+        summary = summarise(s, twin, rec, seed=seed, compare=False)
+        add_to_summary(summary, rec, s.twin.bars.estimator)
+        write_json(f"flight_{s.twin.policy.joint_angles}_seed{seed}", summary)
+        return summary
+
+    # the paper's env as `twin legs eval` has it: the legs' file as written, without the
+    # twin's servo settings (those are the robot's, not the paper's body)
+    paper_legs = setup.paper_legs
+
+    def paper_eval() -> dict:
+        pol = NumpyPolicy.load(setup.policy_path)
+        summary, _ = evaluate(
+            pol, paper_legs, speeds_mps=paper_legs.eval.speeds_mps, episodes=episodes, seed=0
+        )
+        return summary
+
+    return check_walking(
+        setup,
+        observation=observation,
+        fly_one=fly_one,
+        paper_eval=paper_eval,
+        on_progress=on_progress,
+    )
