@@ -9,7 +9,7 @@ import typer
 # Each command module defines its commands and imports nothing from here; this module only
 # composes them. They import their heavy modules (mujoco, JSBSim, SB3) inside the command
 # functions, so that `twin --help` stays fast and `main` can prepare GL before mujoco loads.
-from twin.cli import aero, bridge, estimator, fly, legs, sitl
+from twin.cli import aero, bridge, estimator, fly, legs, pipeline, sitl
 from twin.errors import EXIT_BAD_INPUT, InputError
 
 app = typer.Typer(
@@ -32,6 +32,7 @@ bench_app.command("rates")(fly.bench_rates_cmd)
 app.command("fly")(fly.fly_cmd)
 app.command("sitl")(sitl.sitl_cmd)
 app.command("bridge")(bridge.bridge_cmd)
+legs.app.command("sweep")(pipeline.sweep_cmd)
 app.add_typer(legs.app, name="legs")
 app.add_typer(aero.app, name="aero")
 app.add_typer(bench_app, name="bench")

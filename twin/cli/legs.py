@@ -66,10 +66,32 @@ def train_cmd(
             "(PseudoLocomotionCoupled-v0, --config train_coupled.yaml)."
         ),
     ] = "paper",
+    pipeline: Annotated[
+        Path | None,
+        typer.Option(
+            help="A pipeline file (configs/pipeline_walking.yaml): its stages in order into one "
+            "run folder; the same command with that --out resumes it."
+        ),
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option(help="With --pipeline: check the file, print its stages, train none.")
+    ] = False,
 ) -> None:
     """Train the leg policy with PPO (paper Table I); logs, checkpoints, learning curve."""
     from legs.train import plot_learning_curve, train
 
+    if pipeline is not None:
+        from twin.cli.pipeline import machine_settings, train_pipeline
+
+        given = {"--config": config, "--timesteps": timesteps, "--observation": observation,
+                 "--resume": resume, "--fine-tune": fine_tune}  # fmt: skip
+        given = [k for k, v in given.items() if v is not None] + ["--env"] * (env != "paper")
+        if given:
+            raise InputError(f"--pipeline: {given[0]}: the stages' settings are the file's")
+        train_pipeline(pipeline, out, seed, json_, dry_run, machine_settings(n_envs, vec_env))
+        return
+    if dry_run:
+        raise InputError("--dry-run: only with --pipeline")
     if env not in ("paper", "coupled"):
         raise InputError(f"--env: {env!r}: must be paper or coupled")
     if resume is not None and fine_tune is not None:
