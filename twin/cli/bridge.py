@@ -10,7 +10,16 @@ from typing import Annotated, Any
 
 import typer
 
-from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    RerunUrlOpt,
+    SeedOpt,
+    ViewConfigOpt,
+    finish,
+    log,
+)
 from twin.errors import InputError
 from twin.runs import RunDir
 
@@ -85,17 +94,8 @@ def bridge_cmd(
             "paper's shadow loop, which a policy that observes the body cannot run in).",
         ),
     ] = None,
-    rerun: Annotated[
-        str | None,
-        typer.Option(
-            help="Stream live to a Rerun viewer at this connect URL "
-            "(rerun+http://HOST:PORT/proxy; the extra .[view]): the onboard loop's legs, "
-            "estimate and mode, at configs/view.yaml's rate.",
-        ),
-    ] = None,
-    view_config: Annotated[
-        Path | None, typer.Option(help="The live stream's settings (default: configs/view.yaml).")
-    ] = None,
+    rerun: RerunUrlOpt = None,
+    view_config: ViewConfigOpt = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
@@ -129,12 +129,9 @@ def bridge_cmd(
             "--twin-config configs/twin_paper.yaml flies the paper-trained walker"
         )
     if rerun is not None:  # before any device: one line, nothing opened
-        from twin.flights.rerun_log import check_live_url, require_rerun
-        from twin.flights.view_config import load_view
+        from twin.flights.rerun_log import live_view
 
-        view = load_view(view_config)
-        check_live_url(rerun)
-        require_rerun()
+        view = live_view(rerun, view_config)
     est = setup.estimation.mocap
     # every device opened before the run folder: bad input leaves nothing behind
     parts: list[Any] = []

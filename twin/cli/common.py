@@ -46,6 +46,22 @@ ConfigSeedOpt = Annotated[
 JsonOpt = Annotated[
     bool, typer.Option("--json", help="Print one machine-readable JSON object on stdout.")
 ]
+# how a run is looked at (configs/view.yaml): the video, the recording, the live stream
+ViewConfigOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--view-config",
+        help="The video's cameras and the Rerun recording (default: configs/view.yaml).",
+    ),
+]
+RerunUrlOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--rerun",
+        help="Stream live to a Rerun viewer at this connect URL (rerun+http://HOST:PORT/proxy; "
+        "the extra .[view]), at configs/view.yaml's rerun.live_hz.",
+    ),
+]
 
 
 def log(msg: str) -> None:

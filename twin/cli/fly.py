@@ -9,7 +9,7 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
-from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, ViewConfigOpt, finish, log
 from twin.errors import EXIT_CHECK_FAILED
 from twin.runs import RunDir
 
@@ -80,10 +80,7 @@ def fly_cmd(
     rerun: Annotated[
         bool, typer.Option(help="Write flight.rrd, a Rerun recording (the extra: .[view]).")
     ] = False,
-    view_config: Annotated[
-        Path | None,
-        typer.Option(help="The video's cameras and the recording (default: configs/view.yaml)."),
-    ] = None,
+    view_config: ViewConfigOpt = None,
     realtime: Annotated[bool, typer.Option(help="Pace the loop to the wall clock.")] = False,
     check: Annotated[bool, typer.Option(help="Exit 1 unless every bar holds.")] = False,
     compare: Annotated[

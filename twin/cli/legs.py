@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, ViewConfigOpt, finish, log
 from twin.config import default_config, load, read_yaml
 from twin.errors import EXIT_CHECK_FAILED, InputError
 from twin.runs import RunDir
@@ -236,9 +236,7 @@ def eval_cmd(
             "the extra .[view])."
         ),
     ] = False,
-    view_config: Annotated[
-        Path | None, typer.Option(help="The recording's settings (default: configs/view.yaml).")
-    ] = None,
+    view_config: ViewConfigOpt = None,
 ) -> None:
     """Evaluate a policy at constant speeds (paper Fig. 5) and on Algorithm-2 episodes."""
     from legs.evaluate import SERIES_COLUMNS, check_bars, evaluate, series_rows

@@ -9,7 +9,16 @@ from typing import Annotated, Any
 
 import typer
 
-from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, finish, log
+from twin.cli.common import (
+    ConfigOpt,
+    JsonOpt,
+    OutOpt,
+    RerunUrlOpt,
+    SeedOpt,
+    ViewConfigOpt,
+    finish,
+    log,
+)
 from twin.errors import InputError
 from twin.runs import RunDir
 
@@ -94,16 +103,8 @@ def sitl_cmd(
             help="With --physics-for: the address to listen on (default 0.0.0.0, every one).",
         ),
     ] = None,
-    rerun: Annotated[
-        str | None,
-        typer.Option(
-            help="Stream live to a Rerun viewer at this connect URL "
-            "(rerun+http://HOST:PORT/proxy; the extra .[view]), at configs/view.yaml's rate.",
-        ),
-    ] = None,
-    view_config: Annotated[
-        Path | None, typer.Option(help="The live stream's settings (default: configs/view.yaml).")
-    ] = None,
+    rerun: RerunUrlOpt = None,
+    view_config: ViewConfigOpt = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
@@ -157,12 +158,9 @@ def sitl_cmd(
     setup = load_setup(twin_config)
     live = None
     if rerun is not None:  # before any work: one line, no run folder
-        from twin.flights.rerun_log import check_live_url, require_rerun
-        from twin.flights.view_config import load_view
+        from twin.flights.rerun_log import live_view
 
-        view = load_view(view_config)
-        check_live_url(rerun)
-        require_rerun()
+        view = live_view(rerun, view_config)
     run = RunDir.create("sitl", out)
     twin = Robot(setup, seed=seed)
     if rerun is not None:
@@ -402,16 +400,8 @@ def bench_cmd(
     garbage: Annotated[
         int, typer.Option(help="Bad frames a second at the vehicle while it walks.")
     ] = 0,
-    rerun: Annotated[
-        str | None,
-        typer.Option(
-            help="Also stream live to a Rerun viewer at this connect URL and measure its cost "
-            "(the extra .[view]).",
-        ),
-    ] = None,
-    view_config: Annotated[
-        Path | None, typer.Option(help="The live stream's settings (default: configs/view.yaml).")
-    ] = None,
+    rerun: RerunUrlOpt = None,
+    view_config: ViewConfigOpt = None,
     out: OutOpt = None,
     seed: SeedOpt = 0,
     json_: JsonOpt = False,
@@ -427,12 +417,9 @@ def bench_cmd(
         raise InputError(f"--garbage: {garbage} must be >= 0")
     view = None
     if rerun is not None:  # before any work: one line, no run folder
-        from twin.flights.rerun_log import check_live_url, require_rerun
-        from twin.flights.view_config import load_view
+        from twin.flights.rerun_log import live_view
 
-        view = load_view(view_config)
-        check_live_url(rerun)
-        require_rerun()
+        view = live_view(rerun, view_config)
     run = RunDir.create("bench-sitl", out)
     s = bench_sitl(walk_s, garbage_per_s=garbage, seed=seed, log=log, rerun=rerun, view=view)
     lat = s["setpoint_latency_us"]

@@ -23,7 +23,8 @@ from __future__ import annotations
 import math
 import time
 import uuid
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -35,7 +36,7 @@ if TYPE_CHECKING:
     import mujoco
     import rerun as rr
 
-    from twin.flights.view_config import RerunConfig
+    from twin.flights.view_config import RerunConfig, ViewConfig
     from twin.hardware.bridge import Bridge, Tick
     from twin.robot import Robot
 
@@ -50,6 +51,17 @@ def check_live_url(url: str) -> None:
         raise InputError(
             f"--rerun: {url!r} is not a Rerun connect URL (rerun+http://HOST:PORT/proxy)"
         )
+
+
+def live_view(url: str, view_config: Path | None) -> ViewConfig:
+    """What a live stream needs before any work: the view config, a Rerun connect URL and the
+    SDK, each a one-line :class:`InputError` when wrong or missing."""
+    from twin.flights.view_config import load_view
+
+    view = load_view(view_config)
+    check_live_url(url)
+    require_rerun()
+    return view
 
 
 def require_rerun() -> Any:
@@ -102,6 +114,7 @@ class RobotRecording:
         weight_n: float,
         root_body: str = "base",
         keep_paths: bool = True,
+        threaded: bool = False,
     ):
         import mujoco
 
@@ -153,6 +166,7 @@ class RobotRecording:
         self._xpos: list[np.ndarray] = []
         self._xquat: list[np.ndarray] = []
         self._flushed_s = -math.inf
+        self._sender = _Sender(self._send) if threaded else None
         self._log_shapes()
         self._log_styles()
 
@@ -180,7 +194,7 @@ class RobotRecording:
         check_live_url(url)
         stream = cls._stream(cfg)
         stream.connect_grpc(url)
-        return cls(stream, model, cfg, keep_paths=False, **kw)
+        return cls(stream, model, cfg, keep_paths=False, threaded=True, **kw)
 
     def _log_shapes(self) -> None:
         """Every geom of the robot's bodies, static, in its body's frame (MuJoCo's sizes:
@@ -321,14 +335,21 @@ class RobotRecording:
 
     def flush(self) -> None:
         """Send what was logged since the last flush: one column call per entity (a call per
-        sample costs about 35 us of Python each, twenty-odd per frame)."""
+        sample costs about 35 us of Python each, twenty-odd per frame).  A live recording
+        hands the batch to its sender thread and returns at once; a file's sends it here."""
+        batch = _Batch(self._cols, self._scene_t, self._xpos, self._xquat)
+        self._cols, self._scene_t, self._xpos, self._xquat = {}, [], [], []
+        if self._sender is not None:
+            self._sender.put(batch)
+        else:
+            self._send(batch)
+
+    def _send(self, batch: _Batch) -> None:
         rr = self.rr
-        if self._scene_t:
-            self._send_transforms()
+        if batch.scene_t:
+            self._send_transforms(batch)
         shared: dict[tuple[float, ...], list] = {}  # most entities have the scene's times
-        for path, col in self._cols.items():
-            if not col.t:
-                continue
+        for path, col in batch.cols.items():
             key = tuple(col.t)
             times = shared.get(key)
             if times is None:
@@ -345,16 +366,15 @@ class RobotRecording:
                         origins=first, vectors=np.concatenate(col.b)
                     ).partition(lengths)
             self.stream.send_columns(path, indexes=times, columns=cols)
-            col.clear()
 
-    def _send_transforms(self) -> None:
+    def _send_transforms(self, batch: _Batch) -> None:
         """Each body's pose relative to its parent (the root's in the world), for every
-        sample since the last flush."""
+        sample of the batch."""
         from aero.frames import rotate_many
 
         rr = self.rr
-        pos = np.stack(self._xpos)  # (n, bodies, 3)
-        quat = np.stack(self._xquat)  # (n, bodies, 4), w first
+        pos = np.stack(batch.xpos)  # (n, bodies, 3)
+        quat = np.stack(batch.xquat)  # (n, bodies, 4), w first
         n, nb = quat.shape[:2]
         parent_pos, parent_quat = pos[:, self._parent_rows], quat[:, self._parent_rows]
         inv = parent_quat * np.array([1.0, -1.0, -1.0, -1.0])
@@ -363,18 +383,24 @@ class RobotRecording:
         rel_pos, rel_quat = rel_pos.reshape(n, nb, 3), rel_quat.reshape(n, nb, 4)
         root = self._parent_rows == np.arange(nb)
         rel_pos[:, root], rel_quat[:, root] = pos[:, root], quat[:, root]
-        times = [rr.TimeColumn(TIMELINE, duration=np.array(self._scene_t))]
+        times = [rr.TimeColumn(TIMELINE, duration=np.array(batch.scene_t))]
         for i, b in enumerate(self._bodies):
             cols = rr.Transform3D.columns(
                 translation=rel_pos[:, i], quaternion=_xyzw(rel_quat[:, i])
             )
             self.stream.send_columns(self._paths[int(b)], indexes=times, columns=cols)
-        self._scene_t, self._xpos, self._xquat = [], [], []
+
+    @property
+    def sender_cpu_s(self) -> float:
+        """A live recording's sender thread's CPU seconds so far (0 for a file's)."""
+        return self._sender.cpu_s if self._sender is not None else 0.0
 
     def close(self) -> None:
         """What is left, the feet's paths (a file recording's), then flush and end the
         stream."""
         self.flush()
+        if self._sender is not None:
+            self._sender.stop()
         if self._keep_paths and self._foot_path:
             path = np.stack(self._foot_path)  # (n, 2, 3)
             for i, side in enumerate(FEET):
@@ -385,6 +411,46 @@ class RobotRecording:
             self._foot_path = []
         self.stream.flush()
         self.stream.disconnect()
+
+
+@dataclass
+class _Batch:
+    """What was logged between two flushes: the entities' samples and the scene's raw poses."""
+
+    cols: dict[str, _Column]
+    scene_t: list[float]
+    xpos: list[np.ndarray]
+    xquat: list[np.ndarray]
+
+
+class _Sender:
+    """A live recording's thread that turns each batch into columns and sends it, so that
+    the loop that logs only copies its samples (the columns' Python, about 1.2 ms a batch,
+    runs in the loop's idle time; the SDK sends from threads of its own)."""
+
+    def __init__(self, send: Callable[[_Batch], None]):
+        import queue
+        import threading
+
+        self._send = send
+        self._queue: queue.Queue[_Batch | None] = queue.Queue()
+        self.cpu_s = 0.0  # this thread's CPU time: what the stream costs the machine
+        self._thread = threading.Thread(target=self._run, name="rerun-sender", daemon=True)
+        self._thread.start()
+
+    def put(self, batch: _Batch) -> None:
+        self._queue.put(batch)
+
+    def _run(self) -> None:
+        while (batch := self._queue.get()) is not None:
+            start = time.thread_time()
+            self._send(batch)
+            self.cpu_s += time.thread_time() - start
+
+    def stop(self) -> None:
+        """Send what is queued, then end the thread."""
+        self._queue.put(None)
+        self._thread.join()
 
 
 class _Column:
@@ -403,9 +469,6 @@ class _Column:
         self.a.append(values[0])
         if len(values) > 1:
             self.b.append(values[1])
-
-    def clear(self) -> None:
-        self.t, self.a, self.b = [], [], []
 
 
 def robot_scalars(robot: Robot) -> dict[str, float]:
@@ -497,15 +560,19 @@ class LiveStream:
 
     def summary(self, url: str, loop_busy_s: float) -> dict[str, Any]:
         """What the run reports of its stream: where, how often, and its cost to the loop,
-        the seconds spent logging over the loop's own busy seconds (``loop_busy_s``, the
-        logging included)."""
+        the seconds spent logging in it over the loop's own busy seconds (``loop_busy_s``, the
+        logging included); and the sender thread's CPU seconds beside the loop (call it after
+        :meth:`close`)."""
         own = loop_busy_s - self.busy_s
+        sender = self.recording.sender_cpu_s
         return {
             "url": url,
             "rate_hz": 1e6 / self.period_us,
             "frames": self.frames,
             "stream_s": self.busy_s,
             "cost_frac": self.busy_s / own if own > 0 else math.inf,
+            "sender_cpu_s": sender,
+            "sender_cpu_frac": sender / own if own > 0 else math.inf,
         }
 
     def close(self) -> None:

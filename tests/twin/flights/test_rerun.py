@@ -18,21 +18,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from flights import REPO, run_twin
+from flights import REPO, SHORT, run_twin
 
 rr = pytest.importorskip("rerun", reason="the view extra: pip install -e '.[view]'")
 
 TAKE = str(REPO / "tests" / "data" / "motive_sample_take.csv")
-# 0.5 s standing, 1 s walking: a few frames of everything, quickly
-SCENARIO = {
+# SHORT's start, cut to 0.5 s standing and 1 s walking: a few frames of everything, quickly
+SCENARIO = SHORT | {
     "name": "glimpse",
-    "description": "stand, then walk",
-    "accel_mps2": 0.5,
-    "climb_mps": 0.05,
-    "settle_s": 0.2,
     "segments": [
-        {"name": "stand", "duration_s": 0.5, "speed_mps": 0.0, "legs": "stand"},
-        {"name": "walk", "duration_s": 1.0, "speed_mps": 0.3},
+        SHORT["segments"][0] | {"duration_s": 0.5},
+        SHORT["segments"][1] | {"duration_s": 1.0},
     ],
 }
 BODIES = ["base", "base/airframe", "base/thigh_L", "base/thigh_L/shin_L", "base/thigh_R",
