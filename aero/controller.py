@@ -120,7 +120,8 @@ S_ROTOR_THRUST = 32  # 4, N
 S_ATT_SP = 36  # 4, quaternion (w, x, y, z)
 S_RATE_SP = 40  # 3, FRD rad/s
 S_ACCEL_SP = 43  # 3, NED m/s^2
-N_STATE = 46
+S_THRUST_SP = 46  # N, the collective the cascade asked of the mixer
+N_STATE = 47
 
 # params: gains and limits (config), vehicle figures, and what follows from them
 P_DT = 0  # s
@@ -478,6 +479,7 @@ def _update(s: F64Array, p: F64Array, r: F64Array, sp: F64Array, duties: F64Arra
     s[S_RATE_SP + 1] = ry
     s[S_RATE_SP + 2] = rz
     tx, ty, tz = _rates(s, p, r, rx, ry, rz, sp[SP_GROUND] != 0.0)
+    s[S_THRUST_SP] = thrust
     _mix(s, p, thrust, tx, ty, tz, r[12], r[13], duties)
 
 
@@ -767,6 +769,13 @@ class FlightController:
     def last_thrust_n(self) -> float:
         """The collective thrust (N) the rotors give at the last duties."""
         return float(self._state[S_THRUST])
+
+    @property
+    def last_thrust_sp_n(self) -> float:
+        """The collective thrust (N) the cascade asked of the mixer at the last update: with
+        :attr:`last_attitude_sp`, what an autopilot's attitude loop is given (its own mixer
+        then allocates it)."""
+        return float(self._state[S_THRUST_SP])
 
     @property
     def last_rotor_thrust_n(self) -> list[float]:

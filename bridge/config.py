@@ -168,6 +168,19 @@ class VehicleLinkConfig(_Strict):
     timeout_s: PosFloat  # nothing from the autopilot this long: link lost, the legs hold
     request_hz: dict[str, PosFloat]  # SET_MESSAGE_INTERVAL asked of the autopilot
     walk_band_m: PosFloat  # the legs walk only this close to the start height (feet down)
+    # the measured loop: no ATTITUDE this long, or (IMU-aided) no accelerometer reading: stand
+    attitude_timeout_s: PosFloat
+    imu_timeout_s: PosFloat
+
+
+class SupportConfig(_Strict):
+    """Weight support from the bridge (``twin.hardware.support``): the walking mode's attitude
+    and thrust to a stock autopilot as SET_ATTITUDE_TARGET."""
+
+    rate_hz: Annotated[float, Field(gt=2.0, le=1000.0)]  # PX4 offboard needs more than 2 Hz
+    # the autopilot's hover thrust (PX4 MPC_THR_HOVER, ArduCopter MOT_THST_HOVER); None: read
+    # from the autopilot's parameter (no setpoints until it answers)
+    hover_thrust: Annotated[float, Field(gt=0.0, lt=1.0)] | None = None
 
 
 class IcsConfig(_Strict):
@@ -204,3 +217,4 @@ class HardwareConfig(_Strict):
     vision: VisionConfig
     vehicle: VehicleLinkConfig
     servos: ServoLinkConfig
+    support: SupportConfig | None = None  # None: the autopilot carries the robot by itself

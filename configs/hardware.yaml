@@ -20,12 +20,15 @@ vehicle:
   bridge_component_id: 197       # MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY: the source of the vision messages
   heartbeat_hz: 1                # MAVLink heartbeat: 1 Hz
   timeout_s: 1.0                 # choice: 20 ATTITUDE periods at the 50 Hz asked below; then the legs hold
-  request_hz:                    # SET_MESSAGE_INTERVAL, asked until each arrives
-    ATTITUDE: 50                 # the IMU-aided estimator's attitude
-    HIGHRES_IMU: 100             # PX4 streams it; the accelerometer (FRD, m/s^2)
-    SCALED_IMU: 100              # ArduPilot's accelerometer (FRD, milli-g)
+  request_hz:                    # SET_MESSAGE_INTERVAL, asked again every 2 s while a message comes slower than 80 % of this
+    ATTITUDE: 50                 # the body state's pitch, rates and heading (the measured loop), 20 per policy period
+    ATTITUDE_QUATERNION: 200     # the attitude of each accelerometer reading (as HIGHRES_IMU)
+    HIGHRES_IMU: 200             # PX4's accelerometer (FRD, m/s^2), the mean over each interval: tests/twin/onboard/test_estimator_link.py, walking RMSE 3.2 mm/s at 200 Hz against 1.9 at 1 kHz (100 Hz: 7.4, 3.8x); the built-in vehicle's most (its 200 Hz tick)
+    SCALED_IMU: 200              # ArduPilot's accelerometer (FRD, milli-g), used only without HIGHRES_IMU; ArduPilot's stream rates are capped by its scheduler (not checked here)
     LOCAL_POSITION_NED: 30       # the height (and the EKF's view of the vision data)
   walk_band_m: 0.03              # as configs/sitl.yaml guidance.walk_band_m: the legs walk only while the vehicle is within 3 cm of its start height (feet down)
+  attitude_timeout_s: 0.2        # choice: 10 ATTITUDE periods at 50 Hz, 4 policy periods; then the measured loop's legs stand (no body state)
+  imu_timeout_s: 0.2             # choice: as the attitude's; IMU-aided, no accelerometer reading this long: the legs stand
 servos:
   rate_hz: 100                   # choice: four position commands every 10 ms; at 115200 baud the four 9-byte exchanges take about 3.5 ms
   baud: 115200                   # ICS 3.5 factory default (also 625000 and 1250000)
@@ -44,3 +47,6 @@ servos:
     # leaves the servos' own.  A policy trained on softer servos (twin.yaml servo.kp_nm_per_rad)
     # needs the stretch that gives that gain on the bench: no datasheet maps one to the other
     stretch: null
+support:                         # weight support from the bridge (twin.hardware.support): the walking mode's attitude and thrust to the autopilot; delete the section to let the autopilot carry the robot by itself
+  rate_hz: 100                   # choice: the mocap's rate (the height and speed it acts on change no faster); PX4 offboard needs more than 2 Hz (PX4 docs, Offboard Mode), both autopilots time out after 1 s (PX4 COM_OF_LOSS_T; ArduPilot's guided attitude timeout, ArduSub mode_guided.cpp GUIDED_ATTITUDE_TIMEOUT_MS 1000, ArduCopter's not checked here)
+  hover_thrust: null             # null: read from the autopilot (PX4 MPC_THR_HOVER, ArduCopter MOT_THST_HOVER: the normalised thrust that hovers the whole robot); no setpoints until it answers

@@ -202,7 +202,6 @@ class Vehicle:
         self._mission_upload: dict | None = None  # link, count, items
         self._last_reached = -1
         self.sent: dict[str, int] = {}
-        self._boot_wall = time.time()
         # SET_ATTITUDE_TARGET: (roll, pitch, yaw NED, thrust N) and when it came (vehicle us)
         self._attitude: tuple[float, float, float, float] | None = None
         self._attitude_us = 0
@@ -771,8 +770,8 @@ class Vehicle:
     # --- other -------------------------------------------------------------------------------
     def _on_timesync(self, link: Link, msg) -> None:
         if msg.tc1 == 0:
-            now_ns = int((time.time() - self._boot_wall) * 1e9)
-            self._send(link, link.mav.timesync_encode(now_ns, msg.ts1))
+            # the vehicle's own clock, as its stamps (time_boot_ms, HIGHRES_IMU's time_usec)
+            self._send(link, link.mav.timesync_encode(self._tel.time_us * 1000, msg.ts1))
 
     def _on_request_data_stream(self, link: Link, msg) -> None:
         names = (

@@ -54,13 +54,18 @@ def test_telemetry_in_feeds_the_estimator_in_its_frames():
         ap.mav.attitude_send(1000, roll, pitch, yaw, 0, 0, 0)
         ap.mav.local_position_ned_send(1000, 1.0, 2.0, -0.5, 0, 0, 0)
         _poll(link, lambda: link.state.received.get("LOCAL_POSITION_NED"))
-        ap.mav.highres_imu_send(2000, 0.5, -0.2, -9.8, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0b111)
-        ap.mav.scaled_imu_send(3000, 100, 0, -1000, 0, 0, 0, 0, 0, 0)
-        _poll(link, lambda: len(link.state.imu) == 2, now_us=5000)
-        hi, sc = link.take_imu()
+        # on the autopilot's clock (ATTITUDE's 1 s since boot came at the bridge's 1 ms)
+        ap.mav.highres_imu_send(1_005_000, 0.5, -0.2, -9.8, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0b111)
+        ap.mav.highres_imu_send(1_010_000, 0.5, -0.2, -9.8, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0b111)
+        # with HIGHRES_IMU coming, SCALED_IMU is not the accelerometer (no reading twice)
+        ap.mav.scaled_imu_send(1010, 100, 0, -1000, 0, 0, 0, 0, 0, 0)
+        _poll(link, lambda: link.state.received.get("SCALED_IMU"), now_us=12_000)
+        hi, hi2 = link.take_imu()
         # FRD specific force -> FLU: at rest +g up
         assert hi.specific_force_flu_mps2 == pytest.approx([0.5, 0.2, 9.8])
-        assert sc.specific_force_flu_mps2 == pytest.approx([0.980665, 0.0, 9.80665])
+        # on the bridge's clock; the second the mean over the 5 ms since the first
+        assert (hi.time_us, hi2.time_us, hi2.interval_us) == (6_000, 11_000, 5_000)
+        assert hi2.arrival_us == 12_000
         q_ned = quat_world_to_ned(hi.quat)
         assert np.allclose(q_ned, euler_to_quat(roll, pitch, yaw))
         st = link.state
@@ -69,6 +74,19 @@ def test_telemetry_in_feeds_the_estimator_in_its_frames():
         _poll(link, lambda: st.position_ned_m[2] == pytest.approx(-0.8))
         assert st.height_above_start_m() == pytest.approx(0.3)
         assert link.age_s(5000 + 1_000_000) > 0.99 and link.take_imu() == []
+    finally:
+        link.close()
+        ap.close()
+
+
+def test_scaled_imu_is_the_accelerometer_without_highres_imu():
+    hw, link, ap = _pair()
+    try:
+        ap.mav.attitude_send(1000, 0.0, 0.0, 0.0, 0, 0, 0)
+        ap.mav.scaled_imu_send(1010, 100, 0, -1000, 0, 0, 0, 0, 0, 0)
+        _poll(link, lambda: len(link.state.imu) == 1, now_us=12_000)
+        (sc,) = link.take_imu()
+        assert sc.specific_force_flu_mps2 == pytest.approx([0.980665, 0.0, 9.80665])  # milli-g
     finally:
         link.close()
         ap.close()

@@ -144,6 +144,7 @@ class Sitl:
         # a served vehicle runs for hours: the estimator keeps no per-frame log (36 MB an hour)
         twin.onboard.estimator.nis_log = None
         home = Readings(twin.plant.readings()).position_ned_m
+        self._home_d = home[2]
         params = controller_params(twin, cfg.personality)
         if cfg.personality == "px4":
             params["MIS_TAKEOFF_ALT"] = Param(
@@ -237,7 +238,15 @@ class Sitl:
             sp.mode = Mode.ATTITUDE
             sp.roll_rad, sp.pitch_rad, sp.yaw_rad = target.attitude_rad
             sp.thrust_n = target.thrust_n
-            twin.step_setpoint(sp, stand=False, ground=False, servos=self.servos)
+            # the land detector's ground contact (PX4's): at the floor and not moving, the
+            # rate integrators held against the ground's friction as the twin's own autopilot
+            r = Readings(twin.plant.readings())
+            g = self.cfg.guidance
+            ground = (
+                self._home_d - r.position_ned_m[2] < g.walk_band_m
+                and math.hypot(*r.velocity_ned_mps[:2]) < g.arrived_speed_mps
+            )
+            twin.step_setpoint(sp, stand=False, ground=ground, servos=self.servos)
         else:
             sp.mode, sp.thrust_n = Mode.POSITION, None
             twin.step_setpoint(sp, stand=target.stand, ground=target.ground, servos=self.servos)
