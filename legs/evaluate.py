@@ -149,6 +149,8 @@ def evaluate(
             cfg.sim.physics_dt_s,
             midstance_trim_s=cfg.eval.midstance_trim_s,
             hip_pos_m=rec.hip_pos_m,
+            speed_mps=v,
+            hip_height_m=cfg.model.hip_height_m,
         )
         recs.append(rec)
         on_recording(rec)

@@ -3,7 +3,13 @@
 import numpy as np
 import pytest
 
-from legs.metrics import contact_runs, gait_metrics
+from legs.metrics import (
+    contact_runs,
+    gait_metrics,
+    similarity_stride_m,
+    stride_vs_similarity,
+    swing_heights_m,
+)
 
 DT = 0.001
 
@@ -108,3 +114,80 @@ def test_foot_placement_is_along_the_hips_travel(heading_rad):
     # without the hip there is nothing to place the foot against
     bare = gait_metrics(contact, pos, vel, DT, midstance_trim_s=0.025)
     assert np.isnan(bare["touchdown_ahead_m"]) and np.isnan(bare["liftoff_ahead_m"])
+
+
+def _sine_swings(height_m=0.03, ground_m=0.00075):
+    """The walk of :func:`_walk` with each swing a half sine ``height_m`` high over a foot that
+    stands ``ground_m`` up (the foot arc's centre on a floor at 0)."""
+    contact, pos, vel = _walk()
+    period = 600
+    for f, offset in enumerate((0, period // 2)):
+        ph = (np.arange(len(contact)) + offset) % period
+        swing = ph >= 400
+        pos[:, f, 2] = ground_m + np.where(swing, height_m * np.sin(np.pi * (ph - 400) / 200), 0)
+    return contact, pos, vel
+
+
+def test_a_sine_swing_has_its_amplitude_as_its_height():
+    contact, pos, vel = _sine_swings(height_m=0.03)
+    h = swing_heights_m(contact, pos, DT, midstance_trim_s=0.025)
+    # the swings between two steps of a foot inside the recording: 3 of the left foot (its
+    # 4 steps start with the recording), 4 of the right (5 steps, the first cut by the start)
+    assert len(h) == 7
+    assert h == pytest.approx(0.03, abs=1e-5)  # the sine's peak, above the standing foot
+    m = gait_metrics(contact, pos, vel, DT, midstance_trim_s=0.025)
+    assert m["swing_height_m"]["median"] == pytest.approx(0.03, abs=1e-5)
+    assert m["swing_height_m"]["p10"] == pytest.approx(0.03, abs=1e-5)
+    assert m["swings"] == 7
+
+
+def test_swing_heights_spread_and_bounces():
+    contact, pos, vel = _sine_swings(height_m=0.03)
+    pos[:, 0, 2] = 0.00075 + (pos[:, 0, 2] - 0.00075) / 3  # the left foot swings 10 mm up
+    m = gait_metrics(contact, pos, vel, DT, midstance_trim_s=0.025)
+    # its 3 swings against the right foot's 4 at 30 mm: the 10th percentile is the low foot's
+    assert m["swing_height_m"]["p10"] == pytest.approx(0.01, abs=1e-5)
+    assert m["swing_height_m"]["median"] == pytest.approx(0.03, abs=1e-5)
+    # a touch-and-go in a swing is part of it, not a step that splits it
+    i = 450 + np.flatnonzero(~contact[450:, 0])[0]
+    contact[i + 10 : i + 15, 0] = True
+    bounced = swing_heights_m(contact, pos, DT, midstance_trim_s=0.025)
+    assert len(bounced) == 7
+    # no steps, no swings: NaN, not an error
+    still = gait_metrics(contact & False, pos, vel, DT, midstance_trim_s=0.025)
+    assert np.isnan(still["swing_height_m"]["median"]) and still["swings"] == 0
+
+
+def test_the_dynamic_similarity_stride():
+    # Alexander (1976): 2.3 Fr^0.3 hip heights; at Fr = 1 (v^2 = g h) 2.3 of them
+    g, h = 9.80665, 0.47
+    assert similarity_stride_m(np.sqrt(g * h), h) == pytest.approx(2.3 * h)
+    # the issue's figures for the 0.47 m hip: 0.45 / 0.57 / 0.68 m at 0.5 / 0.75 / 1.0 m/s
+    strides = [similarity_stride_m(v, h) for v in (0.5, 0.75, 1.0)]
+    assert strides == pytest.approx([0.45, 0.57, 0.68], abs=0.006)
+    assert stride_vs_similarity(0.5 * similarity_stride_m(1.0, h), 1.0, h) == pytest.approx(0.5)
+    assert np.isnan(stride_vs_similarity(0.3, 0.0, h))  # at rest there is no such stride
+    assert np.isnan(stride_vs_similarity(float("nan"), 1.0, h))
+
+
+def test_a_known_stride_gives_a_known_ratio():
+    contact, pos, vel = _walk()
+    m = gait_metrics(
+        contact, pos, vel, DT, midstance_trim_s=0.025, speed_mps=0.5, hip_height_m=0.47
+    )
+    assert m["similarity_stride_m"] == pytest.approx(similarity_stride_m(0.5, 0.47))
+    assert m["stride_vs_similarity"] == pytest.approx(m["stride_m"] / m["similarity_stride_m"])
+    # without the speed (a recording of many speeds) there is no ratio
+    mixed = gait_metrics(contact, pos, vel, DT, midstance_trim_s=0.025)
+    assert np.isnan(mixed["similarity_stride_m"]) and np.isnan(mixed["stride_vs_similarity"])
+
+
+def test_the_stride_in_a_turn_is_the_chord_between_touchdowns():
+    contact, pos, vel = _walk()
+    # the same walk turned onto a heading of 60 degrees: the stride is the same length
+    c, s = np.cos(np.pi / 3), np.sin(np.pi / 3)
+    turned = pos.copy()
+    turned[..., 0], turned[..., 1] = c * pos[..., 0], s * pos[..., 0]
+    straight = gait_metrics(contact, pos, vel, DT, midstance_trim_s=0.025)
+    m = gait_metrics(contact, turned, vel, DT, midstance_trim_s=0.025)
+    assert m["stride_m"] == pytest.approx(straight["stride_m"])

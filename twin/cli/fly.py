@@ -38,14 +38,23 @@ def _fly_table(s: dict[str, Any]) -> str:
         ("tracking_error_m", "track (m)"),
         ("peak_tether_load_n", "peak load (N)"),
         ("airborne_frac", "airborne"),
+        ("stride_m", "stride (m)"),
+        ("cadence_hz", "cadence (Hz)"),
+        ("stride_vs_similarity", "x similarity"),
     ]
-    head = f"{'segment':>10} " + " ".join(f"{h:>13}" for _, h in keys) + f" {'legs eval':>13}"
+    head = (
+        f"{'segment':>15} "
+        + " ".join(f"{h:>13}" for _, h in keys)
+        + f" {'swing mm':>13} {'legs eval':>13}"
+    )
     lines = [head]
     for seg in s["segments"]:
         ref = seg.get("legs_eval", {}).get("stance_foot_speed_mean_mps")
+        swing = seg["swing_height_m"]
         lines.append(
-            f"{seg['name']:>10} "
+            f"{seg['name']:>15} "
             + " ".join(f"{_fmt(seg[k]):>13}" for k, _ in keys)
+            + f" {_fmt(1000 * swing['median'], 1) + '/' + _fmt(1000 * swing['p10'], 1):>13}"
             + f" {_fmt(ref) if ref is not None else '':>13}"
         )
     est = s["estimator"]

@@ -86,6 +86,7 @@ def run_constant_speed(
     m = gait_metrics(
         cat["contact"], cat["foot_pos_m"], cat["foot_vel_mps"], dt,
         midstance_trim_s=ev.midstance_trim_s, hip_pos_m=cat["hip_pos_m"],
+        speed_mps=speed_mps, hip_height_m=legs.model.hip_height_m,
     )  # fmt: skip
     pitch = np.degrees(cat["pitch_rad"])
     # the hip's height off the walking mode's rig height, as the env holds it

@@ -255,8 +255,15 @@ def _consistency(rec: FlightRecord, mask: np.ndarray, pmask: np.ndarray) -> dict
     }
 
 
-def _figures(rec: FlightRecord, mask: np.ndarray, trim_s: float) -> dict[str, Any]:
-    """Gait, estimator, tracking and load figures over the physics steps in ``mask``."""
+def _figures(
+    rec: FlightRecord,
+    mask: np.ndarray,
+    trim_s: float,
+    speed_mps: float | None = None,
+    hip_height_m: float | None = None,
+) -> dict[str, Any]:
+    """Gait, estimator, tracking and load figures over the physics steps in ``mask``; with the
+    steady ``speed_mps`` and the ``hip_height_m`` the stride against dynamic similarity."""
     out: dict[str, Any] = gait_metrics(
         rec.contact[mask],
         rec.foot_pos_m[mask],
@@ -264,6 +271,8 @@ def _figures(rec: FlightRecord, mask: np.ndarray, trim_s: float) -> dict[str, An
         rec.dt_s,
         midstance_trim_s=trim_s,
         hip_pos_m=rec.hip_pos_m[mask],
+        speed_mps=speed_mps,
+        hip_height_m=hip_height_m,
     )
     pmask = mask[rec.policy_tick]
     err = rec.v_est_mps[pmask] - rec.v_true_mps[pmask]
@@ -298,6 +307,8 @@ def summarise(
     and (``compare``) the same policy's ``twin legs eval`` figures at each walking speed."""
     ref = rec.ref
     trim = setup.legs.eval.midstance_trim_s
+    # dynamic similarity's hip height: the hip's when the feet touch in the zero posture
+    hip_h = setup.legs.model.hip_height_m
     segments = []
     legs_eval: dict[float, dict[str, float]] = {}
     for i, seg in enumerate(setup.scenario.segments):
@@ -308,11 +319,13 @@ def summarise(
         row: dict[str, Any] = {
             "name": seg.name,
             "speed_mps": seg.speed_mps,
+            "yaw_rate_dps": seg.yaw_rate_dps,
             "legs": seg.legs,
             "start_s": float(np.flatnonzero(in_seg)[0] * rec.dt_s),
             "end_s": float((np.flatnonzero(in_seg)[-1] + 1) * rec.dt_s),
         }
-        row |= _figures(rec, steady, trim)
+        # the steady part holds the reference at the segment's speed
+        row |= _figures(rec, steady, trim, seg.speed_mps, hip_h)
         if compare and seg.legs == "policy" and seg.speed_mps > 0 and seg.yaw_rate_dps == 0:
             v = seg.speed_mps
             if v not in legs_eval:
@@ -321,6 +334,7 @@ def summarise(
                 legs_eval[v] = gait_metrics(
                     r.contact, r.foot_pos_m, r.foot_vel_mps, setup.legs.sim.physics_dt_s,
                     midstance_trim_s=trim, hip_pos_m=r.hip_pos_m,
+                    speed_mps=v, hip_height_m=hip_h,
                 )  # fmt: skip
             row["legs_eval"] = legs_eval[v]  # the same keys, for the same policy
         segments.append(row)
