@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 _Pos = Annotated[float, Field(gt=0.0)]
 
@@ -39,8 +39,18 @@ class Scenario(_Strict):
     description: str
     accel_mps2: _Pos
     climb_mps: _Pos
-    settle_s: Annotated[float, Field(ge=0.0)]  # left out of a segment's figures after a change
+    # left out of a segment's figures after a change of speed, height or yaw rate
+    settle_s: Annotated[float, Field(ge=0.0)]
     segments: Annotated[list[Segment], Field(min_length=1)]
+
+    @field_validator("segments")
+    @classmethod
+    def _names_unique(cls, v: list[Segment]) -> list[Segment]:
+        names = [s.name for s in v]
+        twice = next((n for n in names if names.count(n) > 1), None)
+        if twice is not None:  # a flight's figures are reported, and checked, by segment name
+            raise ValueError(f"segment name {twice!r} is used more than once")
+        return v
 
     @property
     def duration_s(self) -> float:
@@ -101,6 +111,7 @@ def reference(
     x = y = 0.0
     z = ride_height_m + scenario.segments[0].height_offset_m
     v = psi = 0.0
+    rate = math.radians(scenario.segments[0].yaw_rate_dps)
     dv, dz = scenario.accel_mps2 * dt_s, scenario.climb_mps * dt_s
     settle_n = round(scenario.settle_s / dt_s)
     since_change = 0
@@ -109,14 +120,16 @@ def reference(
         z_target = (
             ride_height_m + s.height_offset_m + (walk_offset_m if s.legs == "policy" else 0.0)
         )
-        v_prev, z_prev = v, z
+        v_prev, z_prev, rate_prev = v, z, rate
         v = _ramp(v, s.speed_mps, dv)
         z = _ramp(z, z_target, dz)
-        psi += math.radians(s.yaw_rate_dps) * dt_s
+        rate = math.radians(s.yaw_rate_dps)
+        psi += rate * dt_s
         c, si = math.cos(psi), math.sin(psi)
         x += v * c * dt_s
         y += v * si * dt_s
-        settled = v == s.speed_mps and z == z_target and v == v_prev and z == z_prev
+        # a turn's start or reversal at the same speed settles as a change of speed does
+        settled = v == v_prev == s.speed_mps and z == z_prev == z_target and rate == rate_prev
         since_change = since_change + 1 if settled else 0
         pos[k] = (x, y, z)
         vel[k] = (v * c, v * si, (z - z_prev) / dt_s)

@@ -90,3 +90,31 @@ def test_the_shipped_scenario_loads_and_bad_ones_name_the_key() -> None:
     data["segments"][1]["speed_mps"] = 2.5
     with pytest.raises(InputError, match=r"segments\.1\.speed_mps"):
         validate(data, Scenario, "walk.yaml")
+
+
+def test_a_turn_at_the_same_speed_settles_as_a_change_of_speed() -> None:
+    # the turn keeps the walk's 1.0 m/s: its first settle_s is left out, as after a ramp
+    ref = reference(_scenario(), 0.47, DT)
+    turn = np.flatnonzero(ref.segment == 2)
+    assert not ref.steady[turn[: round(1.0 / DT)]].any()
+    assert ref.steady[turn[round(1.0 / DT) + 1 :]].all()
+    # a reversal of the turn at the same speed too
+    scen = _scenario()
+    back = Segment(name="back", duration_s=2.0, speed_mps=1.0, yaw_rate_dps=-45.0)
+    ref = reference(_scenario(segments=[*scen.segments, back]), 0.47, DT)
+    back_k = np.flatnonzero(ref.segment == 3)
+    assert not ref.steady[back_k[: round(1.0 / DT)]].any() and ref.steady[back_k[-1]]
+
+
+def test_the_range_scenario_spans_the_speeds_and_turns_both_ways() -> None:
+    scen = load(REPO / "configs" / "scenarios" / "range.yaml", Scenario)
+    straight = {s.speed_mps for s in scen.segments if s.legs == "policy" and not s.yaw_rate_dps}
+    assert {0.25, 0.5, 0.75, 1.0, 1.25, 1.5} <= straight
+    turns = {(s.speed_mps, s.yaw_rate_dps) for s in scen.segments if s.yaw_rate_dps}
+    assert turns == {(v, r) for v in (0.5, 1.0) for r in (20.0, -20.0)}
+    assert scen.segments[-1].speed_mps == 0.0 and scen.segments[-1].legs == "stand"
+    # every segment is reported by its name: a name used twice is bad input
+    data = scen.model_dump()
+    data["segments"][2]["name"] = data["segments"][1]["name"]
+    with pytest.raises(InputError, match=r"segments: .*'walk_0.25' is used more than once"):
+        validate(data, Scenario, "range.yaml")
