@@ -140,6 +140,7 @@ bars:
   # default scenario, the measured loop, each seed); every figure is the issue's
   walking:
     seeds: [0, 1, 2, 3]
+    held_out_seeds: [4, 5, 6, 7]  # issue 29: seeds no training or tuning looked at (--held-out)
     segments: [walk_0.50, walk_0.75, walk_1.00]
     stance_foot_speed_median_mps: 0.01
     midstance_foot_speed_mean_mps: 0.02
@@ -151,3 +152,21 @@ bars:
     stop_both_feet_down_frac: 0.95
     segment_velocity_rmse_mps: 0.03
     paper_return_pct: 90.0
+  # `twin legs check`: issue 29's range scenario, flown beside the default one on the same
+  # seeds (measured loop), each of these segments held to the walking bars above (both feet
+  # off, the stance foot's speeds, pitch, hip height; the flight's tether load, stop, estimator)
+  range:
+    scenario: scenarios/range.yaml
+    segments: [walk_0.25, walk_0.50, walk_0.75, walk_1.00, walk_1.25, walk_1.50,
+               turn_left_0.50, turn_right_0.50, turn_left_1.00, turn_right_1.00]
+  # `twin legs check`: issue 29's natural gait, in every barred segment of both scenarios
+  # (walking.segments, range.segments); every figure is the issue's.  The yardstick is dynamic
+  # similarity (Alexander, Nature 261, 1976: a relative stride of about 2.3 Fr^0.3 at
+  # Fr = v^2 / (g h), h the hip's height: legs.metrics.similarity_stride_m)
+  gait:
+    # the swing foot's median peak height above the ground, at least: 15 mm at 0.25 m/s,
+    # 25 mm from 0.5 m/s on (the paper-trained walker lifts its feet 25-140 mm, README)
+    swing_height_median_m: {from_speeds_mps: [0.0, 0.5], at_least_m: [0.015, 0.025]}
+    stride_vs_similarity: 0.5     # the stride at least half dynamic similarity's
+    # the cadence rising with speed, at 1.5 m/s at least 1.2 times that at 0.5 m/s
+    cadence_ratio: {speeds_mps: [0.5, 1.5], at_least: 1.2}

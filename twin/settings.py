@@ -166,6 +166,8 @@ class WalkingBarsConfig(_Strict):
     acceptance): each seed's flight of the scenario, in the ``measured`` loop."""
 
     seeds: list[int] = Field(min_length=1)
+    # seeds no training or tuning looked at (`twin legs check --held-out` flies them instead)
+    held_out_seeds: list[int] = Field(min_length=1)
     segments: list[str] = Field(min_length=1)  # the walking segments, in rising speed
     stance_foot_speed_median_mps: _Pos
     midstance_foot_speed_mean_mps: _Pos
@@ -177,6 +179,65 @@ class WalkingBarsConfig(_Strict):
     stop_both_feet_down_frac: Annotated[float, Field(ge=0.0, le=1.0)]  # of the end window
     segment_velocity_rmse_mps: _Pos  # the estimator's, in every segment
     paper_return_pct: Annotated[float, Field(ge=0.0, le=100.0)]  # `twin legs eval`, paper env
+
+
+class SwingHeightBar(_Strict):
+    """The least median swing height by speed: ``at_least_m[i]`` from ``from_speeds_mps[i]``
+    on, up to the next (a step schedule from rest)."""
+
+    from_speeds_mps: Annotated[list[Annotated[float, Field(ge=0.0)]], Field(min_length=1)]
+    at_least_m: list[_Pos]
+
+    @model_validator(mode="after")
+    def _steps(self) -> SwingHeightBar:
+        v = self.from_speeds_mps
+        if len(self.at_least_m) != len(v):
+            raise ValueError(f"at_least_m: {len(self.at_least_m)} for {len(v)} from_speeds_mps")
+        if v[0] != 0.0 or any(b <= a for a, b in zip(v, v[1:], strict=False)):
+            raise ValueError(f"from_speeds_mps must start at 0 and increase strictly, got {v}")
+        return self
+
+    def at(self, speed_mps: float) -> float:
+        """The bar at this speed."""
+        bar = self.at_least_m[0]
+        for v, h in zip(self.from_speeds_mps, self.at_least_m, strict=True):
+            if speed_mps >= v:
+                bar = h
+        return bar
+
+
+class CadenceRatioBar(_Strict):
+    """The cadence at ``speeds_mps[1]`` at least ``at_least`` times that at ``speeds_mps[0]``
+    (the straight walking segments at those speeds, where a scenario has both)."""
+
+    speeds_mps: tuple[_Pos, _Pos]
+    at_least: _Pos
+
+    @model_validator(mode="after")
+    def _order(self) -> CadenceRatioBar:
+        if self.speeds_mps[1] <= self.speeds_mps[0]:
+            raise ValueError(f"speeds_mps must be [slow, fast], got {list(self.speeds_mps)}")
+        return self
+
+
+class GaitBarsConfig(_Strict):
+    """What ``twin legs check`` holds a natural gait to (issue 29), in each barred segment of
+    both scenarios (``walking.segments`` of the default, ``range.segments`` of the range): the
+    swing foot's median peak height and the stride against dynamic similarity
+    (``legs.metrics``); over each flight's straight segments the cadence rising with speed and
+    its ratio between two speeds."""
+
+    swing_height_median_m: SwingHeightBar
+    stride_vs_similarity: _Pos  # the stride at least this fraction of dynamic similarity's
+    cadence_ratio: CadenceRatioBar
+
+
+class RangeBarsConfig(_Strict):
+    """The range scenario ``twin legs check`` flies beside the default one (issue 29), on the
+    same seeds, its ``segments`` (walking and turning) held to ``walking``'s figures."""
+
+    scenario: str  # relative to the twin's file
+    segments: list[str] = Field(min_length=1)
 
 
 class EstimatorBarsConfig(_Strict):
@@ -195,6 +256,8 @@ class BarsConfig(_Strict):
     velocity_rmse_mps: _Pos  # the estimator's forward-velocity RMSE over the whole flight
     estimator: EstimatorBarsConfig
     walking: WalkingBarsConfig
+    range: RangeBarsConfig
+    gait: GaitBarsConfig
 
 
 class TwinConfig(_Strict):

@@ -39,6 +39,7 @@ def write_twin_config(tmp: Path, edit, name: str = "twin_paper.yaml") -> Path:
     data["files"] = {
         k: (str(configs / v) if k != "policy" else v) for k, v in data["files"].items()
     }
+    data["bars"]["range"]["scenario"] = str(configs / data["bars"]["range"]["scenario"])
     edit(data)
     path = tmp / "twin.yaml"
     path.write_text(yaml.safe_dump(data))

@@ -375,6 +375,7 @@ def _eval_coupled(config, out, seed, json_, pol, path, speeds, episodes) -> None
         f"{summary['return_mean']:.1f} +- {summary['return_std']:.1f} "
         f"({summary['return_pct']:.1f} % of {summary['theoretical_max_return']:g})",
         f"{'speed':>6} {'median':>7} {'mid':>7} {'mean':>7} {'off':>5} {'stride':>7} "
+        f"{'x sim':>5} {'cad.':>5} {'swing mm':>11} "
         f"{'pitch':>6} {'hip p95':>7} {'v rmse':>7} {'fell':>6}",
     ]
     for r in summary["speeds"]:
@@ -384,11 +385,22 @@ def _eval_coupled(config, out, seed, json_, pol, path, speeds, episodes) -> None
         lines.append(
             f"{r['speed_mps']:>6.2f} {r['stance_foot_speed_median_mps']:>7.4f} "
             f"{r['midstance_foot_speed_mean_mps']:>7.4f} {r['stance_foot_speed_mean_mps']:>7.4f} "
-            f"{r['both_feet_off_frac']:>5.2f} {r['stride_m']:>7.3f} "
+            f"{r['both_feet_off_frac']:>5.2f} {r['stride_m']:>7.3f} {_gait_cols(r)} "
             f"{r['airframe_pitch_deg']['max_abs']:>6.1f} {r['hip_height_error_m']['p95']:>7.3f} "
             f"{r['velocity_rmse_mps']:>7.3f} {str(r['fell_at_x_m']):>6}"
         )
     finish(run, summary, json_, "\n".join(lines))
+
+
+def _swing(r: dict) -> str:
+    """The swing height's median / 10th percentile, mm."""
+    h = r["swing_height_m"]
+    return f"{1000 * h['median']:.1f}/{1000 * h['p10']:.1f}"
+
+
+def _gait_cols(r: dict) -> str:
+    """Stride against dynamic similarity, cadence, swing height: a row's gait columns."""
+    return f"{r['stride_vs_similarity']:>5.2f} {r['cadence_hz']:>5.2f} {_swing(r):>11}"
 
 
 def _eval_table(s: dict) -> str:
@@ -396,9 +408,9 @@ def _eval_table(s: dict) -> str:
         f"return over {s['episodes']} Algorithm-2 episodes: {s['return_mean']:.1f} "
         f"+- {s['return_std']:.1f} ({s['return_pct']:.1f} % of {s['theoretical_max_return']:g})",
         f"{'speed':>6} {'mean':>7} {'median':>7} {'p95':>7} {'mid':>7} {'slip':>7} "
-        f"{'stride':>7} {'cad.':>6} {'duty':>5} {'air':>5}",
+        f"{'stride':>7} {'cad.':>6} {'duty':>5} {'air':>5} {'x sim':>5} {'swing':>11}",
         f"{'m/s':>6} {'m/s':>7} {'m/s':>7} {'m/s':>7} {'m/s':>7} {'mm':>7} {'m':>7} "
-        f"{'Hz':>6} {'':>5} {'':>5}",
+        f"{'Hz':>6} {'':>5} {'':>5} {'':>5} {'mm med/p10':>11}",
     ]
     for r in s["speeds"]:
         lines.append(
@@ -406,7 +418,7 @@ def _eval_table(s: dict) -> str:
             f"{r['stance_foot_speed_median_mps']:>7.4f} {r['stance_foot_speed_p95_mps']:>7.4f} "
             f"{r['midstance_foot_speed_mean_mps']:>7.4f} {1000 * r['slip_per_step_m']:>7.1f} "
             f"{r['stride_m']:>7.3f} {r['cadence_hz']:>6.2f} {r['duty_factor']:>5.2f} "
-            f"{r['airborne_frac']:>5.2f}"
+            f"{r['airborne_frac']:>5.2f} {r['stride_vs_similarity']:>5.2f} {_swing(r):>11}"
         )
     failed = [k for k, ok in s["pass"].items() if not ok]
     lines.append("bars: all hold" if not failed else "bars failing: " + ", ".join(failed))
@@ -555,18 +567,12 @@ def bench_train_cmd(
     finish(run, summary, json_, table)
 
 
-def _check_table(s: dict) -> str:
-    """The measured and shadow loops' flights, a row per seed and walking segment, and the
-    estimator's line per flight."""
+def _check_runs(flights: dict, lines: list[str]) -> None:
+    """One scenario's flights in the check's table: a row per loop, seed and barred segment,
+    the end and the estimator's line per flight."""
     from twin.flights.estimator_check import consistency_line
 
-    head = (
-        f"{'loop':>8} {'seed':>4} {'segment':>10} {'median':>7} {'mid':>7} {'mean':>7} "
-        f"{'off':>5} {'L/R on':>9} {'stride':>6} {'land/lift':>11} {'pitch':>6} {'hip p95':>7} "
-        f"{'v RMSE':>7}"
-    )
-    lines = [head]
-    for loop, runs in s["flights"].items():
+    for loop, runs in flights.items():
         if isinstance(runs, str):
             lines.append(f"{loop:>8}  {runs}")
             continue
@@ -578,37 +584,78 @@ def _check_table(s: dict) -> str:
             for name, g in r["segments"].items():
                 g = {k: float("nan") if v is None else v for k, v in g.items()}
                 lines.append(
-                    f"{loop:>8} {r['seed']:>4} {name:>10} "
+                    f"{loop:>8} {r['seed']:>4} {name:>15} "
                     f"{g['stance_foot_speed_median_mps']:7.3f} "
                     f"{g['midstance_foot_speed_mean_mps']:7.3f} "
                     f"{g['stance_foot_speed_mean_mps']:7.3f} {g['airborne_frac']:5.2f} "
                     f"{g['duty_left']:4.2f}/{g['duty_right']:4.2f} {g['stride_m']:6.3f} "
+                    f"{g['stride_vs_similarity']:5.2f} {g['cadence_hz']:5.2f} "
+                    f"{1000 * g['swing_height_median_m']:5.1f}/"
+                    f"{1000 * g['swing_height_p10_m']:<5.1f}"
                     f"{g['touchdown_ahead_m']:+5.3f}/{g['liftoff_ahead_m']:+5.3f} "
                     f"{g['airframe_pitch_max_abs_deg']:6.1f} "
                     f"{g['hip_height_error_p95_m']:7.3f} {g['velocity_rmse_mps']:7.4f}"
                 )
             lines.append(
-                f"{loop:>8} {r['seed']:>4} {'end':>10} peak load "
+                f"{loop:>8} {r['seed']:>4} {'end':>15} peak load "
                 f"{r['peak_tether_load_weights']:.2f} weights, both feet down "
                 f"{r['stop_both_feet_down_frac']:.2f} of the last second"
             )
             if r.get("estimator"):
                 est = consistency_line(r["estimator"])
-                lines.append(f"{loop:>8} {r['seed']:>4} {'':>10} {est}")
+                lines.append(f"{loop:>8} {r['seed']:>4} {'':>15} {est}")
+
+
+# what each group of bars holds, for the table
+_GROUP_TITLES = {
+    "walking": "walking (the default scenario, bars.walking; the paper env)",
+    "range": "range (the range scenario, bars.range, on bars.walking's figures)",
+    "gait": "gait (both scenarios, bars.gait)",
+}
+
+
+def _check_table(s: dict) -> str:
+    """The default and the range scenario's flights (:func:`_check_runs`), the paper env's
+    return, and the bars by group, a failing bar once with the seeds it fails on."""
+    import re
+
+    from twin.flights.walk_check import group_of
+
+    head = (
+        f"{'loop':>8} {'seed':>4} {'segment':>15} {'median':>7} {'mid':>7} {'mean':>7} "
+        f"{'off':>5} {'L/R on':>9} {'stride':>6} {'x sim':>5} {'cad.':>5} {'swing mm':>11}"
+        f"{'land/lift':>11} {'pitch':>6} {'hip p95':>7} {'v RMSE':>7}"
+    )
+    lines = ["default scenario:", head]
+    _check_runs(s["flights"], lines)
+    rng = s.get("range", "not flown")
+    if isinstance(rng, str):
+        lines.append(f"range scenario: {rng}")
+    else:
+        lines += [f"range scenario ({rng['scenario']}):", head]
+        _check_runs(rng["flights"], lines)
     lines.append(f"paper env: {s['paper_env']['return_pct']:.1f} % of the maximum return")
-    failed = [k for k, ok in s["bars"].items() if not ok]
-    if not failed:
-        lines.append(f"bars: all {len(s['bars'])} hold")
-        return "\n".join(lines)
-    # a bar that fails on several seeds, once, with the seeds
-    seeds: dict[str, list[str]] = {}
-    for k in failed:
-        where, _, bar = k.partition(": ") if k.startswith("seed ") else ("", "", k)
-        seeds.setdefault(bar, []).append(where.removeprefix("seed "))
-    lines.append(f"bars failing: {len(failed)} of {len(s['bars'])}:")
-    for bar, on in seeds.items():
-        which = f" (seed{'s' if len(on) > 1 else ''} {', '.join(on)})" if on[0] else ""
-        lines.append(f"  {bar}{which}")
+    for group, g in s["groups"].items():
+        title = _GROUP_TITLES[group]
+        failed = [k for k, ok in s["bars"].items() if not ok and group_of(k) == group]
+        if not failed:
+            lines.append(f"bars, {title}: all {g['bars']} hold")
+            continue
+        # a bar that fails on several seeds, once, with the seeds
+        seeds: dict[str, list[str]] = {}
+        for k in failed:
+            m = re.match(r"(?:(range|gait) )?(?:(\w+) )?seed (\d+): (.*)", k)
+            bar, where = (f"{m[2] + ': ' if m[2] else ''}{m[4]}", m[3]) if m else (k, "")
+            seeds.setdefault(bar, []).append(where)
+        lines.append(f"bars, {title}: {len(failed)} of {g['bars']} failing:")
+        for bar, on in seeds.items():
+            which = f" (seed{'s' if len(on) > 1 else ''} {', '.join(on)})" if on[0] else ""
+            lines.append(f"  {bar}{which}")
+    failing = sum(not ok for ok in s["bars"].values())
+    total = len(s["bars"])
+    lines.append(
+        f"bars: all {total} hold" if not failing else f"bars: {failing} of {total} failing"
+    )
     return "\n".join(lines)
 
 
@@ -627,20 +674,36 @@ def check_cmd(
     seeds: Annotated[
         str | None, typer.Option(help="Comma-separated seeds (default: bars.walking.seeds).")
     ] = None,
+    held_out: Annotated[
+        bool, typer.Option(help="Fly the held-out seeds (bars.walking.held_out_seeds).")
+    ] = False,
+    range_: Annotated[
+        bool,
+        typer.Option(
+            "--range/--no-range", help="Fly the range scenario too (bars.range, bars.gait)."
+        ),
+    ] = True,
     episodes: Annotated[
         int | None, typer.Option(help="Algorithm-2 episodes in the paper env (default: eval's).")
     ] = None,
 ) -> None:
-    """Issue 9's acceptance of a walking policy in the twin's own flight (--config twin.yaml):
-    the scenario flown on each seed in the measured loop (and the shadow loop, reported), the
-    paper env's return, each against bars.walking; exit code 1 if a bar fails."""
+    """A walking policy's acceptance in the twin's own flight (--config twin.yaml): the
+    scenario and the range scenario flown on each seed in the measured loop (and the shadow
+    loop, reported), the paper env's return; the bars in groups: walking (bars.walking), range
+    (bars.range), gait (bars.gait); exit code 1 if a bar fails."""
     import dataclasses
 
     from legs.export import NumpyPolicy
-    from twin.flights.walk_check import check_policy, with_seeds
+    from twin.flights.walk_check import check_policy, range_setup, with_seeds
     from twin.settings import load_setup
 
+    if held_out and seeds is not None:
+        raise InputError("--held-out: give it or --seeds, not both")
     setup = load_setup(config, scenario=scenario)
+    if range_:
+        range_setup(setup)  # bad input before any work
+    if held_out:
+        setup = with_seeds(setup, setup.twin.bars.walking.held_out_seeds)
     if policy is not None:
         if not policy.is_file():
             raise InputError(f"--policy: {policy}: no such file")
@@ -670,6 +733,7 @@ def check_cmd(
         episodes=n_ep,
         write_json=run.write_json,
         on_progress=log,
+        with_range=range_,
     )
     finish(run, summary, json_, _check_table(summary))
     if not summary["all"]:

@@ -1,13 +1,21 @@
-"""``twin legs check``: a walking policy held to issue 9's acceptance in the twin's own flight.
+"""``twin legs check``: a walking policy held to its acceptance in the twin's own flight.
 
-Each seed of ``bars.walking.seeds`` flies the scenario (``twin fly``: the JSBSim plant, the mocap
-and the Kalman filter, the policy in the loop) in the ``measured`` loop, where the bars hold,
-and in the ``shadow`` loop, reported beside it (a ``+body`` policy observes the airframe and
-runs in the measured loop only); then ``twin legs eval`` scores the same policy in the paper's
-env.  Every bar is a figure of a flight's ``summary.json`` against ``bars.walking``
-(``configs/twin.yaml``), and the estimator's consistency, RMSE and lag over the flight
-(``summary['estimator']['consistency']``, ``twin.flights.estimator_check``) against
-``bars.estimator``.
+Each seed of ``bars.walking.seeds`` flies the default scenario (``twin fly``: the JSBSim plant,
+the mocap and the Kalman filter, the policy in the loop) in the ``measured`` loop, where the bars
+hold, and in the ``shadow`` loop, reported beside it (a ``+body`` policy observes the airframe
+and runs in the measured loop only); the same seeds fly the range scenario (``bars.range``,
+issue 29: the speeds from 0.25 to 1.5 m/s and turns both ways); then ``twin legs eval`` scores
+the same policy in the paper's env.  Every bar is a figure of a flight's ``summary.json``, in
+three groups, each reported on its own:
+
+- ``walking`` (issue 9): the default scenario's ``bars.walking.segments`` against
+  ``bars.walking`` (``configs/twin.yaml``), the estimator's consistency, RMSE and lag over the
+  flight (``summary['estimator']['consistency']``, ``twin.flights.estimator_check``) against
+  ``bars.estimator``, and the paper env's return;
+- ``range``: the same bars over the range scenario's ``bars.range.segments``;
+- ``gait`` (issue 29): a natural gait in the barred segments of both scenarios against
+  ``bars.gait``: the swing foot's height, the stride against dynamic similarity, the cadence
+  rising with speed.
 """
 
 from __future__ import annotations
@@ -18,10 +26,16 @@ from collections.abc import Callable
 from typing import Any
 
 from legs.env import observation_parts
+from twin.config import load
+from twin.errors import InputError
 from twin.flights.estimator_check import estimator_bars
-from twin.settings import EstimatorBarsConfig, Setup, WalkingBarsConfig
+from twin.scenario import Scenario
+from twin.settings import EstimatorBarsConfig, GaitBarsConfig, Setup, WalkingBarsConfig
 
 LOOPS = ("measured", "shadow")
+# the groups of bars, each reported on its own; a bar's name starts with its group's (but the
+# walking group's, as they were before the others)
+GROUPS = ("walking", "range", "gait")
 
 
 def _with_loop(setup: Setup, loop: str) -> Setup:
@@ -41,23 +55,64 @@ def with_seeds(setup: Setup, seeds: list[int]) -> Setup:
     return dataclasses.replace(setup, twin=setup.twin.model_copy(update={"bars": bars}))
 
 
+def range_setup(setup: Setup) -> Setup:
+    """``setup`` flying ``bars.range.scenario`` (relative to the twin's file), each of
+    ``bars.range.segments`` a segment of it, or bad input."""
+    rng = setup.twin.bars.range
+    path = setup.source.parent / rng.scenario
+    if not path.is_file():
+        raise InputError(f"{setup.source}: bars.range.scenario: {path} not found")
+    scenario = load(path, Scenario)
+    names = {s.name for s in scenario.segments}
+    for name in rng.segments:
+        if name not in names:
+            raise InputError(
+                f"{setup.source}: bars.range.segments: {name!r} is not a segment of {path}"
+            )
+    return dataclasses.replace(setup, scenario=scenario)
+
+
 def _le(x: float | None, bar: float) -> bool:
     """``x <= bar``; a figure the flight could not give (no steps: None or NaN) fails."""
     return x is not None and math.isfinite(x) and x <= bar
 
 
+def _ge(x: float | None, bar: float) -> bool:
+    """``x >= bar``; a figure the flight could not give fails."""
+    return x is not None and math.isfinite(x) and x >= bar
+
+
+def _rises(points: list[tuple[float, float | None]]) -> bool:
+    """The figures of (speed, figure) pairs rise strictly with the speed, every one known."""
+    ys = [y for _, y in sorted(points, key=lambda p: p[0])]
+    known = all(y is not None and math.isfinite(y) for y in ys)
+    return known and all(b > a for a, b in zip(ys, ys[1:], strict=False))
+
+
+def _flown(segs: dict[str, dict[str, Any]], name: str) -> dict[str, Any] | None:
+    """The summary of segment ``name`` if the flight reached its steady part."""
+    s = segs.get(name)
+    return s if s is not None and s.get("window_s") else None
+
+
 def flight_bars(
-    summary: dict[str, Any], bars: WalkingBarsConfig, estimator: EstimatorBarsConfig
+    summary: dict[str, Any],
+    bars: WalkingBarsConfig,
+    estimator: EstimatorBarsConfig,
+    segments: list[str] | None = None,
 ) -> dict[str, bool]:
     """Each bar of one flight (a ``twin fly`` summary with the estimator's consistency),
-    named as the table prints it."""
+    named as the table prints it, over ``segments`` (default: ``bars.segments``); the stride
+    rises with speed over the straight ones."""
     segs = {s["name"]: s for s in summary["segments"]}
     out = {"completed": bool(summary["completed"])}
     strides = []
-    for name in bars.segments:
-        s = segs.get(name)
-        if s is None or not s.get("window_s"):
+    every = True
+    for name in bars.segments if segments is None else segments:
+        s = _flown(segs, name)
+        if s is None:
             out[f"{name} flown"] = False
+            every = False
             continue
         out[f"{name} stance median"] = _le(
             s["stance_foot_speed_median_mps"], bars.stance_foot_speed_median_mps
@@ -73,11 +128,9 @@ def flight_bars(
         out[f"{name} hip height p95"] = _le(
             s["hip_height_error_m"]["p95"], bars.hip_height_error_p95_m
         )
-        strides.append(s["stride_m"])
-    known = [x for x in strides if x is not None and math.isfinite(x)]
-    out["stride rises with speed"] = len(known) == len(bars.segments) and all(
-        b > a for a, b in zip(known, known[1:], strict=False)
-    )
+        if not s.get("yaw_rate_dps"):
+            strides.append((s["speed_mps"], s["stride_m"]))
+    out["stride rises with speed"] = every and _rises(strides)
     out["peak tether load"] = _le(
         summary["peak_tether_load_n"], bars.peak_tether_load_weights * summary["weight_n"]
     )
@@ -92,8 +145,44 @@ def flight_bars(
     return {k: bool(v) for k, v in out.items()}
 
 
-def _row(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, Any]:
-    """What the table shows of one flight: its walking segments' figures and the end."""
+def gait_bars(
+    summary: dict[str, Any], scenario: Scenario, segments: list[str], gait: GaitBarsConfig
+) -> dict[str, bool]:
+    """Issue 29's natural gait in one flight of ``scenario``, over ``segments``: in each, the
+    swing foot's median height and the stride against dynamic similarity (a segment not flown,
+    or not in the scenario, fails both); over the straight ones the cadence rising with speed,
+    and its ratio between ``gait.cadence_ratio``'s speeds where the segments have both."""
+    segs = {s["name"]: s for s in summary["segments"]}
+    plan = {s.name: s for s in scenario.segments}
+    out: dict[str, bool] = {}
+    cadence: dict[float, float | None] = {}
+    every = True
+    for name in segments:
+        s, seg = _flown(segs, name), plan.get(name)
+        if s is None or seg is None:
+            out[f"{name} swing height"] = out[f"{name} stride vs similarity"] = False
+            every = False
+            continue
+        bar = gait.swing_height_median_m.at(seg.speed_mps)
+        out[f"{name} swing height"] = _ge(s["swing_height_m"]["median"], bar)
+        out[f"{name} stride vs similarity"] = _ge(
+            s["stride_vs_similarity"], gait.stride_vs_similarity
+        )
+        if seg.yaw_rate_dps == 0.0:
+            cadence[seg.speed_mps] = s["cadence_hz"]
+    out["cadence rises with speed"] = every and _rises(list(cadence.items()))
+    ratio = gait.cadence_ratio
+    slow, fast = ratio.speeds_mps
+    straight = {plan[n].speed_mps for n in segments if n in plan and plan[n].yaw_rate_dps == 0.0}
+    if slow in straight and fast in straight:
+        c0, c1 = cadence.get(slow), cadence.get(fast)
+        held = c0 is not None and c1 is not None and _ge(c1, ratio.at_least * c0) and c0 > 0
+        out[f"cadence at {fast:g} m/s >= {ratio.at_least:g}x at {slow:g}"] = held
+    return {k: bool(v) for k, v in out.items()}
+
+
+def _row(summary: dict[str, Any], segments: list[str]) -> dict[str, Any]:
+    """What the table shows of one flight: its barred segments' figures and the end."""
     segs = {s["name"]: s for s in summary["segments"]}
     keep = (
         "stance_foot_speed_median_mps",
@@ -103,17 +192,21 @@ def _row(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, Any]:
         "duty_left",
         "duty_right",
         "stride_m",
+        "stride_vs_similarity",
+        "cadence_hz",
         "touchdown_ahead_m",
         "liftoff_ahead_m",
         "velocity_rmse_mps",
     )
     walking = {}
-    for name in bars.segments:
-        s = segs.get(name)
-        if s is not None and s.get("window_s"):
+    for name in segments:
+        s = _flown(segs, name)
+        if s is not None:
             walking[name] = {k: s[k] for k in keep} | {
                 "airframe_pitch_max_abs_deg": s["airframe_pitch_deg"]["max_abs"],
                 "hip_height_error_p95_m": s["hip_height_error_m"]["p95"],
+                "swing_height_median_m": s["swing_height_m"]["median"],
+                "swing_height_p10_m": s["swing_height_m"]["p10"],
             }
     return {
         "completed": summary["completed"],
@@ -127,43 +220,93 @@ def _row(summary: dict[str, Any], bars: WalkingBarsConfig) -> dict[str, Any]:
     }
 
 
-def check_walking(
+def _fly_scenario(
     setup: Setup,
-    *,
+    segments: list[str],
     observation: str,
-    fly_one: Callable[[Setup, int], dict[str, Any]],
-    paper_eval: Callable[[], dict[str, Any]],
-    on_progress: Callable[[str], None] = lambda _: None,
-) -> dict[str, Any]:
-    """The summary of ``twin legs check``.  ``observation``: the policy's (its export's
-    kind); ``fly_one(setup, seed)`` flies one flight and returns its ``twin fly`` summary;
-    ``paper_eval()`` the policy's ``twin legs eval`` summary in the paper env."""
-    bars = setup.twin.bars.walking
+    fly_one: Callable[[Setup, int, str], dict[str, Any]],
+    on_progress: Callable[[str], None],
+    label: str,
+) -> tuple[dict[str, Any], list[tuple[int, dict[str, Any], dict[str, bool]]]]:
+    """Each seed of ``bars.walking.seeds`` flown in each loop: the table's runs by loop, and
+    the measured loop's seed, summary and flight bars."""
+    w = setup.twin.bars.walking
     body = observation_parts(observation)[1]
     flights: dict[str, Any] = {}
-    checks: dict[str, bool] = {}
+    measured = []
     for loop in LOOPS:
         if loop == "shadow" and body:
             flights[loop] = "not flown: a +body policy observes the airframe (measured loop only)"
             continue
         runs = []
-        for seed in bars.seeds:
-            summary = fly_one(_with_loop(setup, loop), seed)
-            held = flight_bars(summary, bars, setup.twin.bars.estimator)
-            runs.append({"seed": seed} | _row(summary, bars) | {"bars": held})
+        for seed in w.seeds:
+            summary = fly_one(_with_loop(setup, loop), seed, f"{label}_{loop}_seed{seed}")
+            held = flight_bars(summary, w, setup.twin.bars.estimator, segments)
+            runs.append({"seed": seed} | _row(summary, segments) | {"bars": held})
             if loop == "measured":
-                checks |= {f"seed {seed}: {k}": v for k, v in held.items()}
-            on_progress(f"{loop} loop, seed {seed}: {sum(held.values())}/{len(held)} bars")
+                measured.append((seed, summary, held))
+            on_progress(f"{label}, {loop} loop, seed {seed}: {sum(held.values())}/{len(held)} bars")
         flights[loop] = runs
+    return flights, measured
+
+
+def group_of(bar: str) -> str:
+    """The group (:data:`GROUPS`) a bar of ``twin legs check``'s summary belongs to."""
+    head = bar.split(" ", 1)[0]
+    return head if head in GROUPS[1:] else GROUPS[0]
+
+
+def check_walking(
+    setup: Setup,
+    *,
+    observation: str,
+    fly_one: Callable[[Setup, int, str], dict[str, Any]],
+    paper_eval: Callable[[], dict[str, Any]],
+    on_progress: Callable[[str], None] = lambda _: None,
+    range_: Setup | None = None,
+) -> dict[str, Any]:
+    """The summary of ``twin legs check``.  ``observation``: the policy's (its export's
+    kind); ``fly_one(setup, seed, name)`` flies one flight and returns its ``twin fly``
+    summary (``name`` its file's: ``flight_<loop>_seed<N>``, ``range_<loop>_seed<N>``);
+    ``paper_eval()`` the policy's ``twin legs eval`` summary in the paper env; ``range_``: the
+    set-up flying the range scenario (:func:`range_setup`), or None to leave it out."""
+    bars = setup.twin.bars
+    checks: dict[str, bool] = {}
+    gait: dict[str, bool] = {}
+    segs = bars.walking.segments
+    flights, measured = _fly_scenario(setup, segs, observation, fly_one, on_progress, "flight")
+    for seed, summary, held in measured:
+        checks |= {f"seed {seed}: {k}": v for k, v in held.items()}
+        for k, v in gait_bars(summary, setup.scenario, segs, bars.gait).items():
+            gait[f"gait default seed {seed}: {k}"] = v
+    ranged: dict[str, Any] | str = "not flown"
+    if range_ is not None:
+        segs = bars.range.segments
+        r_flights, r_measured = _fly_scenario(
+            range_, segs, observation, fly_one, on_progress, "range"
+        )
+        ranged = {"scenario": bars.range.scenario, "flights": r_flights}
+        for seed, summary, held in r_measured:
+            checks |= {f"range seed {seed}: {k}": v for k, v in held.items()}
+            for k, v in gait_bars(summary, range_.scenario, segs, bars.gait).items():
+                gait[f"gait range seed {seed}: {k}"] = v
     paper = paper_eval()
     on_progress("paper env done")
-    checks["paper env return"] = paper["return_pct"] >= bars.paper_return_pct
+    checks["paper env return"] = paper["return_pct"] >= bars.walking.paper_return_pct
+    checks |= gait
+    groups = {}
+    for g in GROUPS:
+        mine = [v for k, v in checks.items() if group_of(k) == g]
+        if mine:
+            groups[g] = {"all": all(mine), "held": sum(mine), "bars": len(mine)}
     return {
         "policy": str(setup.policy_path),
         "observation": observation,
         "flights": flights,
+        "range": ranged,
         "paper_env": {"return_pct": paper["return_pct"], "speeds": paper["speeds"]},
         "bars": checks,
+        "groups": groups,
         "all": all(checks.values()),
     }
 
@@ -175,20 +318,22 @@ def check_policy(
     episodes: int,
     write_json: Callable[[str, dict[str, Any]], Any] = lambda _n, _s: None,
     on_progress: Callable[[str], None] = lambda _: None,
+    with_range: bool = True,
 ) -> dict[str, Any]:
     """``twin legs check`` of ``setup``'s policy (an ``observation`` export): each seed's
-    ``twin fly`` (its summary given to ``write_json(name, summary)``) and the paper env's
-    return over ``episodes`` Algorithm-2 episodes; the summary of :func:`check_walking`."""
+    ``twin fly`` of the default scenario and (``with_range``) of the range scenario (each
+    summary given to ``write_json(name, summary)``) and the paper env's return over
+    ``episodes`` Algorithm-2 episodes; the summary of :func:`check_walking`."""
     from legs.evaluate import evaluate
     from legs.export import NumpyPolicy
     from twin.flights.estimator_check import add_to_summary
     from twin.flights.fly import fly, summarise
 
-    def fly_one(s: Setup, seed: int) -> dict:
+    def fly_one(s: Setup, seed: int, name: str) -> dict:
         twin, rec = fly(s, seed=seed)
         summary = summarise(s, twin, rec, seed=seed, compare=False)
         add_to_summary(summary, rec, s.twin.bars.estimator)
-        write_json(f"flight_{s.twin.policy.joint_angles}_seed{seed}", summary)
+        write_json(name, summary)
         return summary
 
     # the paper's env as `twin legs eval` has it: the legs' file as written, without the
@@ -208,4 +353,5 @@ def check_policy(
         fly_one=fly_one,
         paper_eval=paper_eval,
         on_progress=on_progress,
+        range_=range_setup(setup) if with_range else None,
     )

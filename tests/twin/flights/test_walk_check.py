@@ -1,6 +1,7 @@
-"""``twin legs check``: a walking policy against issue 9's acceptance in the twin's own flight.
-The bars, one by one, on a flight's summary; and the command end to end on a short scenario,
-where the paper-trained policy walks in the paper's env but not in the twin's flight."""
+"""``twin legs check``: a walking policy against its acceptance in the twin's own flight.
+The bars, one by one, on a flight's summary (issue 9's walking bars, issue 29's gait and range);
+and the command end to end on short scenarios, where the paper-trained policy walks in the
+paper's env but not in the twin's flight."""
 
 from __future__ import annotations
 
@@ -11,11 +12,16 @@ import pytest
 import yaml
 from flights import PAPER_TWIN, run_twin, write_twin_config
 
-from twin.flights.walk_check import flight_bars
+from twin.config import load
+from twin.errors import InputError
+from twin.flights.walk_check import flight_bars, gait_bars, group_of, range_setup
+from twin.scenario import Scenario
 from twin.settings import load_setup
 
-BARS = load_setup(PAPER_TWIN).twin.bars.walking
-ESTIMATOR = load_setup(PAPER_TWIN).twin.bars.estimator
+SETUP = load_setup(PAPER_TWIN)
+BARS = SETUP.twin.bars.walking
+ESTIMATOR = SETUP.twin.bars.estimator
+GAIT = SETUP.twin.bars.gait
 
 
 def _segment(name: str, speed: float, stride: float) -> dict:
@@ -37,6 +43,16 @@ def _segment(name: str, speed: float, stride: float) -> dict:
         "airframe_pitch_deg": {"max_abs": 2.0, "std": 0.5},
         "hip_height_error_m": {"p95": 0.01},
         "velocity_rmse_mps": 0.004,
+    }
+
+
+def _natural(seg: dict, swing_m: float, vs_similarity: float, cadence_hz: float) -> dict:
+    """``seg`` with the gait figures of issue 29."""
+    p10 = 0.8 * swing_m
+    return seg | {
+        "swing_height_m": {"median": swing_m, "p10": p10},
+        "stride_vs_similarity": vs_similarity,
+        "cadence_hz": cadence_hz,
     }
 
 
@@ -128,6 +144,123 @@ def test_a_lost_flight_or_a_hard_stop_fails() -> None:
     assert not held["stop: both feet down"] and not held["stride rises with speed"]
 
 
+# the range scenario's barred segments: the straight ones rising in speed, then the turns
+RANGE = load(PAPER_TWIN.parent / SETUP.twin.bars.range.scenario, Scenario)
+RANGE_SEGMENTS = SETUP.twin.bars.range.segments
+
+
+def _range_flight() -> dict:
+    """A flight of the range scenario whose every figure holds its bar: the swing height
+    20 mm at 0.25 m/s, 30 mm from 0.5; 0.6 of the similarity stride; the cadence 2 Hz at
+    0.25 m/s, rising 0.2 Hz a step, at 1.5 m/s 1.36 times its 0.5 m/s figure."""
+    plan = {s.name: s for s in RANGE.segments}
+    flight = _walking_flight()
+    segs = []
+    for i, name in enumerate(RANGE_SEGMENTS):
+        v, rate = plan[name].speed_mps, plan[name].yaw_rate_dps
+        seg = _segment(name, v, 0.2 + v / 5) | {"yaw_rate_dps": rate}
+        cadence = 2.0 + 0.2 * i if not rate else 1.0  # a turn's cadence is not compared
+        segs.append(_natural(seg, 0.02 if v < 0.5 else 0.03, 0.6, cadence))
+    flight["segments"] = [flight["segments"][0], *segs]
+    return flight
+
+
+def test_a_natural_gait_holds_every_gait_bar() -> None:
+    held = gait_bars(_range_flight(), RANGE, RANGE_SEGMENTS, GAIT)
+    assert all(held.values()), [k for k, v in held.items() if not v]
+    # two bars a segment, the cadence rising, and its ratio (the range has 0.5 and 1.5 m/s)
+    assert len(held) == 2 * len(RANGE_SEGMENTS) + 2
+    assert "cadence at 1.5 m/s >= 1.2x at 0.5" in held
+    # the default scenario has no 1.5 m/s segment: no ratio there
+    walk = load(PAPER_TWIN.parent / SETUP.twin.files.scenario, Scenario)
+    flight = _walking_flight()
+    flight["segments"] = [
+        _natural(s, 0.03, 0.6, 2.0 + s.get("speed_mps", 0)) for s in flight["segments"]
+    ]
+    held = gait_bars(flight, walk, BARS.segments, GAIT)
+    assert all(held.values()) and len(held) == 2 * len(BARS.segments) + 1
+
+
+@pytest.mark.parametrize(
+    ("name", "key", "value", "bar"),
+    [
+        # 15 mm at 0.25 m/s, 25 mm from 0.5 (bars.gait.swing_height_median_m)
+        ("walk_0.25", "swing_height_m", {"median": 0.014, "p10": 0.01}, "walk_0.25 swing height"),
+        ("walk_0.50", "swing_height_m", {"median": 0.024, "p10": 0.02}, "walk_0.50 swing height"),
+        ("turn_right_1.00", "swing_height_m", {"median": None}, "turn_right_1.00 swing height"),
+        ("walk_1.25", "stride_vs_similarity", 0.49, "walk_1.25 stride vs similarity"),
+        ("turn_left_0.50", "stride_vs_similarity", None, "turn_left_0.50 stride vs similarity"),
+        ("walk_0.75", "cadence_hz", 1.0, "cadence rises with speed"),
+    ],
+)
+def test_each_gait_bar_fails_alone(name, key, value, bar) -> None:
+    flight = _range_flight()
+    (seg,) = [s for s in flight["segments"] if s["name"] == name]
+    seg[key] = value
+    held = gait_bars(flight, RANGE, RANGE_SEGMENTS, GAIT)
+    assert [k for k, v in held.items() if not v] == [bar]
+
+
+def test_the_cadence_ratio_between_the_slow_and_the_fast_walk() -> None:
+    flight = _range_flight()
+    segs = {s["name"]: s for s in flight["segments"]}
+    # rising, but at 1.5 m/s only 1.19 times the 0.5 m/s cadence
+    segs["walk_1.50"]["cadence_hz"] = 1.19 * segs["walk_0.50"]["cadence_hz"]
+    for name in ("walk_0.75", "walk_1.00", "walk_1.25"):
+        segs[name]["cadence_hz"] = segs["walk_0.50"]["cadence_hz"] + 0.01
+    segs["walk_1.00"]["cadence_hz"] += 0.01
+    segs["walk_1.25"]["cadence_hz"] += 0.02
+    held = gait_bars(flight, RANGE, RANGE_SEGMENTS, GAIT)
+    assert [k for k, v in held.items() if not v] == ["cadence at 1.5 m/s >= 1.2x at 0.5"]
+
+
+def test_a_flight_lost_early_fails_the_gait_of_what_it_did_not_fly() -> None:
+    flight = _range_flight()
+    flight["completed"] = False
+    flight["segments"] = flight["segments"][:3]  # walk_0.25 and walk_0.50 flown
+    held = gait_bars(flight, RANGE, RANGE_SEGMENTS, GAIT)
+    assert held["walk_0.50 swing height"] and not held["walk_0.75 swing height"]
+    assert not held["cadence rises with speed"]
+    assert not held["cadence at 1.5 m/s >= 1.2x at 0.5"]
+
+
+def test_the_range_is_held_to_the_walking_bars_and_its_stride_rises_on_the_straight() -> None:
+    held = flight_bars(_range_flight(), BARS, ESTIMATOR, RANGE_SEGMENTS)
+    assert all(held.values()), [k for k, v in held.items() if not v]
+    assert len(held) == 1 + 6 * len(RANGE_SEGMENTS) + 4 + 4
+    # the turns' strides do not enter the rise with speed; a straight segment's does
+    flight = _range_flight()
+    segs = {s["name"]: s for s in flight["segments"]}
+    segs["turn_left_1.00"]["stride_m"] = 0.01
+    assert all(flight_bars(flight, BARS, ESTIMATOR, RANGE_SEGMENTS).values())
+    segs["walk_1.25"]["stride_m"] = 0.01
+    held = flight_bars(flight, BARS, ESTIMATOR, RANGE_SEGMENTS)
+    assert [k for k, v in held.items() if not v] == ["stride rises with speed"]
+
+
+def test_bars_name_their_group() -> None:
+    assert group_of("seed 0: walk_0.50 pitch") == "walking"
+    assert group_of("paper env return") == "walking"
+    assert group_of("range seed 3: turn_left_1.00 both feet off") == "range"
+    assert group_of("gait range seed 1: walk_1.50 swing height") == "gait"
+
+
+def test_a_range_segment_not_in_its_scenario_is_bad_input(tmp_path) -> None:
+    import dataclasses
+
+    bad = SETUP.twin.bars.range.model_copy(update={"segments": ["walk_0.25", "walk_9.00"]})
+    twin = SETUP.twin.model_copy(update={"bars": SETUP.twin.bars.model_copy(update={"range": bad})})
+    with pytest.raises(InputError, match=r"bars\.range\.segments: 'walk_9.00' is not a segment"):
+        range_setup(dataclasses.replace(SETUP, twin=twin))
+    gone = SETUP.twin.bars.range.model_copy(update={"scenario": "scenarios/nope.yaml"})
+    twin = SETUP.twin.model_copy(
+        update={"bars": SETUP.twin.bars.model_copy(update={"range": gone})}
+    )
+    with pytest.raises(InputError, match=r"bars\.range\.scenario: .*nope.yaml not found"):
+        range_setup(dataclasses.replace(SETUP, twin=twin))
+    assert range_setup(SETUP).scenario.name == "range"
+
+
 # the bars' three walking segments, short
 SCENARIO = {
     "name": "check",
@@ -151,7 +284,7 @@ def test_check_of_the_paper_trained_policy(tmp_path) -> None:
     out = tmp_path / "c"
     res = run_twin(
         "legs", "check", "--config", str(PAPER_TWIN), "--scenario", str(scen), "--seeds", "0",
-        "--episodes", "1", "--out", str(out), "--json", cwd=tmp_path,
+        "--episodes", "1", "--no-range", "--out", str(out), "--json", cwd=tmp_path,
     )  # fmt: skip
     # the shipped policy, trained on the paper's body that cannot be pushed, does not walk in
     # the twin's flight (issue 9): the check says so with exit code 1
@@ -187,6 +320,7 @@ def test_check_of_the_paper_trained_policy(tmp_path) -> None:
         (("--seeds", "0,x"), "--seeds"),
         (("--episodes", "0"), "--episodes"),
         (("--policy", "nope.npz"), "--policy"),
+        (("--held-out", "--seeds", "4"), "--held-out"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, says) -> None:
@@ -206,7 +340,7 @@ def test_the_paper_env_is_the_legs_file_not_the_robots_servos(tmp_path) -> None:
     scen.write_text(yaml.safe_dump(SCENARIO))
     res = run_twin(
         "legs", "check", "--config", str(twin_yaml), "--scenario", str(scen), "--seeds", "0",
-        "--episodes", "1", "--out", str(tmp_path / "c"), "--json", cwd=tmp_path,
+        "--episodes", "1", "--no-range", "--out", str(tmp_path / "c"), "--json", cwd=tmp_path,
     )  # fmt: skip
     assert res.returncode == 1, res.stderr
     s = json.loads(res.stdout)
@@ -216,3 +350,66 @@ def test_the_paper_env_is_the_legs_file_not_the_robots_servos(tmp_path) -> None:
         speeds_mps=setup.legs.eval.speeds_mps, episodes=1, seed=0,
     )  # fmt: skip
     assert s["paper_env"]["return_pct"] == pytest.approx(want["return_pct"], abs=1e-9)
+
+
+# a range of one straight segment and one turn, short
+RANGE_SHORT = {
+    "name": "range_short",
+    "description": "take off, walk at 0.5 m/s, turn left, stop",
+    "accel_mps2": 0.5,
+    "climb_mps": 0.05,
+    "settle_s": 0.5,
+    "segments": [
+        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
+        {"name": "walk_0.50", "duration_s": 2.5, "speed_mps": 0.5},
+        {"name": "turn_left_0.50", "duration_s": 2.0, "speed_mps": 0.5, "yaw_rate_dps": 20.0},
+        {"name": "stop", "duration_s": 1.5, "speed_mps": 0.0, "legs": "stand"},
+    ],
+}
+
+
+def test_check_flies_the_range_beside_the_default_and_groups_the_bars(tmp_path) -> None:
+    # the default twin (the coupled walker, measured loop only) with a short range
+    scen, rng = tmp_path / "check.yaml", tmp_path / "range.yaml"
+    scen.write_text(yaml.safe_dump(SCENARIO))
+    rng.write_text(yaml.safe_dump(RANGE_SHORT))
+    names = ["walk_0.50", "turn_left_0.50"]
+    twin_yaml = write_twin_config(
+        tmp_path,
+        lambda d: d["bars"].update(range={"scenario": str(rng), "segments": names}),
+        name="twin.yaml",
+    )
+    out = tmp_path / "c"
+    res = run_twin(
+        "legs", "check", "--config", str(twin_yaml), "--scenario", str(scen), "--seeds", "0",
+        "--episodes", "1", "--out", str(out), cwd=tmp_path,
+    )  # fmt: skip
+    assert res.returncode in (0, 1), res.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["range"]["scenario"] == str(rng)
+    (run,) = s["range"]["flights"]["measured"]
+    flight = json.loads((out / "range_measured_seed0.json").read_text())
+    assert flight["scenario"] == "range_short"
+    assert (out / "flight_measured_seed0.json").is_file()  # the default scenario's, as before
+    # the range's segments with their gait figures, held to the walking bars
+    assert set(run["segments"]) == set(names)
+    turn = run["segments"]["turn_left_0.50"]
+    assert {"swing_height_median_m", "swing_height_p10_m", "stride_vs_similarity"} <= set(turn)
+    assert run["bars"] == flight_bars(flight, BARS, ESTIMATOR, names)
+    ranged = {k.removeprefix("range seed 0: ") for k in s["bars"] if group_of(k) == "range"}
+    assert ranged == set(run["bars"])
+    # the gait of both scenarios, in its own group
+    rng_scen = Scenario(**RANGE_SHORT)
+    want = gait_bars(flight, rng_scen, names, GAIT)
+    assert {k: s["bars"][f"gait range seed 0: {k}"] for k in want} == want
+    assert "gait default seed 0: walk_1.00 stride vs similarity" in s["bars"]
+    assert list(s["groups"]) == ["walking", "range", "gait"]
+    for g, figures in s["groups"].items():
+        mine = [v for k, v in s["bars"].items() if group_of(k) == g]
+        assert figures == {"all": all(mine), "held": sum(mine), "bars": len(mine)}
+    assert s["all"] == all(g["all"] for g in s["groups"].values())
+    assert (res.returncode == 0) == s["all"]
+    # the table: both scenarios, then each group's line
+    for line in ("default scenario:", f"range scenario ({rng}):", "bars, walking", "bars, gait"):
+        assert line in res.stdout
+    assert " turn_left_0.50 " in res.stdout
