@@ -442,6 +442,17 @@ def checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
     return sorted(found)
 
 
+def _whole(path: Path) -> bool:
+    """Whether an SB3 zip was written to its end (its archive reads back, CRCs and all)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            return z.testzip() is None and "data" in z.namelist()
+    except (OSError, zipfile.BadZipFile):
+        return False
+
+
 def _curve_rows(path: Path) -> list[dict[str, str]]:
     if not path.is_file():
         return []
@@ -599,15 +610,22 @@ class PipelineRun:
             }
             _write_json(sdir / STATE_JSON, state)
         else:
+            # the latest model saved whole: a checkpoint, or the last part's end (a run killed
+            # while it wrote one leaves a damaged zip); none: the stage starts again
+            saved = checkpoints(sdir)
             if state["parts_done"] > 0:
-                model = sdir / "model.zip"
-            ckpts = checkpoints(sdir)
-            if ckpts and ckpts[-1][0] > state["samples"]:
-                state["samples"], model = ckpts[-1]
-            _truncate_curve(sdir / "learning_curve.csv", state["samples"] if model else -1)
+                saved.append((state["samples"], sdir / "model.zip"))
+            for n_saved, path in sorted(saved, key=lambda s: s[0], reverse=True):
+                if _whole(path):
+                    state["samples"], model = n_saved, path
+                    break
+                self.log(f"{st.name}: {path.name} is damaged (written when the run stopped)")
+            else:
+                state["samples"], state["parts_done"] = state["start_samples"], 0
             if model is not None:
                 state["resumed_at"].append(state["samples"])
                 self.log(f"{st.name}: resuming at {state['samples']} samples ({model.name})")
+            _truncate_curve(sdir / "learning_curve.csv", state["samples"] if model else -1)
         start = self.path / state["start"]["model"] if state["start"]["model"] else None
         n = len(parts)
         for k, part in enumerate(parts):

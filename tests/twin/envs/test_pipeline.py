@@ -1,0 +1,317 @@
+"""The training pipeline (twin/envs/pipeline.py, ``twin legs train --pipeline``): the smoke
+pipeline end to end (its stages' folders, manifests, resolved configs, evaluation, export), a
+run killed in a stage resumed at its last checkpoint, done stages skipped, the best checkpoint,
+bad input before anything trains, and the committed walking pipeline valid as written."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from flights import REPO, run_twin
+
+from twin.envs.pipeline import (
+    best_checkpoint,
+    checkpoints,
+    load_pipeline,
+    validate_pipeline,
+)
+from twin.errors import InputError
+
+SMOKE = REPO / "configs" / "pipeline_smoke.yaml"
+WALKING = REPO / "configs" / "pipeline_walking.yaml"
+TINY = {"n_envs": 2, "vec_env": "dummy", "n_steps": 128, "batch_size": 128, "n_epochs": 1}
+
+
+def _manifest(run: Path, folder: str) -> dict:
+    return json.loads((run / folder / "manifest.json").read_text())
+
+
+def _curve(path: Path) -> list[dict]:
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory) -> tuple[Path, dict, subprocess.CompletedProcess]:
+    """The smoke pipeline, run once through the command line."""
+    tmp = tmp_path_factory.mktemp("smoke")
+    out = tmp / "run"
+    res = run_twin(
+        "legs", "train", "--pipeline", str(SMOKE), "--seed", "0", "--out", str(out), "--json",
+        cwd=tmp,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    return out, json.loads(res.stdout), res
+
+
+def test_the_smoke_pipeline_runs_every_stage_into_one_folder(smoke_run) -> None:
+    out, summary, _ = smoke_run
+    assert summary == json.loads((out / "summary.json").read_text())
+    pipe = load_pipeline(SMOKE).file
+    folders = ["01-scratch", "02-terms", "03-clock"]
+    mans = [_manifest(out, f) for f in folders]
+    assert [m["stage"] for m in summary["stages"]] == [s.name for s in pipe.stages]
+    # each stage trained its samples (whole rollouts of 2 x 128) from where the file says
+    assert [m["samples"] for m in mans] == [s.samples for s in pipe.stages] == [1024, 512, 512]
+    assert summary["samples"] == 2048
+    assert mans[0]["start"] == {"from": "scratch", "mode": None, "model": None}
+    # resumed: the same model, counting on
+    assert mans[1]["start"] == {"from": "final", "mode": "resume", "model": "01-scratch/model.zip"}
+    assert mans[1]["samples_total"] == 1536
+    # fine-tuned from the best checkpoint, widened onto the clock
+    assert mans[2]["start"]["model"] == mans[1]["best"]["model"]
+    assert mans[2]["start"]["mode"] == "fine_tune" and mans[2]["samples_total"] == 512
+    assert [m["observation"] for m in mans] == ["extended+body"] * 2 + ["extended+body+clock"]
+    for m, f in zip(mans, folders, strict=True):
+        assert m["status"] == "done" and len(m["commit"]) == 40 and m["seed"] == 0
+        assert m["train_wall_s"] > 0 and m["wall_s"] >= m["train_wall_s"]
+        assert (out / f / "learning_curve.png").is_file() and (out / f / "logs").is_dir()
+        assert [n for n, _ in checkpoints(out / f)] and (out / f / "model.zip").is_file()
+        # the stage's evaluation on the coupled env, as its eval.json has it
+        ev = json.loads((out / f / "eval.json").read_text())
+        assert m["eval"]["return_pct"] == pytest.approx(ev["return_pct"], abs=0.01)
+        assert m["eval"]["episodes"] == 1 and ev["speeds"][0]["speed_mps"] == 0.5
+        assert ev["config"] == str(SMOKE.parent / "train_walking.yaml")
+        assert not (out / f / "state.json").exists()
+
+
+def test_each_stage_trains_on_its_resolved_configs(smoke_run) -> None:
+    out, _, _ = smoke_run
+    ramp = [yaml.safe_load((out / f"02-terms/config/part{k}/coupled.yaml").read_text())
+            for k in (1, 2)]  # fmt: skip
+    assert [c["reward_terms"]["feet_off"] for c in ramp] == [1.0, 2.0]
+    assert _manifest(out, "02-terms")["ramp"]["values"] == [1.0, 2.0]
+    clock = out / "03-clock" / "config"
+    twin = yaml.safe_load((clock / "twin.yaml").read_text())
+    assert twin["autopilot"]["weight_support"]["vehicle_share"] == 0.70
+    assert twin["files"]["legs"] == str(clock / "legs.yaml")
+    coupled = yaml.safe_load((clock / "coupled.yaml").read_text())
+    assert coupled["train"]["learning_rate"] == 1e-4 and coupled["env"]["clock"] is True
+    from twin.envs.training import load_training
+
+    tr = load_training(clock / "coupled.yaml")
+    assert tr.setup.twin.autopilot.weight_support.vehicle_share == 0.70
+    assert tr.legs.train.n_steps == 128 and tr.coupled.reward_terms.clock == 4.0
+
+
+def test_the_export_acts_as_the_last_model_and_says_where_it_came_from(smoke_run) -> None:
+    from stable_baselines3 import PPO
+
+    from legs.export import NumpyPolicy
+
+    out, summary, _ = smoke_run
+    policy = NumpyPolicy.load(out / "policy.npz")
+    assert policy.observation == "extended+body+clock"
+    model = PPO.load(out / "policy_sb3.zip", device="cpu")
+    obs = np.random.default_rng(0).uniform(-1, 1, model.observation_space.shape).astype("f4")
+    want, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_allclose(policy.act(obs), np.clip(want, -1, 1), atol=1e-5)
+    prov = json.loads((out / "policy.json").read_text())
+    assert prov["command"] == f"twin legs train --pipeline {SMOKE} --seed 0"
+    assert [s["samples"] for s in prov["stages"]] == [1024, 512, 512]
+    assert prov["eval"]["coupled"] == summary["stages"][-1]["eval"]
+    assert prov["eval"]["twin"] is None  # the smoke file has no check
+    # the run's learning curve: every stage's episodes, end to end in the run's samples
+    rows = _curve(out / "learning_curve.csv")
+    per_stage = [len(_curve(out / f / "learning_curve.csv")) for f in
+                 ("01-scratch", "02-terms", "03-clock")]  # fmt: skip
+    assert len(rows) == sum(per_stage) and all(per_stage)
+    samples = [int(r["samples"]) for r in rows]
+    assert samples == sorted(samples) and 0 < samples[-1] <= 2048
+    assert [r["stage"] for r in rows][per_stage[0]] == "terms"
+
+
+def test_the_run_table_shows_the_stages_side_by_side(smoke_run, tmp_path) -> None:
+    out, summary, res = smoke_run
+    from twin.envs.pipeline import table
+
+    text = table(summary)
+    head, *rows = text.splitlines()
+    assert head.split() == ["scratch", "terms", "clock"]
+    eval_row = next(r for r in rows if r.startswith("eval return"))
+    want = [f"{m['eval']['return_pct']:.1f}" for m in summary["stages"]]
+    assert eval_row.split()[-3:] == want
+    # the same command on the same folder: every stage done, skipped; nothing retrained
+    before = {f: (out / f / "manifest.json").read_text() for f in ("01-scratch", "02-terms")}
+    again = run_twin("legs", "train", "--pipeline", str(SMOKE), "--seed", "0", "--out", str(out),
+                     cwd=tmp_path)  # fmt: skip
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert again.stderr.count("done, skipped") == 3 and "samples in" not in again.stderr
+    assert before == {f: (out / f / "manifest.json").read_text() for f in before}
+    assert "eval return" in again.stdout
+
+
+def _derived(tmp_path: Path, edit) -> Path:
+    """The smoke pipeline with ``edit(data)`` applied, its configs named absolutely."""
+    data = yaml.safe_load(SMOKE.read_text())
+    data["eval"]["config"] = str(REPO / "configs" / "train_walking.yaml")
+    for st in data["stages"]:
+        st["config"] = str(REPO / "configs" / st["config"])
+    data.pop("sweep")
+    edit(data)
+    path = tmp_path / "pipeline.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_a_run_killed_in_a_stage_resumes_at_its_last_checkpoint(tmp_path) -> None:
+    def edit(d):
+        # two stages; the second long enough to be killed in (checkpoints every 256)
+        d["stages"] = d["stages"][:2]
+        d["stages"][1].pop("ramp")
+        d["stages"][1]["samples"] = 3072
+
+    path, out = _derived(tmp_path, edit), tmp_path / "run"
+    cmd = [sys.executable, "-m", "twin", "legs", "train", "--pipeline", str(path), "--seed", "3",
+           "--out", str(out)]  # fmt: skip
+    env = os.environ | {"PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stderr=subprocess.DEVNULL)
+    stage = out / "02-terms"
+    while proc.poll() is None and len(checkpoints(stage)) < 2:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)  # a crash, mid-stage: no manifest, no model of its own
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    assert not (stage / "manifest.json").exists()
+    # the latest checkpoint written whole (the kill may land while one is written)
+    at = max(n for n, ckpt in checkpoints(stage) if zipfile.is_zipfile(ckpt) and
+             zipfile.ZipFile(ckpt).testzip() is None)  # fmt: skip
+    first = (out / "01-scratch" / "manifest.json").read_text()
+    res = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "scratch: done, skipped" in res.stderr and f"resuming at {at} samples" in res.stderr
+    assert (out / "01-scratch" / "manifest.json").read_text() == first
+    man = _manifest(out, "02-terms")
+    assert man["resumed_at"] == [at] and man["samples"] == 3072
+    assert man["samples_total"] == 1024 + 3072
+    # the learning curve goes on from the checkpoint: no episode of the lost part is kept
+    samples = [int(r["samples"]) for r in _curve(stage / "learning_curve.csv")]
+    assert samples == sorted(samples) and samples[-1] <= 1024 + 3072
+
+
+def test_the_best_checkpoint_is_after_the_best_window_of_the_curve(tmp_path) -> None:
+    (tmp_path / "checkpoints").mkdir()
+    for n in (100, 200, 300):
+        (tmp_path / "checkpoints" / f"ppo_{n}_steps.zip").write_bytes(b"")
+    rows = [(50, -10), (90, -20), (150, 5), (190, 7), (250, 1), (390, 6), (400, 6)]
+    with (tmp_path / "learning_curve.csv").open("w", newline="") as fh:
+        csv.writer(fh).writerows([("samples", "return", "length", "wall_s")] +
+                                 [(n, r, 10, 0) for n, r in rows])  # fmt: skip
+    final = (400, tmp_path / "model.zip")
+    best = best_checkpoint(tmp_path, 100, final)
+    # windows (n - 100, n]: 100 -> -15, 200 -> 6, 300 -> 1, 400 (final) -> 6: the later of 6
+    assert best == {"samples": 400, "model": str(final[1]), "curve_score": 6.0}
+    assert best_checkpoint(tmp_path, 100, (350, final[1]))["samples"] == 200
+    (tmp_path / "learning_curve.csv").write_text("samples,return,length,wall_s\n")
+    assert best_checkpoint(tmp_path, 100, final)["curve_score"] is None
+
+
+@pytest.mark.parametrize(
+    ("edit", "says"),
+    [
+        (lambda d: d["stages"][0].update(sampels=1), "stages.0.sampels: unknown key"),
+        (lambda d: d["stages"][1].update(samples=0), "stages.1.samples: Input should be"),
+        (lambda d: d["stages"][0].update(start="final"), "the first stage starts from scratch"),
+        (lambda d: d["stages"][2].update(name="terms"), "stage names must differ"),
+        (
+            lambda d: d["stages"][2]["twin"]["autopilot"]["weight_support"].update(
+                vehicle_shar=0.7
+            ),
+            "stages.2 (clock): twin: autopilot.weight_support.vehicle_shar: unknown key",
+        ),
+        (
+            lambda d: d["stages"][0]["coupled"]["reward_terms"].update(pitch=-1),
+            "stages.0 (scratch): coupled: reward_terms.pitch: Input should be",
+        ),
+        (
+            lambda d: d["stages"][0]["train"].update(batch_size=0),
+            "stages.0 (scratch): train: batch_size: Input should be",
+        ),
+        (
+            lambda d: d["stages"][1]["ramp"].update(key="train.learning_rate"),
+            "stages.1.ramp.key: Value error, must be coupled.<key>",
+        ),
+        # a checkpoint whose observation does not fit the next stage's
+        (
+            lambda d: d["stages"][2]["coupled"].update(env={"body_state": False}),
+            "stages.2 (clock): start best: stage 'terms''s checkpoint takes extended+body "
+            "(19 values), this stage's env gives extended+clock (15 values)",
+        ),
+        (
+            lambda d: d["stages"][2].update(mode="resume"),
+            "(21 values) (mode resume cannot widen it; fine_tune can)",
+        ),
+        (
+            lambda d: d["stages"][1]["train"].update(learning_rate=1e-4),
+            "stages.1 (terms): mode resume keeps the saved model's train.learning_rate",
+        ),
+        (
+            lambda d: d["stages"][1].update(config="nope.yaml"),
+            "nope.yaml: config file not found",
+        ),
+    ],
+)
+def test_a_bad_pipeline_is_one_line_before_anything_trains(tmp_path, edit, says) -> None:
+    path = _derived(tmp_path, edit)
+    with pytest.raises(InputError) as err:
+        validate_pipeline(load_pipeline(path))
+    assert says in str(err.value) and "\n" not in str(err.value)
+    assert str(err.value).startswith(str(path)) or "nope.yaml" in says
+
+
+def test_the_command_refuses_bad_input_with_exit_2_and_writes_nothing(tmp_path) -> None:
+    path = _derived(tmp_path, lambda d: d["stages"][0].update(sampels=1))
+    out = tmp_path / "o"
+    for args, says in [
+        (["--pipeline", str(path)], "stages.0.sampels: unknown key"),
+        (["--pipeline", str(SMOKE), "--timesteps", "5"], "--pipeline: --timesteps"),
+        (["--dry-run"], "--dry-run: only with --pipeline"),
+    ]:
+        res = run_twin("legs", "train", *args, "--out", str(out), cwd=tmp_path)
+        assert res.returncode == 2 and says in res.stderr, res.stderr
+        assert len(res.stderr.strip().splitlines()) == 1
+        assert not out.exists()
+
+
+def test_a_folder_of_another_run_is_not_resumed(smoke_run, tmp_path) -> None:
+    out, _, _ = smoke_run
+    res = run_twin("legs", "train", "--pipeline", str(SMOKE), "--seed", "1", "--out", str(out),
+                   cwd=tmp_path)  # fmt: skip
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+    assert f"--out: {out}: a run of another seed" in res.stderr
+
+
+def test_the_walking_pipeline_is_valid_as_committed() -> None:
+    from twin.envs.sweep import check_search_space
+
+    pipe = load_pipeline(WALKING)
+    parts = validate_pipeline(pipe)
+    stages = pipe.file.stages
+    assert stages[0].start == "scratch" and stages[0].config == "train_walking.yaml"
+    assert sum(s.samples for s in stages) == 8_700_000  # walker_coupled.json's samples
+    # it ends on the robot the walker ships on (configs/twin.yaml, as train_walking.yaml names
+    # it), the gait clock observed, and checks the export there
+    last = parts[-1][-1].training
+    from twin.envs.training import load_training
+
+    shipped = load_training(REPO / "configs" / "train_walking.yaml")
+    assert last.setup.twin.autopilot == shipped.setup.twin.autopilot
+    assert last.legs.servo == shipped.legs.servo
+    assert last.coupled.reward_terms == shipped.coupled.reward_terms
+    assert parts[-1][-1].observation == "extended+body+clock"
+    assert pipe.file.check is not None and pipe.file.check.seeds == [0, 1, 2, 3]
+    check_search_space(WALKING, {})
+    res = run_twin("legs", "train", "--pipeline", str(WALKING), "--dry-run", "--json", cwd=REPO)
+    assert res.returncode == 0, res.stderr
+    assert [s["samples"] for s in json.loads(res.stdout)["stages"]] == [s.samples for s in stages]
