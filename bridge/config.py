@@ -212,9 +212,19 @@ class ServoLinkConfig(_Strict):
     ics: IcsConfig
 
 
+class ChainBarsConfig(_Strict):
+    """What the chain without hardware must show (``twin bench bridge``, its test): the steady
+    walk's and the stop's figures from the vehicle's truth."""
+
+    both_feet_off_frac: Annotated[float, Field(ge=0.0, le=1.0)]
+    stance_foot_speed_median_mps: PosFloat
+    stop_both_feet_down_frac: Annotated[float, Field(ge=0.0, le=1.0)]
+
+
 class HardwareConfig(_Strict):
     mocap: MocapLinkConfig
     vision: VisionConfig
     vehicle: VehicleLinkConfig
     servos: ServoLinkConfig
     support: SupportConfig | None = None  # None: the autopilot carries the robot by itself
+    chain_bars: ChainBarsConfig | None = None

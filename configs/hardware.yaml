@@ -50,3 +50,7 @@ servos:
 support:                         # weight support from the bridge (twin.hardware.support): the walking mode's attitude and thrust to the autopilot; delete the section to let the autopilot carry the robot by itself
   rate_hz: 100                   # choice: the mocap's rate (the height and speed it acts on change no faster); PX4 offboard needs more than 2 Hz (PX4 docs, Offboard Mode), both autopilots time out after 1 s (PX4 COM_OF_LOSS_T; ArduPilot's guided attitude timeout, ArduSub mode_guided.cpp GUIDED_ATTITUDE_TIMEOUT_MS 1000, ArduCopter's not checked here)
   hover_thrust: null             # null: read from the autopilot (PX4 MPC_THR_HOVER, ArduCopter MOT_THST_HOVER: the normalised thrust that hovers the whole robot); no setpoints until it answers
+chain_bars:                      # twin bench bridge and its test: the default walker through the chain without hardware (twin.flights.hil)
+  both_feet_off_frac: 0.05       # the acceptance of the walker through the bridge: both feet off at most 5 % of the steady walk (as twin_paper.yaml bars.walking)
+  stance_foot_speed_median_mps: 0.02  # the same acceptance: the stance foot's median speed (twin_paper.yaml bars.walking holds the twin's own flight to 0.01)
+  stop_both_feet_down_frac: 0.95 # the stop's last second with both feet down (as twin fly's end and twin_paper.yaml bars.walking)

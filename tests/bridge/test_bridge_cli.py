@@ -42,10 +42,32 @@ def _hardware(path: Path, old: str, new: str) -> Path:
         (["--mocap", TAKE, "--vehicle", "udpout:nohost"], "--vehicle"),
         (["--mocap", TAKE, "--duration", "0"], "--duration"),
         (["--mocap", TAKE, "--config", "bad.yaml"], "servos.rate_hz"),
+        (["--mocap", TAKE, "--signing-key", "missing.key"], "--signing-key"),
+        # the default walker (configs/twin.yaml) reads the autopilot and the servos' replies
+        (["--mocap", TAKE, "--twin-config", "TWIN_YAML", "--servos", "ics:x"], "--vehicle"),
+        (
+            ["--mocap", TAKE, "--twin-config", "TWIN_YAML", "--vehicle", "udpin:0.0.0.0:0"],
+            "--servos",
+        ),  # fmt: skip
+        (
+            [
+                "--mocap",
+                TAKE,
+                "--twin-config",
+                "TWIN_YAML",
+                "--vehicle",
+                "udpin:0.0.0.0:0",
+                "--servos",
+                "line:/dev/null",
+            ],
+            "--servos",
+        ),  # fmt: skip
     ],
 )
 def test_bad_input_is_one_line_exit_2(args, names, tmp_path):
     _hardware(tmp_path / "bad.yaml", "rate_hz: 100 ", "rate_hz: -100 ")
+    twin_yaml = str(Path(__file__).resolve().parents[2] / "configs" / "twin.yaml")
+    args = [twin_yaml if a == "TWIN_YAML" else a for a in args]
     r = _twin("bridge", *args, "--out", str(tmp_path / "run"), cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
@@ -53,16 +75,18 @@ def test_bad_input_is_one_line_exit_2(args, names, tmp_path):
     assert not (tmp_path / "run").exists() and not (tmp_path / "runs").exists()
 
 
-def test_a_policy_that_observes_the_body_is_one_line_exit_2(tmp_path):
-    """The bridge runs the paper's shadow loop (its default twin is twin_paper.yaml); the
-    default twin's coupled policy needs the measured loop and the body state: bad input."""
-    twin_yaml = Path(__file__).resolve().parents[2] / "configs" / "twin.yaml"
-    args = ("--mocap", TAKE, "--twin-config", str(twin_yaml), "--duration", "1")
-    r = _twin("bridge", *args, "--out", str(tmp_path / "run"), cwd=tmp_path)
-    assert r.returncode == 2, r.stderr
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "files.policy: walker_coupled.npz observes the body" in lines[0]
-    assert not (tmp_path / "run").exists() and not (tmp_path / "runs").exists()
+def test_bench_bridge_prints_the_chains_figures(tmp_path):
+    """`twin bench bridge`: the default walker through the whole chain, the same figures as
+    the chain's test (tests/twin/hardware/test_chain_walker.py), in summary.json."""
+    out = tmp_path / "run"
+    r = _twin("bench", "bridge", "--personality", "px4", "--out", str(out), "--json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s == json.loads((out / "summary.json").read_text()) and s["passed"]
+    (f,) = s["flights"]
+    assert f["personality"] == "px4" and f["vehicle"]["mode"] == "OFFBOARD"
+    assert f["walk"]["both_feet_off_frac"] <= s["bars"]["both_feet_off_frac"]
+    assert f["latency_ms"]["max"] <= f["latency_ms"]["budget"]
 
 
 @pytest.mark.wallclock

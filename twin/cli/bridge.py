@@ -90,9 +90,22 @@ def bridge_cmd(
         Path | None,
         typer.Option(
             "--twin-config",
-            help="The twin's YAML (default: configs/twin_paper.yaml: the bridge runs the "
-            "paper's shadow loop, which a policy that observes the body cannot run in).",
+            help="The twin's YAML (default: configs/twin_paper.yaml, the paper's shadow loop; "
+            "configs/twin.yaml flies the default walker in the measured loop, which needs "
+            "--vehicle and ics: servos, and carries the robot's weight share with attitude "
+            "setpoints).",
         ),
+    ] = None,
+    scenario: Annotated[
+        Path | None,
+        typer.Option(
+            help="The walking command of the weight support (default: "
+            "configs/scenarios/bridge_walk.yaml: stand, 0.5 m/s, stop)."
+        ),
+    ] = None,
+    signing_key: Annotated[
+        Path | None,
+        typer.Option(help="A file with the MAVLink 2 signing passphrase (MAVProxy's key)."),
     ] = None,
     rerun: RerunUrlOpt = None,
     view_config: ViewConfigOpt = None,
@@ -118,16 +131,30 @@ def bridge_cmd(
 
     hw = load_hardware(config)
     twin_path = twin_config if twin_config is not None else default_config("twin_paper.yaml")
-    setup = load_setup(twin_path)
+    walk = scenario if scenario is not None else default_config("scenarios/bridge_walk.yaml")
+    setup = load_setup(twin_path, scenario=walk)
     policy = NumpyPolicy.load(setup.policy_path)
-    if observation_parts(policy.observation)[1]:
-        # on hardware the onboard loop drives the policy's own model (paper III.B): it has no
-        # joint readback or body state for a policy trained on the coupled body
+    measured = setup.twin.policy.joint_angles == "measured"
+    if observation_parts(policy.observation)[1] and not measured:
         raise InputError(
             f"{twin_path}: files.policy: {setup.policy_path.name} observes the body state "
-            f"({policy.observation!r}), which the bridge's shadow loop does not give; "
-            "--twin-config configs/twin_paper.yaml flies the paper-trained walker"
+            f"({policy.observation!r}): it runs in the measured loop (policy.joint_angles)"
         )
+    if measured and vehicle is None:
+        raise InputError(
+            f"--vehicle: {twin_path} flies the measured loop, whose body state is the "
+            "autopilot's (ATTITUDE, the accelerometer): give the autopilot's link"
+        )
+    if measured and (servos is None or not servos.startswith("ics:")):
+        raise InputError(
+            f"--servos: {twin_path} flies the measured loop, which reads the joints from the "
+            "servos' position replies: give an ics: chain"
+        )
+    key = None
+    if signing_key is not None:
+        from twin.flights.sitl import key_from_file
+
+        key = key_from_file(signing_key)
     if rerun is not None:  # before any device: one line, nothing opened
         from twin.flights.rerun_log import live_view
 
@@ -145,6 +172,7 @@ def bridge_cmd(
                 hw.vehicle,
                 position_std_m=est.position_noise_std_m,
                 angle_std_rad=est.yaw_noise_std_rad,
+                key=key,
             )
             parts.append(link)
         out_servos = ServoOutput(servos, hw.servos, setup.legs) if servos else None
@@ -154,7 +182,9 @@ def bridge_cmd(
         for p in parts:
             p.close()
         raise
-    bridge = Bridge(setup, hw, mocap=source, vehicle=link, servos=out_servos, policy=policy)
+    bridge = Bridge(
+        setup, hw, mocap=source, vehicle=link, servos=out_servos, policy=policy, seed=seed
+    )
     run = RunDir.create("bridge", out)
     run.write_config(
         {
@@ -166,6 +196,8 @@ def bridge_cmd(
             "vehicle": vehicle,
             "servos": servos,
             "seed": seed,
+            "scenario": setup.scenario.model_dump(mode="json") if measured else None,
+            "signed": key is not None,
         }
     )
     log(
@@ -247,3 +279,81 @@ def bridge_cmd(
         busy_s = figures["loop_s"] / figures["headroom"] if figures["headroom"] else 0.0
         summary["rerun"] = live.summary(rerun, busy_s)
     finish(run, summary, json_, _table(summary))
+
+
+def _bench_table(s: dict[str, Any]) -> str:
+    lines = [f"the chain: twin sitl <-> twin bridge <-> ICS chain and Motive, seed {s['seed']}"]
+    for f in s["flights"]:
+        w, st, lat, v = f["walk"], f["stop"], f["latency_ms"], f["vehicle"]
+        lines += [
+            f"{f['personality']} ({v['mode']}, {v['attitude_targets']} attitude setpoints, "
+            f"hover thrust {v['hover_thrust']:.3f}):",
+            f"  walk {w['window_s']:.1f} s steady at {w['speed_mps']:.3f} m/s: both feet off "
+            f"{w['both_feet_off_frac']:.3f} (bar {s['bars']['both_feet_off_frac']:g}), stance "
+            f"median {w['stance_foot_speed_median_mps']:.4f} m/s (bar "
+            f"{s['bars']['stance_foot_speed_median_mps']:g})",
+            f"  stop: both feet down {st['both_feet_down_frac']:.2f} of its last "
+            f"{st['window_s']:.1f} s",
+            f"  latency, mocap frame to servo command: p50 {lat['p50']:.1f} / p95 "
+            f"{lat['p95']:.1f} / max {lat['max']:.1f} ms on the chain's clock (budget "
+            f"{lat['budget']:.0f}); the bridge's computing p50 {lat['compute_p50']:.2f} / p95 "
+            f"{lat['compute_p95']:.2f} / max {lat['compute_max']:.2f} ms",
+        ]
+    lines.append("all bars held" if s["passed"] else "a bar failed: " + ", ".join(s["failed"]))
+    return "\n".join(lines)
+
+
+def bench_cmd(
+    personality: Annotated[
+        str, typer.Option(help="arducopter, px4 or both (the chain flown once for each).")
+    ] = "both",
+    scenario: Annotated[
+        Path | None,
+        typer.Option(help="The walking command (default: configs/scenarios/bridge_walk.yaml)."),
+    ] = None,
+    config: ConfigOpt = None,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+) -> None:
+    """The whole real-hardware chain without hardware (``twin.flights.hil``): the built-in
+    vehicle, the bridge carrying the default walker with attitude setpoints, the robot's servos
+    on an ICS pty and a Motive server on loopback, in lockstep.  Prints the walk's figures from
+    the vehicle's truth and the loop's latency; exit 1 if a bar fails."""
+    from twin.flights.hil import Chain
+    from twin.hardware import load_hardware
+
+    names = {"both": ["arducopter", "px4"], "arducopter": ["arducopter"], "px4": ["px4"]}
+    if personality not in names:
+        raise InputError(f"--personality: {personality!r}: arducopter, px4 or both")
+    hw = load_hardware(config)
+    if hw.support is None:
+        raise InputError(f"{config}: support: the chain needs the bridge's weight support")
+    if hw.chain_bars is None:
+        raise InputError(f"{config}: chain_bars: the bench's bars are missing")
+    run = RunDir.create("bench-bridge", out)
+    flights = []
+    for name in names[personality]:
+        log(f"twin bench bridge: {name} ...")
+        chain = Chain(name, seed=seed, scenario=scenario, hardware=hw)
+        try:
+            flights.append(chain.fly())
+        finally:
+            chain.close()
+    bars = hw.chain_bars.model_dump()
+    failed = []
+    for f in flights:
+        p, w = f["personality"], f["walk"]
+        if not w.get("both_feet_off_frac", 1.0) <= bars["both_feet_off_frac"]:
+            failed.append(f"{p} both feet off")
+        if not w.get("stance_foot_speed_median_mps", 1.0) <= bars["stance_foot_speed_median_mps"]:
+            failed.append(f"{p} stance median")
+        if not f["stop"]["both_feet_down_frac"] >= bars["stop_both_feet_down_frac"]:
+            failed.append(f"{p} stop")
+        if not f["latency_ms"]["max"] <= f["latency_ms"]["budget"]:
+            failed.append(f"{p} latency")
+    summary = {"seed": seed, "bars": bars, "flights": flights, "passed": not failed}
+    summary["failed"] = failed
+    finish(run, summary, json_, _bench_table(summary))
+    if failed:
+        raise typer.Exit(1)

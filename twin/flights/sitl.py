@@ -323,8 +323,14 @@ def signing_key(cfg: SitlConfig, source: Path, override: Path | None) -> bytes |
     path = Path(path)
     if not path.is_absolute() and override is None:
         path = source.parent / path
+    what = "--signing-key" if override is not None else f"{source}: signing.passphrase_file"
+    return key_from_file(path, what)
+
+
+def key_from_file(path: Path, what: str = "--signing-key") -> bytes:
+    """The MAVLink 2 signing key of the passphrase in ``path`` (one line of ASCII, as MAVProxy's
+    ``signing key``); ``what`` names it in the one-line error."""
     if not path.is_file():
-        what = "--signing-key" if override is not None else f"{source}: signing.passphrase_file"
         raise InputError(f"{what}: {path} not found")
     text = path.read_text().strip()
     if not text or not text.isascii():

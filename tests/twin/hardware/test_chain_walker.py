@@ -10,9 +10,9 @@ from __future__ import annotations
 import pytest
 
 from twin.flights.hil import ATTITUDE_MODE, Chain
+from twin.hardware import load_hardware
 
-BOTH_FEET_OFF = 0.05  # of the steady walk
-STANCE_MEDIAN_MPS = 0.02
+BARS = load_hardware().chain_bars  # configs/hardware.yaml
 
 
 @pytest.fixture(scope="module", params=["arducopter", "px4"])
@@ -29,10 +29,10 @@ def test_the_walker_walks_and_stops_through_the_chain(flown):
     personality, chain, f = flown
     walk, stop = f["walk"], f["stop"]
     assert walk["window_s"] >= 2.5  # the steady part of the 5 s walk
-    assert walk["both_feet_off_frac"] <= BOTH_FEET_OFF, walk
-    assert walk["stance_foot_speed_median_mps"] <= STANCE_MEDIAN_MPS, walk
+    assert walk["both_feet_off_frac"] <= BARS.both_feet_off_frac, walk
+    assert walk["stance_foot_speed_median_mps"] <= BARS.stance_foot_speed_median_mps, walk
     assert walk["speed_mps"] == pytest.approx(0.5, abs=0.1)  # it went, at about the command
-    assert stop["both_feet_down"], stop
+    assert stop["both_feet_down_frac"] >= BARS.stop_both_feet_down_frac, stop
 
 
 def test_the_bridge_carried_the_robot_as_a_stock_autopilot_takes_it(flown):
