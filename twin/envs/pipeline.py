@@ -136,6 +136,8 @@ class FinalCheck(_Strict):
     config: str  # the twin config it flies, relative to the file (twin.yaml: the default robot)
     seeds: Annotated[list[int], Field(min_length=1)]
     episodes: Annotated[int, Field(ge=1)] | None = None  # paper env (default: the legs' eval's)
+    scenario: str | None = None  # relative to the file (default: the one the twin config names)
+    range: bool = True  # fly the range scenario too (bars.range), as `twin legs check` does
 
 
 class Param(_Strict):
@@ -301,7 +303,29 @@ def resolve(pipe: Pipeline, run_dir: Path, machine: dict[str, Any]) -> list[list
                 raise InputError(f"{where}: ramp: {st.ramp.key} changes the observation")
         out.append(parts)
     _check_chain(pipe, out)
+    _check_ends(pipe)
     return out
+
+
+def _check_ends(pipe: Pipeline) -> None:
+    """The evaluation's config and the final check's robot load (before hours of training)."""
+    ev, chk = pipe.file.eval, pipe.file.check
+    if ev.config is not None:
+        try:
+            load_training(pipe.folder / ev.config)
+        except InputError as exc:
+            raise InputError(f"{pipe.path}: eval.config: {exc}") from None
+    if chk is not None:
+        from twin.flights.walk_check import range_setup
+        from twin.settings import load_setup
+
+        scenario = pipe.folder / chk.scenario if chk.scenario is not None else None
+        try:
+            setup = load_setup(pipe.folder / chk.config, scenario=scenario)
+            if chk.range:
+                range_setup(setup)
+        except InputError as exc:
+            raise InputError(f"{pipe.path}: check: {exc}") from None
 
 
 def _abs_files(files: Any, folder: Path) -> dict[str, str]:
@@ -813,7 +837,8 @@ class PipelineRun:
             return done
         spec = self.pipe.file.check
         policy = self.stage_dir(len(self.parts) - 1) / "policy.npz"
-        setup = load_setup(self.pipe.folder / spec.config)
+        scenario = self.pipe.folder / spec.scenario if spec.scenario is not None else None
+        setup = load_setup(self.pipe.folder / spec.config, scenario=scenario)
         setup = with_seeds(dataclasses.replace(setup, policy_path=policy.resolve()), spec.seeds)
         episodes = spec.episodes or setup.legs.eval.episodes
         out = RunDir(self.path / "check.partial")
@@ -824,6 +849,7 @@ class PipelineRun:
             episodes=episodes,
             write_json=out.write_json,
             on_progress=self.log,
+            with_range=spec.range,
         )
         held = sum(s["bars"].values())
         s |= {"config": str(setup.source), "held": held, "of": len(s["bars"])}

@@ -200,6 +200,52 @@ def test_a_run_killed_in_a_stage_resumes_at_its_last_checkpoint(tmp_path) -> Non
     assert samples == sorted(samples) and samples[-1] <= 1024 + 3072
 
 
+# a short flight of the bars' three speeds (tests/twin/flights/test_walk_check.py's)
+CHECK_SCENARIO = {
+    "name": "check",
+    "description": "take off, walk at the bars' three speeds, stop",
+    "accel_mps2": 0.5,
+    "climb_mps": 0.05,
+    "settle_s": 0.5,
+    "segments": [
+        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
+        {"name": "walk_0.50", "duration_s": 2.0, "speed_mps": 0.5},
+        {"name": "walk_0.75", "duration_s": 1.5, "speed_mps": 0.75},
+        {"name": "walk_1.00", "duration_s": 1.5, "speed_mps": 1.0},
+        {"name": "stop", "duration_s": 2.0, "speed_mps": 0.0, "legs": "stand"},
+    ],
+}
+
+
+def test_the_final_check_flies_the_export_and_goes_in_its_provenance(tmp_path) -> None:
+    from twin.envs.pipeline import PipelineRun
+
+    scenario = tmp_path / "check.yaml"
+    scenario.write_text(yaml.safe_dump(CHECK_SCENARIO))
+
+    def edit(d):
+        d["stages"] = d["stages"][:1]
+        d["stages"][0]["samples"] = 256
+        d["check"] = {"config": str(REPO / "configs" / "twin.yaml"), "seeds": [0],
+                      "episodes": 1, "scenario": str(scenario), "range": False}  # fmt: skip
+
+    pipe = load_pipeline(_derived(tmp_path, edit))
+    run = PipelineRun.open(pipe, tmp_path / "run", 0, progress=False)
+    summary = run.run()
+    check = summary["check"]
+    assert check["of"] == len(check["bars"]) and check["held"] == sum(check["bars"].values())
+    assert check["policy"] == str((run.path / "01-scratch" / "policy.npz").resolve())
+    assert [r["seed"] for r in check["flights"]["measured"]] == [0]
+    assert (run.path / "check" / "flight_measured_seed0.json").is_file()
+    twin = json.loads((run.path / "policy.json").read_text())["eval"]["twin"]
+    assert twin["bars"] == f"{check['held']} of {check['of']}"
+    # 256 samples do not walk: the check says which bars fail
+    assert twin["failing"] and set(twin["failing"]) <= set(check["bars"])
+    # done once: a rerun keeps it
+    again = PipelineRun.open(pipe, tmp_path / "run", 0, progress=False).run()
+    assert again["check"] == check
+
+
 def test_the_best_checkpoint_is_after_the_best_window_of_the_curve(tmp_path) -> None:
     (tmp_path / "checkpoints").mkdir()
     for n in (100, 200, 300):
@@ -259,6 +305,11 @@ def test_the_best_checkpoint_is_after_the_best_window_of_the_curve(tmp_path) -> 
         (
             lambda d: d["stages"][1].update(config="nope.yaml"),
             "nope.yaml: config file not found",
+        ),
+        # the final check's robot, found bad before the stages train, not after
+        (
+            lambda d: d.update(check={"config": "nope.yaml", "seeds": [0]}),
+            ": check: ",
         ),
     ],
 )
