@@ -16,8 +16,8 @@ eval:
   config: train_walking.yaml
   speeds_mps: [0.5, 0.75, 1.0]
   episodes: 4
-# then `twin legs check` of the exported policy on the default robot, seeds 0-3 (the issue's
-# acceptance: the walker_coupled.json's 93 of 93 bars)
+# then `twin legs check` of the exported policy on the default robot, seeds 0-3, as the command
+# flies it (the default scenario and the range; walker_coupled.json: the walking bars, 93 of 93)
 check:
   config: twin.yaml
   seeds: [0, 1, 2, 3]
