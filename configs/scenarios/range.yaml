@@ -21,8 +21,9 @@ segments:
   - {name: walk_1.00, duration_s: 6.0, speed_mps: 1.0}
   - {name: walk_1.25, duration_s: 6.0, speed_mps: 1.25}
   - {name: walk_1.50, duration_s: 6.0, speed_mps: 1.5}
-  # 1.5 to 0.5 m/s: 2 s of the ramp, walking straight
-  - {name: slow_down, duration_s: 3.0, speed_mps: 0.5}
+  # 1.5 to 0.5 m/s: 2 s of the ramp, walking straight, and 2 s at 0.5 (a steady part to
+  # measure: the estimator's RMSE is held in every segment)
+  - {name: slow_down, duration_s: 4.0, speed_mps: 0.5}
   # turns of 20 deg/s, the most the walker is asked for (issue 29): 120 deg each way; the
   # reversal settles for settle_s as a change of speed does (twin/scenario.py)
   - {name: turn_left_0.50, duration_s: 6.0, speed_mps: 0.5, yaw_rate_dps: 20.0}

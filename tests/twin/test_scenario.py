@@ -113,6 +113,9 @@ def test_the_range_scenario_spans_the_speeds_and_turns_both_ways() -> None:
     turns = {(s.speed_mps, s.yaw_rate_dps) for s in scen.segments if s.yaw_rate_dps}
     assert turns == {(v, r) for v in (0.5, 1.0) for r in (20.0, -20.0)}
     assert scen.segments[-1].speed_mps == 0.0 and scen.segments[-1].legs == "stand"
+    # every segment has a steady part to measure (the estimator's RMSE is held in each)
+    ref = reference(scen, 0.47, DT)
+    assert all((ref.steady & (ref.segment == i)).any() for i in range(len(scen.segments)))
     # every segment is reported by its name: a name used twice is bad input
     data = scen.model_dump()
     data["segments"][2]["name"] = data["segments"][1]["name"]
