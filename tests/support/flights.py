@@ -26,6 +26,22 @@ SHORT = {
     ],
 }
 
+# the walking bars' three segments, short: what `twin legs check --scenario` flies in the tests
+CHECK = {
+    "name": "check",
+    "description": "take off, walk at the bars' three speeds, stop",
+    "accel_mps2": 0.5,
+    "climb_mps": 0.05,
+    "settle_s": 0.5,
+    "segments": [
+        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
+        {"name": "walk_0.50", "duration_s": 2.0, "speed_mps": 0.5},
+        {"name": "walk_0.75", "duration_s": 1.5, "speed_mps": 0.75},
+        {"name": "walk_1.00", "duration_s": 1.5, "speed_mps": 1.0},
+        {"name": "stop", "duration_s": 2.0, "speed_mps": 0.0, "legs": "stand"},
+    ],
+}
+
 
 def write_twin_config(tmp: Path, edit, name: str = "twin_paper.yaml") -> Path:
     """``configs/<name>`` written to ``tmp`` with its files' paths made absolute, after

@@ -40,6 +40,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from legs.config import LegsConfig, TrainConfig
+from legs.train import _PPO_SETTINGS
 from twin.config import REPO_ROOT, _merged, read_yaml, validate
 from twin.envs.config import CoupledFile
 from twin.envs.training import CoupledTraining, load_training
@@ -51,8 +52,9 @@ RUN_JSON = "run.json"  # in the run folder: the pipeline, the seed, the stages
 STATE_JSON = "state.json"  # in a stage's folder while it trains: where it stands
 MANIFEST_JSON = "manifest.json"  # in a stage's folder once it is done
 _CHECKPOINT = re.compile(r"^ppo_(\d+)_steps\.zip$")  # legs.train's CheckpointCallback names
-# the train section's settings a resumed model keeps from its zip (the rest of PPO's settings,
-# legs.train._PPO_SETTINGS, are a fine-tune's to change)
+# the train section's settings a resumed model keeps from its zip: PPO's (which a fine-tune takes
+# from its config instead) and the network's
+_KEPT_ON_RESUME = (*_PPO_SETTINGS, "net_arch", "activation", "symmetric")
 _KEPT_ON_RESUME = (
     "learning_rate",
     "n_steps",

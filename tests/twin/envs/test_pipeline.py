@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from flights import REPO, run_twin
+from flights import CHECK, REPO, run_twin
 
 from twin.envs.pipeline import (
     best_checkpoint,
@@ -200,28 +200,11 @@ def test_a_run_killed_in_a_stage_resumes_at_its_last_checkpoint(tmp_path) -> Non
     assert samples == sorted(samples) and samples[-1] <= 1024 + 3072
 
 
-# a short flight of the bars' three speeds (tests/twin/flights/test_walk_check.py's)
-CHECK_SCENARIO = {
-    "name": "check",
-    "description": "take off, walk at the bars' three speeds, stop",
-    "accel_mps2": 0.5,
-    "climb_mps": 0.05,
-    "settle_s": 0.5,
-    "segments": [
-        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
-        {"name": "walk_0.50", "duration_s": 2.0, "speed_mps": 0.5},
-        {"name": "walk_0.75", "duration_s": 1.5, "speed_mps": 0.75},
-        {"name": "walk_1.00", "duration_s": 1.5, "speed_mps": 1.0},
-        {"name": "stop", "duration_s": 2.0, "speed_mps": 0.0, "legs": "stand"},
-    ],
-}
-
-
 def test_the_final_check_flies_the_export_and_goes_in_its_provenance(tmp_path) -> None:
     from twin.envs.pipeline import PipelineRun
 
     scenario = tmp_path / "check.yaml"
-    scenario.write_text(yaml.safe_dump(CHECK_SCENARIO))
+    scenario.write_text(yaml.safe_dump(CHECK))
 
     def edit(d):
         d["stages"] = d["stages"][:1]

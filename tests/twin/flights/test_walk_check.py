@@ -10,7 +10,7 @@ import json
 
 import pytest
 import yaml
-from flights import PAPER_TWIN, run_twin, write_twin_config
+from flights import CHECK, PAPER_TWIN, run_twin, write_twin_config
 
 from twin.config import load
 from twin.errors import InputError
@@ -262,20 +262,7 @@ def test_a_range_segment_not_in_its_scenario_is_bad_input(tmp_path) -> None:
 
 
 # the bars' three walking segments, short
-SCENARIO = {
-    "name": "check",
-    "description": "take off, walk at the bars' three speeds, stop",
-    "accel_mps2": 0.5,
-    "climb_mps": 0.05,
-    "settle_s": 0.5,
-    "segments": [
-        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
-        {"name": "walk_0.50", "duration_s": 2.0, "speed_mps": 0.5},
-        {"name": "walk_0.75", "duration_s": 1.5, "speed_mps": 0.75},
-        {"name": "walk_1.00", "duration_s": 1.5, "speed_mps": 1.0},
-        {"name": "stop", "duration_s": 2.0, "speed_mps": 0.0, "legs": "stand"},
-    ],
-}
+SCENARIO = CHECK
 
 
 def test_check_of_the_paper_trained_policy(tmp_path) -> None:
