@@ -55,19 +55,6 @@ _CHECKPOINT = re.compile(r"^ppo_(\d+)_steps\.zip$")  # legs.train's CheckpointCa
 # the train section's settings a resumed model keeps from its zip: PPO's (which a fine-tune takes
 # from its config instead) and the network's
 _KEPT_ON_RESUME = (*_PPO_SETTINGS, "net_arch", "activation", "symmetric")
-_KEPT_ON_RESUME = (
-    "learning_rate",
-    "n_steps",
-    "batch_size",
-    "n_epochs",
-    "gamma",
-    "gae_lambda",
-    "clip_range",
-    "ent_coef",
-    "net_arch",
-    "activation",
-    "symmetric",
-)
 _Pos = Annotated[float, Field(gt=0.0)]
 
 
