@@ -666,9 +666,9 @@ class PipelineRun:
                     **how,
                     **part.train_args(self.seed),
                 )
-            except ValueError as exc:  # a checkpoint that does not fit the env
-                src = next(iter(how.values()))
-                raise InputError(f"{where}: {src}: {exc}") from None
+            except ValueError as exc:  # a checkpoint that does not fit the env, or its vec env
+                src = "".join(f"{p}: " for p in how.values())
+                raise InputError(f"{where}: {src}{exc}") from None
             model = sdir / "model.zip"
             state["samples"], state["parts_done"] = done["samples"], k + 1
             state["train_wall_s"] = round(state["train_wall_s"] + done["train_wall_s"], 1)
