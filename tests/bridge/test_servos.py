@@ -3,8 +3,6 @@ position, moves at the KRS-2572HV's speed) and the microcontroller relay's line 
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from sim_hardware import SPEED_COUNTS_PER_S, IcsChain, LineRelay
@@ -71,17 +69,21 @@ def test_the_stretch_is_written_at_start_and_checked(legs_cfg):
         type(soft).model_validate(soft.model_dump() | {"stretch": (20, 0, 22, 23)})
 
 
+# the simulated chain and relay are threads of this process: they answer when the interpreter
+# lets them, not in a servo's 5 ms (hardware.yaml), so the tests wait generously; a peer that
+# does not answer still faults, after it
+REPLY_TIMEOUT_S = 0.5
+
+
 def _out(name: str, legs_cfg, proto="ics", **servos):
     hw = load_hardware()
-    cfg = hw.servos.model_copy(update=servos)
+    cfg = hw.servos.model_copy(update={"reply_timeout_s": REPLY_TIMEOUT_S} | servos)
     return ServoOutput(f"{proto}:{name}", cfg, legs_cfg)
 
 
 def test_ics_chain_over_a_pty_limits_and_rate(legs_cfg):
     with IcsChain() as chain:
-        # the chain is a thread of this process: on a busy machine it may answer later than a
-        # servo's 5 ms (hardware.yaml); every answer counted is what the test is about
-        out = _out(chain.name, legs_cfg, reply_timeout_s=0.1)
+        out = _out(chain.name, legs_cfg)
         try:
             out.start(np.zeros(4), 0)  # the free command reads where the servos are: centre
             assert out.sent_rad == pytest.approx(np.zeros(4), abs=1e-3)
@@ -103,25 +105,24 @@ def test_ics_chain_over_a_pty_limits_and_rate(legs_cfg):
             out.close()
 
 
-@pytest.mark.wallclock
 def test_ics_servo_moves_at_the_datasheet_speed(legs_cfg):
-    with IcsChain() as chain:
+    """The servo on the test's own clock: commanded every 5 ms for 100 ms, it answers where
+    it has got to at the datasheet's speed, one command behind (it moves toward the target
+    it had)."""
+    now = {"s": 0.0}
+    with IcsChain(clock=lambda: now["s"]) as chain:
         out = _out(chain.name, legs_cfg, rate_limit_fraction=1.0)
         try:
             out.start(np.zeros(4), 0)
-            t0 = time.monotonic()
             target = np.array([1.0, 0.0, 0.0, 0.0])
-            k = 0
-            while time.monotonic() - t0 < 0.1:
-                k += 1
-                out.command(target, round((time.monotonic() - t0) * 1e6))
-                time.sleep(0.005)
-            reported = out.reported_rad[0]
-            elapsed = time.monotonic() - t0
             speed = SPEED_COUNTS_PER_S / out.counts_per_rad  # rad/s
-            # the servo lags its command, never faster than the datasheet's speed
-            assert 0.0 < reported <= speed * elapsed + 0.01
-            assert reported == pytest.approx(min(speed * elapsed, 1.0), abs=0.25)
+            for k in range(1, 21):
+                now["s"] = k * 0.005
+                out.command(target, k * 5000)
+            reported = out.reported_rad[0]
+            # from its first command at 5 ms to 100 ms, at the speed (the counts rounded)
+            assert reported == pytest.approx(speed * 0.095, abs=1.5 / out.counts_per_rad)
+            assert reported < min(out.sent_rad[0], 1.0)  # behind its command
         finally:
             out.close()
 

@@ -95,9 +95,11 @@ class _PtyPeer(_Peer):
 class IcsChain(_PtyPeer):
     """Servos with ``ids`` on one ICS chain.  ``silent``: ids that do not answer; ``garble``:
     answer with a wrong id.  ``log``: (time, id, commanded position) of every position command
-    received; ``received_bytes`` counts everything that came from the host."""
+    received; ``received_bytes`` counts everything that came from the host.  ``clock``: the
+    time (s) the servos move by (default the wall clock's; a test's own for a servo that moves
+    the same whatever the machine's load)."""
 
-    def __init__(self, ids=(0, 1, 2, 3), *, echo=True, start=7500):
+    def __init__(self, ids=(0, 1, 2, 3), *, echo=True, start=7500, clock=time.monotonic):
         super().__init__()
         self.ids = list(ids)
         self.echo = echo
@@ -108,10 +110,11 @@ class IcsChain(_PtyPeer):
         self.log: list[tuple[float, int, int]] = []
         self.stretch = dict.fromkeys(ids, 127)  # what the stretch writes set
         self.received_bytes = 0
-        self._t = time.monotonic()
+        self.clock = clock
+        self._t = clock()
 
     def _move(self) -> None:
-        now = time.monotonic()
+        now = self.clock()
         step = SPEED_COUNTS_PER_S * (now - self._t)
         self._t = now
         for i in self.ids:

@@ -28,7 +28,8 @@ def test_imu_ground_and_fault_in_the_loop():
     setup = load_setup(PAPER_TWIN)
     assert setup.estimation.estimator.aiding == "imu"
     hw = load_hardware()
-    hw = hw.model_copy(update={"servos": hw.servos.model_copy(update={"reply_timeout_s": 0.05})})
+    # the chain is a thread of this process: a generous wait (a silent servo still faults)
+    hw = hw.model_copy(update={"servos": hw.servos.model_copy(update={"reply_timeout_s": 0.5})})
     port = free_udp_port()
     link = VehicleLink(
         f"udpin:127.0.0.1:{port}", hw.vehicle, position_std_m=0.0005, angle_std_rad=0.005
