@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from walking_body import walking_body
 
 from twin.config import validate
 from twin.errors import InputError
@@ -44,32 +45,8 @@ def _imu_cfg(files, density=None):
 
 def _jolty_flight(seconds=5.0, seed=0):
     """A body at 0.5 m/s forward with a 1.5 Hz sway and a half-sine jolt of 20 m/s^2 (20 ms)
-    every 0.3 s, as foot strikes give, integrated as the plant does (semi-implicit Euler at
-    1 kHz, each acceleration held over its step), yawing slowly."""
-    rng = np.random.default_rng(seed)
-    n = round(seconds * 1e6 / DT_US)
-    h = DT_US / 1e6
-    t = np.arange(n) * h
-    acc = np.zeros((n, 3))
-    acc[:, 0] = 0.3 * np.cos(2 * np.pi * 1.5 * t)
-    acc[:, 2] = 0.2 * np.sin(2 * np.pi * 1.5 * t)
-    phase = np.mod(t, 0.3)
-    jolt = (phase < 0.02) * np.sin(np.pi * phase / 0.02)
-    acc += 20.0 * jolt[:, None] * rng.normal([0.3, 0.1, 1.0], 0.1, size=3)
-    pos, vel = np.zeros((n, 3)), np.zeros((n, 3))
-    vel[0] = (0.5, 0.0, 0.0)
-    pos[0] = (0.0, 0.0, 1.0)
-    for k in range(n - 1):
-        vel[k + 1] = vel[k] + h * acc[k]
-        pos[k + 1] = pos[k] + h * vel[k + 1]
-    yaw = 0.2 * t
-    quat = np.stack([np.cos(yaw / 2), 0 * t, 0 * t, np.sin(yaw / 2)], axis=1)  # about z
-    c, s = np.cos(yaw), np.sin(yaw)
-    a_rel = acc - np.array([0.0, 0.0, -G])  # specific force, world
-    f_body = np.stack([c * a_rel[:, 0] + s * a_rel[:, 1], -s * a_rel[:, 0] + c * a_rel[:, 1],
-                       a_rel[:, 2]], axis=1)  # fmt: skip
-    times = np.arange(n) * DT_US
-    return times, pos, vel, yaw, quat, f_body
+    every 0.3 s, as foot strikes give (tests/support/walking_body.py)."""
+    return walking_body(seconds, seed, strike_mps2=20.0, strike_period_s=0.3)
 
 
 def _exact_imu(times, quat, f_body):

@@ -9,14 +9,13 @@ import math
 
 import numpy as np
 import pytest
+from walking_body import DT_US, G, walking_body
 
 from twin.onboard.consistency import chi2_mean_interval, nees
 from twin.onboard.estimator import VelocityEstimator, load_estimation, run_series
 from twin.onboard.imu import ImuModel, ImuSample
 from twin.onboard.mocap import simulate
 
-DT_US = 1000  # the walk integrated at 1 kHz
-G = 9.80665
 CADENCE_HZ = 11.4  # a foot strike every half gait period (legs.yaml gait_clock 5.7 Hz)
 SEEDS = range(8)
 
@@ -27,29 +26,8 @@ def files():
 
 
 def _walk(seconds: float, seed: int):
-    """0.5 m/s with a 1.5 Hz sway and a 20 ms half-sine foot strike of 10 m/s^2 at every
-    step, integrated semi-implicitly at 1 kHz (each acceleration held over its step), yawing."""
-    rng = np.random.default_rng(seed)
-    n = round(seconds * 1e6 / DT_US)
-    h = DT_US / 1e6
-    t = np.arange(n) * h
-    acc = np.zeros((n, 3))
-    acc[:, 0] = 0.3 * np.cos(2 * np.pi * 1.5 * t)
-    acc[:, 2] = 0.2 * np.sin(2 * np.pi * 1.5 * t)
-    phase = np.mod(t, 1.0 / CADENCE_HZ)
-    strike = (phase < 0.02) * np.sin(np.pi * phase / 0.02)
-    acc += 10.0 * strike[:, None] * rng.normal([0.3, 0.1, 1.0], 0.1, size=3)
-    pos, vel = np.zeros((n, 3)), np.zeros((n, 3))
-    vel[0], pos[0] = (0.5, 0.0, 0.0), (0.0, 0.0, 1.0)
-    for k in range(n - 1):
-        vel[k + 1] = vel[k] + h * acc[k]
-        pos[k + 1] = pos[k] + h * vel[k + 1]
-    yaw = 0.2 * t
-    quat = np.stack([np.cos(yaw / 2), 0 * t, 0 * t, np.sin(yaw / 2)], axis=1)
-    c, s = np.cos(yaw), np.sin(yaw)
-    a = acc + np.array([0.0, 0.0, G])  # specific force, world
-    f = np.stack([c * a[:, 0] + s * a[:, 1], -s * a[:, 0] + c * a[:, 1], a[:, 2]], axis=1)
-    return np.arange(n) * DT_US, pos, vel, yaw, quat, f
+    """Walking with a 10 m/s^2 foot strike at every step (tests/support/walking_body.py)."""
+    return walking_body(seconds, seed, strike_mps2=10.0, strike_period_s=1.0 / CADENCE_HZ)
 
 
 def _stream(files, times, quat, f, rate_hz, rng, *, late_us=0, swap=0.0):
