@@ -59,7 +59,7 @@ RerunUrlOpt = Annotated[
     typer.Option(
         "--rerun",
         help="Stream live to a Rerun viewer at this connect URL (rerun+http://HOST:PORT/proxy; "
-        "the extra .[view]), at configs/view.yaml's rerun.live_hz.",
+        "needs the view extra), at configs/view.yaml's rerun.live_hz.",
     ),
 ]
 

@@ -87,7 +87,7 @@ def fly_cmd(
     json_: JsonOpt = False,
     video: Annotated[bool, typer.Option(help="Render flight.mp4 (MuJoCo offscreen).")] = False,
     rerun: Annotated[
-        bool, typer.Option(help="Write flight.rrd, a Rerun recording (the extra: .[view]).")
+        bool, typer.Option(help="Write flight.rrd, a Rerun recording (needs the view extra).")
     ] = False,
     view_config: ViewConfigOpt = None,
     realtime: Annotated[bool, typer.Option(help="Pace the loop to the wall clock.")] = False,

@@ -233,7 +233,7 @@ def eval_cmd(
         bool,
         typer.Option(
             help="Write eval_<speed>mps.rrd, a Rerun recording of each walk (the paper's env; "
-            "the extra .[view])."
+            "needs the view extra)."
         ),
     ] = False,
     view_config: ViewConfigOpt = None,
