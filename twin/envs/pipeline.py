@@ -268,7 +268,7 @@ def resolve(pipe: Pipeline, run_dir: Path, machine: dict[str, Any]) -> list[list
     from against its own, a resumed stage's PPO settings against the saved model's.
     ``machine``: train settings of this machine over every stage (``--n-envs``, ``--vec-env``).
     ``InputError`` names the pipeline file, the stage and the key."""
-    out = []
+    out, run_dir = [], Path(run_dir).resolve()  # the configs name each other absolutely
     for i, st in enumerate(pipe.file.stages):
         where = f"{pipe.path}: stages.{i} ({st.name})"
         folder = run_dir / stage_folder(i, st) / "config"
@@ -455,7 +455,7 @@ def checkpoints(stage_dir: Path) -> list[tuple[int, Path]]:
     return sorted(found)
 
 
-def _whole(path: Path) -> bool:
+def saved_whole(path: Path) -> bool:
     """Whether an SB3 zip was written to its end (its archive reads back, CRCs and all)."""
     import zipfile
 
@@ -532,7 +532,7 @@ class PipelineRun:
         log: Callable[[str], None] = lambda _: None,
     ):
         self.pipe, self.run_dir, self.seed, self.machine = pipe, run, seed, machine
-        self.path = run.path
+        self.path = run.path.resolve()
         self.progress, self.log = progress, log
         self.parts = resolve(pipe, self.path, machine)
 
@@ -619,6 +619,7 @@ class PipelineRun:
                 "samples": start_n,
                 "parts_done": 0,
                 "train_wall_s": 0.0,
+                "trained": 0,  # samples of the training calls that finished (train_wall_s's)
                 "resumed_at": [],
             }
             _write_json(sdir / STATE_JSON, state)
@@ -629,7 +630,7 @@ class PipelineRun:
             if state["parts_done"] > 0:
                 saved.append((state["samples"], sdir / "model.zip"))
             for n_saved, path in sorted(saved, key=lambda s: s[0], reverse=True):
-                if _whole(path):
+                if saved_whole(path):
                     state["samples"], model = n_saved, path
                     break
                 self.log(f"{st.name}: {path.name} is damaged (written when the run stopped)")
@@ -672,6 +673,7 @@ class PipelineRun:
             model = sdir / "model.zip"
             state["samples"], state["parts_done"] = done["samples"], k + 1
             state["train_wall_s"] = round(state["train_wall_s"] + done["train_wall_s"], 1)
+            state["trained"] += done["samples_this_run"]
             _write_json(sdir / STATE_JSON, state)
         return state
 
@@ -730,7 +732,7 @@ class PipelineRun:
             "samples_total": state["samples"],
             "train_wall_s": state["train_wall_s"],
             "wall_s": round(wall, 1),  # of the attempt that finished it
-            "samples_per_s": round(samples / state["train_wall_s"], 1)
+            "samples_per_s": round(state["trained"] / state["train_wall_s"], 1)
             if state["train_wall_s"]
             else None,
             "n_envs": part.legs.train.n_envs,

@@ -12,7 +12,6 @@ import signal
 import subprocess
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +23,7 @@ from twin.envs.pipeline import (
     best_checkpoint,
     checkpoints,
     load_pipeline,
+    saved_whole,
     validate_pipeline,
 )
 from twin.errors import InputError
@@ -46,13 +46,13 @@ def _curve(path: Path) -> list[dict]:
 def smoke_run(tmp_path_factory) -> tuple[Path, dict, subprocess.CompletedProcess]:
     """The smoke pipeline, run once through the command line."""
     tmp = tmp_path_factory.mktemp("smoke")
-    out = tmp / "run"
+    # the run folder named as a user would, relative to where the command runs
     res = run_twin(
-        "legs", "train", "--pipeline", str(SMOKE), "--seed", "0", "--out", str(out), "--json",
+        "legs", "train", "--pipeline", str(SMOKE), "--seed", "0", "--out", "run", "--json",
         cwd=tmp,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-2000:]
-    return out, json.loads(res.stdout), res
+    return tmp / "run", json.loads(res.stdout), res
 
 
 def test_the_smoke_pipeline_runs_every_stage_into_one_folder(smoke_run) -> None:
@@ -185,8 +185,7 @@ def test_a_run_killed_in_a_stage_resumes_at_its_last_checkpoint(tmp_path) -> Non
     assert proc.returncode == -signal.SIGKILL
     assert not (stage / "manifest.json").exists()
     # the latest checkpoint written whole (the kill may land while one is written)
-    at = max(n for n, ckpt in checkpoints(stage) if zipfile.is_zipfile(ckpt) and
-             zipfile.ZipFile(ckpt).testzip() is None)  # fmt: skip
+    at = max(n for n, ckpt in checkpoints(stage) if saved_whole(ckpt))
     first = (out / "01-scratch" / "manifest.json").read_text()
     res = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr[-2000:]

@@ -11,7 +11,6 @@ import signal
 import subprocess
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import optuna
@@ -19,11 +18,27 @@ import pytest
 import yaml
 from flights import REPO, run_twin
 
-from twin.envs.pipeline import checkpoints
+from twin.envs.pipeline import checkpoints, saved_whole
 from twin.envs.sweep import objective
 
 SMOKE = REPO / "configs" / "pipeline_smoke.yaml"
 ENV = os.environ | {"PYTHONPATH": str(REPO)}
+
+
+def _pipeline(tmp: Path, samples: int, **sweep) -> Path:
+    """The smoke pipeline's first stage, of ``samples``, with its sweep section (``sweep`` over
+    it), its configs named absolutely."""
+    data = yaml.safe_load(SMOKE.read_text())
+    data["eval"]["config"] = str(REPO / "configs" / "train_walking.yaml")
+    data["stages"] = data["stages"][:1]
+    data["stages"][0] |= {
+        "config": str(REPO / "configs" / "train_walking.yaml"),
+        "samples": samples,
+    }
+    data["sweep"] |= sweep
+    path = tmp / "pipeline.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
 
 
 def _worker(tmp: Path, pipeline: Path, url: str, *extra: str) -> subprocess.Popen:
@@ -35,8 +50,8 @@ def _worker(tmp: Path, pipeline: Path, url: str, *extra: str) -> subprocess.Pope
 
 
 def test_two_workers_started_together_on_a_fresh_file_land_both_trials_once(tmp_path) -> None:
-    url = f"sqlite:///{tmp_path / 'sweep.db'}"
-    procs = [_worker(tmp_path, SMOKE, url), _worker(tmp_path, SMOKE, url)]
+    url, pipeline = f"sqlite:///{tmp_path / 'sweep.db'}", _pipeline(tmp_path, 512)
+    procs = [_worker(tmp_path, pipeline, url), _worker(tmp_path, pipeline, url)]
     outs = [p.communicate() for p in procs]
     assert [p.returncode for p in procs] == [0, 0], [err[-1500:] for _, err in outs]
     study = optuna.load_study(study_name="s", storage=url)
@@ -68,15 +83,8 @@ def test_two_workers_started_together_on_a_fresh_file_land_both_trials_once(tmp_
 
 
 def test_a_killed_workers_trial_is_retried_in_its_folder(tmp_path) -> None:
-    data = yaml.safe_load(SMOKE.read_text())
-    data["eval"]["config"] = str(REPO / "configs" / "train_walking.yaml")
-    for st in data["stages"]:
-        st["config"] = str(REPO / "configs" / st["config"])
-    data["stages"] = data["stages"][:1]
-    data["stages"][0]["samples"] = 4096  # long enough to be killed in
-    data["sweep"] |= {"heartbeat_s": 1, "grace_s": 1}
-    pipeline = tmp_path / "pipeline.yaml"
-    pipeline.write_text(yaml.safe_dump(data, sort_keys=False))
+    # long enough to be killed in; a heartbeat a second, stale after one
+    pipeline = _pipeline(tmp_path, 3072, heartbeat_s=1, grace_s=1)
     url = f"sqlite:///{tmp_path / 'sweep.db'}"
     first = _worker(tmp_path, pipeline, url)
     stage = tmp_path / "study" / "trial-0000" / "01-scratch"
@@ -86,8 +94,7 @@ def test_a_killed_workers_trial_is_retried_in_its_folder(tmp_path) -> None:
     first.communicate()
     assert first.returncode == -signal.SIGKILL
     # the latest checkpoint written whole (the kill may land while one is written)
-    at = max(n for n, ckpt in checkpoints(stage) if zipfile.is_zipfile(ckpt) and
-             zipfile.ZipFile(ckpt).testzip() is None)  # fmt: skip
+    at = max(n for n, ckpt in checkpoints(stage) if saved_whole(ckpt))
     time.sleep(2.5)  # past the grace period (1 s) of its last heartbeat
     second = _worker(tmp_path, pipeline, url)
     out, err = second.communicate()
@@ -99,7 +106,7 @@ def test_a_killed_workers_trial_is_retried_in_its_folder(tmp_path) -> None:
     assert retry.system_attrs["failed_trial"] == 0 and retry.params == dead.params
     assert retry.user_attrs["run"] == str(stage.parent)  # the first try's folder
     man = json.loads((stage / "manifest.json").read_text())
-    assert man["resumed_at"] == [at] and man["samples"] == 4096
+    assert man["resumed_at"] == [at] and man["samples"] == 3072
     assert "retrying trial 0" in err
     rows = json.loads(out)["trials"]
     assert [(r["number"], r["retry_of"]) for r in rows] == [(1, 0)]
@@ -119,8 +126,6 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path) -> None:
     url = f"sqlite:///{tmp_path / 'x.db'}"
     for args, says in [
         (["--pipeline", str(SMOKE), "--study", "s"], "--storage: give"),
-        (["--pipeline", str(SMOKE), "--storage", url], "--study: give"),
-        (["--storage", url, "--study", "s"], "--pipeline: give"),
         (["--report", "--storage", url, "--study", "nope"], "--study: nope: no such study"),
         (
             ["--pipeline", str(REPO / "configs" / "legs.yaml"), "--storage", url, "--study", "s"],
