@@ -339,19 +339,13 @@ def test_the_paper_env_is_the_legs_file_not_the_robots_servos(tmp_path) -> None:
     assert s["paper_env"]["return_pct"] == pytest.approx(want["return_pct"], abs=1e-9)
 
 
-# a range of one straight segment and one turn, short
-RANGE_SHORT = {
+# a range of one straight segment and one turn, short: the check scenario's first walking
+# segment, a turn, its stop
+_TURN = {"name": "turn_left_0.50", "duration_s": 2.0, "speed_mps": 0.5, "yaw_rate_dps": 20.0}
+RANGE_SHORT = CHECK | {
     "name": "range_short",
     "description": "take off, walk at 0.5 m/s, turn left, stop",
-    "accel_mps2": 0.5,
-    "climb_mps": 0.05,
-    "settle_s": 0.5,
-    "segments": [
-        {"name": "takeoff", "duration_s": 1.0, "speed_mps": 0.0, "legs": "stand"},
-        {"name": "walk_0.50", "duration_s": 2.5, "speed_mps": 0.5},
-        {"name": "turn_left_0.50", "duration_s": 2.0, "speed_mps": 0.5, "yaw_rate_dps": 20.0},
-        {"name": "stop", "duration_s": 1.5, "speed_mps": 0.0, "legs": "stand"},
-    ],
+    "segments": [*CHECK["segments"][:2], _TURN, CHECK["segments"][-1]],
 }
 
 
