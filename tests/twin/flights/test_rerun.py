@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
 import socket
 import subprocess
 import sys
@@ -184,10 +186,13 @@ def test_sitl_and_bridge_stream_live_to_a_receiver(tmp_path) -> None:
     port = _free_port()
     saved = tmp_path / "live.rrd"
     cli = Path(sys.executable).with_name("rerun")
+    # a session of its own: the console script starts the viewer's binary as its child, and
+    # the whole group is stopped at the end (terminating the script alone leaves the binary)
     server = subprocess.Popen(
         [str(cli), "--port", str(port), "--save", str(saved)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        start_new_session=True,
     )
     try:
         end = time.monotonic() + 30
@@ -208,7 +213,7 @@ def test_sitl_and_bridge_stream_live_to_a_receiver(tmp_path) -> None:
         )  # fmt: skip
         assert bridge.returncode == 0, bridge.stderr
     finally:
-        server.terminate()
+        os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=30)
     s_sitl, s_bridge = json.loads(sitl.stdout)["rerun"], json.loads(bridge.stdout)["rerun"]
     hz = yaml.safe_load((REPO / "configs" / "view.yaml").read_text())["rerun"]["live_hz"]
