@@ -8,7 +8,14 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 
 class _Strict(BaseModel):
@@ -148,13 +155,25 @@ class PaperMotionConfig(_Strict):
 
 
 class GaitClockConfig(_Strict):
-    """The gait clock a ``+clock`` policy observes (``legs.env.Observation``): a phase that
-    runs at ``frequency_hz`` from the policy's first step, the left foot's stance the first
-    ``duty`` of each cycle and the right foot's the same half a cycle later (the coupled env's
-    ``clock`` term asks for that pattern)."""
+    """The gait clock a ``+clock`` policy observes (``legs.env.Observation``): a phase from the
+    policy's first step, the left foot's stance the first ``duty`` of each cycle and the right
+    foot's the same half a cycle later (the coupled env's ``clock`` term asks for that
+    pattern).  ``cadence``: ``fixed``, a cycle at ``frequency_hz``; ``similarity``, the cycle
+    of dynamic similarity at the body's forward speed the policy observes (the speed over the
+    stride of ``legs.metrics.similarity_stride_m`` with the model's hip height: a clock that
+    stops when the body stands and quickens with its speed, as animals' walks do)."""
 
-    frequency_hz: float = Field(gt=0)
+    cadence: Literal["fixed", "similarity"] = "fixed"
+    frequency_hz: float | None = Field(default=None, gt=0)
     duty: float = Field(gt=0, lt=1)
+
+    @model_validator(mode="after")
+    def _frequency(self) -> GaitClockConfig:
+        if self.cadence == "fixed" and self.frequency_hz is None:
+            raise ValueError("frequency_hz: a fixed cadence needs it")
+        if self.cadence == "similarity" and self.frequency_hz is not None:
+            raise ValueError("frequency_hz: the similarity cadence takes none (the speed sets it)")
+        return self
 
 
 class EnvConfig(_Strict):

@@ -13,8 +13,10 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import yaml
+from pydantic import ValidationError
 
-from legs.config import LegsConfig
+from legs.config import GaitClockConfig, LegsConfig
+from legs.metrics import similarity_stride_m
 from legs.model import JOINTS, LegModel
 from legs.motion import BodyMotion, make_motion
 from legs.reward import reward_terms, reward_terms_mean
@@ -77,7 +79,11 @@ def check_policy_clock(meta: dict, cfg: LegsConfig) -> None:
     if theirs is None or not observation_parts(meta.get("observation", "paper"))[2]:
         return
     ours = cfg.env.gait_clock
-    if ours is None or ours.model_dump() != theirs:
+    try:
+        same = ours is not None and GaitClockConfig.model_validate(theirs) == ours
+    except ValidationError:
+        same = False  # (a clock this code does not know)
+    if not same:
         raise ValueError(
             f"the policy was trained on the gait clock {theirs}, the legs config's "
             f"env.gait_clock is {None if ours is None else ours.model_dump()}"
@@ -104,11 +110,18 @@ class Observation:
     def __init__(self, cfg: LegsConfig, kind: str, legs: LegModel):
         base, self.body_state, self.clock = observation_parts(kind)
         self.kind = kind
-        self.clock_hz = 0.0
+        self.clock_hz = 0.0  # a fixed clock's frequency
+        self._similarity = False  # or the cadence of dynamic similarity at the body's speed
         if self.clock:
-            if cfg.env.gait_clock is None:
+            gc = cfg.env.gait_clock
+            if gc is None:
                 raise ValueError(f"a {kind!r} observation needs the legs' env.gait_clock")
-            self.clock_hz = cfg.env.gait_clock.frequency_hz
+            self._similarity = gc.cadence == "similarity"
+            self.clock_hz = gc.frequency_hz or 0.0
+        self._hip_height_m = cfg.model.hip_height_m
+        # a similarity clock's phase and frequency at the last policy steps built (the phase
+        # runs on with each step's speed): {step: (phase, frequency_hz)}
+        self._clock_steps: dict[int, tuple[float, float]] = {}
         self._policy_dt_s = cfg.sim.policy_dt_s
         self.legs = legs
         lo, hi = legs.joint_low, legs.joint_high
@@ -140,8 +153,39 @@ class Observation:
         return q + self._readout_noise_rad * self.rng.standard_normal(len(q))
 
     def clock_phase(self, step: int) -> float:
-        """The gait clock's phase (cycles, in [0, 1)) at policy step ``step`` (0: the first)."""
-        return (step * self._policy_dt_s * self.clock_hz) % 1.0
+        """The gait clock's phase (cycles, in [0, 1)) at policy step ``step`` (0: the first;
+        a similarity clock's: one of the last two steps built, or the next)."""
+        return self.clock_at(step)[0]
+
+    def clock_at(self, step: int) -> tuple[float, float]:
+        """The gait clock's phase (cycles, in [0, 1)) at policy step ``step`` and its
+        frequency over that step (Hz): a fixed clock's at any step; a similarity clock's at
+        one of the last two steps built (:meth:`build` sets the step's frequency from its
+        speed), or the next (its frequency then unknown, 0)."""
+        if not self._similarity:
+            return (step * self._policy_dt_s * self.clock_hz) % 1.0, self.clock_hz
+        if step == 0:
+            return 0.0, self._clock_steps.get(0, (0.0, 0.0))[1]
+        if step in self._clock_steps:
+            return self._clock_steps[step]
+        if step - 1 in self._clock_steps:
+            phase, hz = self._clock_steps[step - 1]
+            return (phase + self._policy_dt_s * hz) % 1.0, 0.0
+        raise ValueError(
+            f"the gait clock at step {step}: it has run to {max(self._clock_steps, default=-1)}"
+        )
+
+    @property
+    def similarity_clock(self) -> bool:
+        """Whether the clock runs at the cadence of dynamic similarity (its speed matters)."""
+        return self._similarity
+
+    def similarity_cadence_hz(self, speed_mps: float) -> float:
+        """A similarity clock's frequency at ``speed_mps``: the speed over dynamic similarity's
+        stride (0 at rest)."""
+        if speed_mps <= 0.0:
+            return 0.0
+        return speed_mps / similarity_stride_m(speed_mps, self._hip_height_m)
 
     def build(
         self,
@@ -149,11 +193,14 @@ class Observation:
         prev_action: np.ndarray,
         body: np.ndarray | None = None,
         step: int | None = None,
+        cadence_speed_mps: float | None = None,
     ) -> np.ndarray:
         """The observation from the body velocity and the legs' joint sensors now; ``body``:
         the body state, required by a ``+body`` observation (a loop that cannot measure it
         must not run such a policy on made-up values); ``step``: the policy step now (0: the
-        first), required by a ``+clock`` observation."""
+        first), required by a ``+clock`` observation; ``cadence_speed_mps``: the speed a
+        similarity clock's step runs at (the walking command, where the caller has one: an
+        estimate's noise at rest would run the clock; default ``v_body_mps``)."""
         parts = [[v_body_mps], self.joint_angles()]
         if self.kind.startswith("extended"):
             parts += [self.legs.joint_velocities() / self._omega0, prev_action]
@@ -164,7 +211,15 @@ class Observation:
         if self.clock:
             if step is None:
                 raise ValueError(f"a {self.kind!r} observation needs the policy step")
-            turn = 2.0 * np.pi * self.clock_phase(step)
+            phase = self.clock_phase(step)
+            if self._similarity:
+                # the step's frequency from its speed (clipped to the policy's range)
+                v = v_body_mps if cadence_speed_mps is None else cadence_speed_mps
+                v = min(max(v, float(self.low[0])), float(self.high[0]))
+                steps = {k: x for k, x in self._clock_steps.items() if k == step - 1}
+                steps[step] = (phase, self.similarity_cadence_hz(v))
+                self._clock_steps = steps
+            turn = 2.0 * np.pi * phase
             parts.append([np.sin(turn), np.cos(turn)])
         return np.clip(np.concatenate(parts).astype(np.float32), self.low, self.high)
 

@@ -29,6 +29,7 @@ from aero.config import AeroConfig
 from aero.controller import FlightController, Setpoint
 from aero.frames import ned_to_world, world_to_ned, yaw_world_to_ned
 from aero.quadrotor import Quadrotor
+from aero.readings import forward_speed
 from legs.env import check_policy_clock, observation_parts
 from legs.export import NumpyPolicy
 from twin.autopilot import MOTORS_OFF, Autopilot
@@ -117,6 +118,7 @@ class Robot:
             substeps=self.substeps,
         )
         self._needs_body = self.onboard.needs_body
+        self._similarity_clock = self.onboard.obs.similarity_clock
         # the accelerometer's readings since the estimator last needed them (at a frame or a
         # policy step), a row per tick: one copy a tick, the noise added per block
         self._imu_block = ImuBlock(
@@ -316,11 +318,18 @@ class Robot:
         from the autopilot's readings (the view fc.update read) and the heading the built-in
         autopilot holds."""
         body = self._needs_body
+        command = None
+        if self._similarity_clock:
+            # a similarity gait clock runs at the walking command: the setpoint's forward speed
+            sp = self.sp
+            vn, ve, _ = sp.velocity_ned_mps
+            command = forward_speed(vn, ve, self.fc.yaw_hold if sp.yaw_rad is None else sp.yaw_rad)
         return self.onboard.observe(
             self.time_us,
             stand=stand,
             readings=self.plant.readings() if body else None,
             yaw_ref_rad=self.fc.yaw_hold if body else 0.0,
+            command_speed_mps=command,
         )
 
     def finish(
@@ -343,7 +352,7 @@ class Robot:
     def policy_step(
         self,
         action: np.ndarray,
-        setpoints: Sequence[tuple[tuple, tuple, bool]],
+        setpoints: Sequence[tuple[tuple, tuple, bool, float]],
         sensors_out: np.ndarray,
         actuator_force_out: np.ndarray,
         actuators: np.ndarray,
@@ -354,7 +363,8 @@ class Robot:
         with ``action``, then :meth:`begin` and :meth:`finish` of each tick of the period, and
         :meth:`begin` of the next policy tick; returns its observation.  ``setpoints``: for
         each tick after the first and the next policy tick, the autopilot's (NED position,
-        NED velocity, pinned: the feet on the ground and the legs still) while the legs walk;
+        NED velocity, pinned: the feet on the ground and the legs still, NED yaw) while the
+        legs walk;
         each tick's sensors into the rows of ``sensors_out`` and the forces of ``actuators``
         into ``actuator_force_out``; after each :meth:`begin`, the autopilot's collective
         thrust into ``thrust_out`` and (given) its readings into ``readings_out``.  The same
@@ -393,7 +403,7 @@ class Robot:
     def _advance(
         self,
         i: int,
-        setpoint: tuple[tuple, tuple, bool],
+        setpoint: tuple[tuple, tuple, bool, float],
         force: np.ndarray,
         sensors_out: np.ndarray,
         actuator_force_out: np.ndarray,
@@ -409,9 +419,8 @@ class Robot:
         self.tick += 1
         self.time_us += self.dt_us
         self.state = state
-        pos, vel, pinned = setpoint
         sp = self.sp
-        sp.position_ned_m, sp.velocity_ned_mps = pos, vel
+        sp.position_ned_m, sp.velocity_ned_mps, pinned, sp.yaw_rad = setpoint
         r = self.plant.readings()
         ap = self.autopilot
         ap.update(r, sp, stand=False, pinned=pinned)

@@ -101,7 +101,7 @@ class RobotBatch:
     def policy_step(
         self,
         actions: Sequence[np.ndarray],
-        setpoints: Sequence[Sequence[tuple[tuple, tuple, bool]]],
+        setpoints: Sequence[Sequence[tuple[tuple, tuple, bool, float]]],
         buffers: Sequence[tuple],
     ) -> list[np.ndarray | None]:
         """Every robot's :meth:`twin.robot.Robot.policy_step`, robot ``j`` with ``actions[j]``,

@@ -241,7 +241,7 @@ def test_export_labels_a_clock_policy_with_its_runs_clock(tmp_path):
     r = twin(*args, "--out", str(tmp_path / "p.npz"))
     assert r.returncode == 0, r.stderr
     meta = NumpyPolicy.load(tmp_path / "p.npz").meta
-    assert meta["gait_clock"] == {"frequency_hz": 5.0, "duty": 0.6}
+    assert meta["gait_clock"] == {"cadence": "fixed", "frequency_hz": 5.0, "duty": 0.6}
     # a legs config on another clock would mislabel it: bad input, nothing written
     legs = str(REPO / "configs" / "legs.yaml")
     r = twin(*args, "--out", str(tmp_path / "q.npz"), "--config", legs)

@@ -58,6 +58,72 @@ def test_gait_clock_counts_policy_steps_from_reset(legs_cfg):
     assert env.obs.clock_phase(11) == pytest.approx(11.0 / steps_per_cycle % 1.0)
 
 
+def _similarity_clock(legs_cfg):
+    gc = legs_cfg.env.gait_clock.model_copy(update={"cadence": "similarity", "frequency_hz": None})
+    return legs_cfg.model_copy(update={"env": legs_cfg.env.model_copy(update={"gait_clock": gc})})
+
+
+def test_a_similarity_clock_runs_at_the_cadence_of_dynamic_similarity(legs_cfg):
+    from legs.metrics import similarity_stride_m
+
+    env = PseudoLocomotionEnv(config=_similarity_clock(legs_cfg), observation="extended+clock")
+    obs = env.obs
+    h = legs_cfg.model.hip_height_m
+    # a stride of dynamic similarity a cycle: for the 0.47 m hip, 1.11 Hz at 0.5 m/s, 1.46 at 1.0
+    for v in (0.25, 0.5, 1.0, 1.5):
+        assert obs.similarity_cadence_hz(v) == pytest.approx(v / similarity_stride_m(v, h))
+    assert obs.similarity_cadence_hz(0.5) == pytest.approx(1.11, abs=0.01)
+    assert obs.similarity_cadence_hz(1.5) / obs.similarity_cadence_hz(0.5) > 1.5
+    assert obs.similarity_cadence_hz(0.0) == 0.0  # standing, the clock stands still
+    # each step's phase runs on at the frequency of the speed the step before observed
+    dt = legs_cfg.sim.policy_dt_s
+    q = np.zeros(4)
+    speeds = [0.0, 0.5, 0.5, 1.0, 0.0, 0.0, 1.5]
+    phase = prev = 0.0
+    for k, v in enumerate(speeds):
+        out = obs.build(v, q, step=k)
+        np.testing.assert_allclose(
+            out[-2:], [np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)], atol=1e-6
+        )
+        assert obs.clock_at(k) == pytest.approx((phase, obs.similarity_cadence_hz(v)))
+        if k > 0:  # the step before is still known (the coupled env scores it after the next)
+            assert obs.clock_at(k - 1)[0] == pytest.approx(prev)
+        prev = phase
+        phase = (phase + dt * obs.similarity_cadence_hz(v)) % 1.0
+    assert obs.clock_at(len(speeds))[0] == pytest.approx(phase)  # the next, from the last
+    with pytest.raises(ValueError, match="gait clock at step"):
+        obs.clock_at(2)
+    obs.build(0.5, q, step=0)  # a new episode starts it again
+    assert obs.clock_at(0) == (0.0, obs.similarity_cadence_hz(0.5))
+
+
+def test_a_clock_is_fixed_or_similar_and_a_policy_flies_only_its_own(legs_cfg):
+    from pydantic import ValidationError
+
+    from legs.config import GaitClockConfig
+    from legs.env import check_policy_clock
+
+    with pytest.raises(ValidationError, match="frequency_hz: a fixed cadence needs it"):
+        GaitClockConfig(duty=0.6)
+    with pytest.raises(ValidationError, match="frequency_hz: the similarity cadence takes none"):
+        GaitClockConfig(cadence="similarity", frequency_hz=2.0, duty=0.6)
+    gc = legs_cfg.env.gait_clock
+    meta = {"observation": "extended+body+clock"}
+    # an export from before the cadence was a setting names the frequency and duty only
+    check_policy_clock(
+        meta | {"gait_clock": {"frequency_hz": gc.frequency_hz, "duty": gc.duty}}, legs_cfg
+    )
+    check_policy_clock(meta | {"gait_clock": gc.model_dump()}, legs_cfg)
+    similar = _similarity_clock(legs_cfg)
+    for theirs, cfg in (
+        (gc.model_dump(), similar),
+        (similar.env.gait_clock.model_dump(), legs_cfg),
+    ):
+        with pytest.raises(ValueError, match="trained on the gait clock"):
+            check_policy_clock(meta | {"gait_clock": theirs}, cfg)
+    check_policy_clock(meta | {"gait_clock": similar.env.gait_clock.model_dump()}, similar)
+
+
 def test_a_clock_observation_needs_the_legs_gait_clock(legs_cfg):
     cfg = legs_cfg.model_copy(update={"env": legs_cfg.env.model_copy(update={"gait_clock": None})})
     with pytest.raises(ValueError, match="needs the legs' env.gait_clock"):

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from twin.cli.common import ConfigOpt, JsonOpt, OutOpt, SeedOpt, ViewConfigOpt, finish, log
-from twin.config import default_config, load, read_yaml
+from twin.config import default_config, load, read_yaml, validate
 from twin.errors import EXIT_CHECK_FAILED, InputError
 from twin.runs import RunDir
 
@@ -488,6 +488,12 @@ def _trained_clock(model: Path, clock: dict, config: Path | None) -> dict:
     recorded = (data.get("legs", data).get("env") or {}).get("gait_clock")
     if recorded is None:
         return clock
+    from legs.config import GaitClockConfig
+
+    # (a run's config from before the clock's cadence was a setting names none: fixed)
+    recorded = validate(
+        recorded, GaitClockConfig, f"{run_config}: legs.env.gait_clock"
+    ).model_dump()
     if config is not None and recorded != clock:
         raise InputError(
             f"--config: {config}: env.gait_clock {clock} is not the clock {model}'s run trained "

@@ -73,6 +73,22 @@ class RewardTermsConfig(_Strict):
     feet_off: _NonNeg = 0.0  # per share of the feet off the ground, mean over the step
     # per share of the step and the feet off the gait clock's pattern (the legs' env.gait_clock)
     clock: _NonNeg = 0.0
+    # per shortfall of the swing feet below the clock's swing of env.swing_height_m (its
+    # share of that height, the mean over the swings' rows), while the body moves
+    swing_height: _NonNeg = 0.0
+
+
+class TurnsConfig(_Strict):
+    """Turns in the coupled env's commands: at each of Algorithm 2's jumps that does not
+    start a standing phase, with ``prob`` a yaw rate drawn uniformly within
+    ``max_yaw_rate_dps`` either way (else straight on), held while the speed command is at
+    most ``max_speed_mps`` (above it, straight on), the setpoint's yaw rate moving toward it
+    at ``yaw_accel_dps2``."""
+
+    prob: Annotated[float, Field(ge=0.0, le=1.0)]
+    max_yaw_rate_dps: Annotated[float, Field(gt=0.0)]
+    max_speed_mps: Annotated[float, Field(gt=0.0)]
+    yaw_accel_dps2: Annotated[float, Field(gt=0.0)]
 
 
 class CoupledTaskConfig(_Strict):
@@ -90,6 +106,10 @@ class CoupledTaskConfig(_Strict):
     fall_height_error_m: Annotated[float, Field(gt=0.0)]
     # or the heading this far from the one the vehicle is asked to hold
     fall_heading_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 180.0
+    # the swing foot's height at mid-swing that reward_terms.swing_height asks for
+    swing_height_m: Annotated[float, Field(gt=0.0)] | None = None
+    # turns in the commands (none: Algorithm 2 walks straight on along x)
+    turns: TurnsConfig | None = None
 
 
 class ReferenceGaitConfig(_Strict):

@@ -16,7 +16,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from aero.frames import world_to_ned
+from aero.frames import world_to_ned, yaw_world_to_ned
 from aero.readings import N_READINGS, PITCH, VEL_NED, YAW, Readings, forward_speed
 from legs.env import observation_name, observation_parts
 from legs.model import JOINTS
@@ -38,6 +38,7 @@ EXTRA_TERMS = (
     "flight",
     "feet_off",
     "clock",
+    "swing_height",
 )
 
 
@@ -73,6 +74,28 @@ def step_costs(touch_n, foot_vel, hip_torque, legs_share_n, phase, duty, clock_o
             miss += (left != (p % 1.0 < duty)) + (right != ((p - 0.5) % 1.0 < duty))
     m = n - first
     return hip / (2 * n), excess / n, flight / m, off / (2 * m), miss / (2 * m)
+
+
+def swing_cost(foot_z, phase, duty, ground_z, height_m, first):
+    """The swing feet's shortfall below the gait clock's swing from row ``first`` on: each
+    foot, in the rows where the clock at ``phase`` (cycles; the left foot down the first
+    ``duty``, the right half a cycle later) has it in the air, is asked to be ``height_m``
+    times the sine of its swing's progress (0 at lift-off and touchdown, 1 half-way) above
+    ``ground_z`` (its height standing); the mean shortfall over those rows and feet, in
+    ``height_m`` (0 in none)."""
+    total = 0.0
+    count = 0
+    for i in range(first, foot_z.shape[0]):
+        for f in range(2):
+            p = (phase[i] - 0.5 * f) % 1.0
+            if p < duty:
+                continue
+            want = height_m * math.sin(math.pi * (p - duty) / (1.0 - duty))
+            short = want - (foot_z[i, f] - ground_z)
+            if short > 0.0:
+                total += short
+            count += 1
+    return total / (count * height_m) if count else 0.0
 
 
 class PseudoLocomotionCoupledEnv(gym.Env):
@@ -234,6 +257,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         n0, e0, d0 = world_to_ned(np.array([0.0, 0.0, self.ride_height_m]))
         self._sp_origin_ned = (float(n0), float(e0), float(d0 - plant.lever_m))
         self._forward_ned = tuple(float(c) for c in world_to_ned(np.array([1.0, 0.0, 0.0])))
+        self._left_ned = tuple(float(c) for c in world_to_ned(np.array([0.0, 1.0, 0.0])))
+        self._turns = task.turns
+        if self._turns is not None:
+            self._dr_max = math.radians(self._turns.yaw_accel_dps2) * plant.dt_s
         # Algorithm 2 with the standing phases, or another source (the evaluation's constant
         # speed), which then has none
         self._paper_motion = body_motion is None
@@ -258,8 +285,16 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         if cfg.reward_terms.clock > 0.0 and gc is None:
             raise ValueError(f"{setup.source}: reward_terms.clock needs the legs' env.gait_clock")
         self._clock = gc
-        hz = gc.frequency_hz if gc is not None else 0.0
-        self._clock_sub = np.arange(self.frame_skip) * plant.dt_s * hz
+        # a similarity clock runs on with the speed the policy observes: the observation's
+        self._clock_similarity = gc is not None and gc.cadence == "similarity"
+        if self._clock_similarity and cfg.reward_terms.clock > 0.0 and not self.clock:
+            raise ValueError(
+                f"{setup.source}: reward_terms.clock on the legs' similarity gait clock needs"
+                " the clock in the observation (env.clock)"
+            )
+        hz = (gc.frequency_hz or 0.0) if gc is not None else 0.0
+        self._tick_s = np.arange(self.frame_skip) * plant.dt_s
+        self._clock_sub = self._tick_s * hz
         self._clock_step = self.dt * hz
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(len(JOINTS),), dtype=np.float32)
         self.observation_space = gym.spaces.Box(self.obs.low, self.obs.high, dtype=np.float32)
@@ -286,6 +321,16 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._v_first = 0.0
         self._speed = np.zeros((n, 2))  # each foot's speed, a row a tick
         self._cost_kernel = compiled(step_costs)  # every policy step
+        self._swing_kernel = compiled(swing_cost)
+        # the swing foot's height asked for (reward_terms.swing_height), over its height
+        # standing: the foot sensors' site is the foot sphere's centre
+        self._swing_m = task.swing_height_m
+        if cfg.reward_terms.swing_height > 0.0 and (gc is None or self._swing_m is None):
+            raise ValueError(
+                "reward_terms.swing_height needs env.swing_height_m and the legs' env.gait_clock"
+            )
+        self._foot_ground_z = legs_cfg.model.foot_radius_m
+        self._s_foot_z = np.array([idx.foot_pos.start + 2, idx.foot_pos.start + 5])
         self._sub = {
             "pitch_rad": np.zeros(n),
             "v_true_mps": np.zeros(n),
@@ -331,6 +376,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._v_cmd = 0.0
         self._v_ref = 0.0
         self._x_ref = 0.0
+        self._y_ref = 0.0  # world: the setpoint's way to the left, turning
+        self._heading = 0.0  # world, counter-clockwise from x: the walking direction
+        self._r_cmd = 0.0  # the yaw rate commanded (rad/s, counter-clockwise), turning
+        self._r_ref = 0.0  # and the setpoint's, ramped toward it
         self._standing = False
         self._i = 0
         self._episode_score = 0.0
@@ -344,29 +393,58 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         v = self.motion.step(rng) if self._i > 0 else self.motion.reset(rng)
         if jump and self._paper_motion:
             self._standing = bool(rng.random() < self.cfg.env.stand_prob)
+            turns = self._turns
+            if turns is not None:
+                turn, rate = rng.random(2)  # a fixed number of draws, turning or not
+                self._r_cmd = (
+                    math.radians(turns.max_yaw_rate_dps) * (2.0 * rate - 1.0)
+                    if turn < turns.prob and not self._standing
+                    else 0.0
+                )
         self._i += 1
+        if self._turns is not None and (self._standing or v > self._turns.max_speed_mps):
+            self._r_cmd = 0.0  # (a turn's yaw rate is not taken up again at a lower speed)
         return 0.0 if self._standing else v
 
-    def _setpoint(self) -> tuple[tuple, tuple, bool]:
+    def _setpoint(self) -> tuple[tuple, tuple, bool, float]:
         """The autopilot's setpoint for the coming tick: the velocity ramped toward the
-        command at ``setpoint_accel_mps2``, the position it integrates to (NED); whether the
-        robot is at rest (the autopilot's standing schedule, as a flight's stands)."""
+        command at ``setpoint_accel_mps2`` (and turning, the yaw rate toward its command at
+        ``turns.yaw_accel_dps2``), the position it integrates to (NED); whether the robot is
+        at rest (the autopilot's standing schedule, as a flight's stands); the heading (NED
+        yaw)."""
         dv = self._v_cmd - self._v_ref
         dv = max(-self._dv_max, min(self._dv_max, dv))
         self._v_ref += dv
-        x = self._x_ref = self._x_ref + self._v_ref * self.plant.dt_s
         v = self._v_ref
+        dt = self.plant.dt_s
         (n0, e0, d0), (fn, fe, fd) = self._sp_origin_ned, self._forward_ned
+        if self._turns is None:
+            x = self._x_ref = self._x_ref + v * dt
+            return (
+                (n0 + x * fn, e0 + x * fe, d0 + x * fd),
+                (v * fn, v * fe, v * fd),
+                self._v_ref == 0.0 and self._v_cmd == 0.0,
+                0.0,
+            )
+        dr = self._r_cmd - self._r_ref
+        self._r_ref += max(-self._dr_max, min(self._dr_max, dr))
+        psi = self._heading = self._heading + self._r_ref * dt
+        c, s = math.cos(psi), math.sin(psi)
+        x = self._x_ref = self._x_ref + v * c * dt
+        y = self._y_ref = self._y_ref + v * s * dt
+        ln, le, ld = self._left_ned
+        at_rest = v == 0.0 and self._v_cmd == 0.0 and self._r_ref == 0.0 and self._r_cmd == 0.0
         return (
-            (n0 + x * fn, e0 + x * fe, d0 + x * fd),
-            (v * fn, v * fe, v * fd),
-            self._v_ref == 0.0 and self._v_cmd == 0.0,
+            (n0 + x * fn + y * ln, e0 + x * fe + y * le, d0 + x * fd + y * ld),
+            (v * (c * fn + s * ln), v * (c * fe + s * le), v * (c * fd + s * ld)),
+            at_rest,
+            yaw_world_to_ned(psi),
         )
 
     def _begin(self) -> np.ndarray | None:
         """The coming tick's setpoint and its first half on the robot."""
         sp = self.sp
-        sp.position_ned_m, sp.velocity_ned_mps, at_rest = self._setpoint()
+        sp.position_ned_m, sp.velocity_ned_mps, at_rest, sp.yaw_rad = self._setpoint()
         obs = self.robot.begin(sp, stand=False, ground=at_rest)
         self._thrust_first = self.robot.fc.last_thrust_n
         return obs
@@ -392,7 +470,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._prev_action = self.obs.targets_to_action(q0)
         targets = self.obs.action_to_targets(self._prev_action)
         sp = self.sp
-        sp.position_ned_m, sp.velocity_ned_mps, _ = self._setpoint()  # at rest: the origin
+        sp.position_ned_m, sp.velocity_ned_mps, _, sp.yaw_rad = self._setpoint()  # at rest
         self.robot.settle(sp, self._settle_ticks, targets)
         self._v_cmd = self._next_command()
         obs = self._observation(self._begin())
@@ -496,7 +574,11 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         touch_n = s[:, self._s_touch]
         gc = self._clock
         clock_on = gc is not None and v_body >= rc.epsilon
-        phase = self._step * self._clock_step + self._clock_sub
+        if self._clock_similarity and self.clock:
+            phase0, hz = self.obs.clock_at(self._step)
+            phase = phase0 + self._tick_s * hz
+        else:
+            phase = self._step * self._clock_step + self._clock_sub
         first = len(s) - 1 if self.reward_sampling == "instant" else 0
         speed = self._speed
         hip, excess, flight, feet_off, clock = self._cost_kernel(
@@ -509,6 +591,13 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             clock_on,
             first,
             speed,
+        )
+        swing = (
+            self._swing_kernel(
+                s[:, self._s_foot_z], phase, gc.duty, self._foot_ground_z, self._swing_m, first
+            )
+            if clock_on and self._swing_m is not None
+            else 0.0
         )
         terms = reward_terms_mean(
             v_body,
@@ -545,6 +634,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             # later; legs.env.Observation counts the same steps), while the body moves:
             # standing, Algorithm 1 asks for both feet down whatever the clock
             "clock": clock,
+            # the swing feet's shortfall below the clock's swing of env.swing_height_m (a
+            # half-sine from lift-off to touchdown), in that height, while the body moves: a
+            # shuffle's 2-5 mm pays nearly 1
+            "swing_height": swing,
         }
         for k, c in self._costs.items():
             terms[k] = -getattr(w, k) * c

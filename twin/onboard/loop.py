@@ -221,9 +221,12 @@ class Onboard:
         stand: bool,
         readings: np.ndarray | None = None,
         yaw_ref_rad: float = 0.0,
+        command_speed_mps: float | None = None,
     ) -> np.ndarray | None:
         """At a policy tick: the estimate now and the policy's observation (also kept in
-        :attr:`observation`), or None when the legs stand in the zero posture (no policy)."""
+        :attr:`observation`), or None when the legs stand in the zero posture (no policy).
+        ``command_speed_mps``: the forward speed the robot is asked to walk at, which a
+        similarity gait clock runs at (without it, at the estimate)."""
         if self.ramp:
             self._ramp_from[:] = self._out  # where the servos are asked to be now
         e = self.estimator.estimate(time_us)
@@ -243,7 +246,7 @@ class Onboard:
             body = body_state(readings, self._lever_m, self._ride_height_m, yaw_ref_rad)
         # standing too, the estimate: what the coupled env's standing phases observe
         self.observation = self.obs.build(
-            self.v_forward_est, self.prev_action, body, self.policy_steps
+            self.v_forward_est, self.prev_action, body, self.policy_steps, command_speed_mps
         )
         return self.observation
 

@@ -131,6 +131,129 @@ def test_clock_term_is_the_share_of_contacts_off_the_gait_clocks_pattern(setup, 
     assert max(costs) > 0.0 and min(costs) < 1.0
 
 
+def test_a_similarity_clock_term_follows_the_observed_clock(setup, coupled) -> None:
+    """``cadence: similarity``: the clock runs at the cadence of the walking command (the
+    setpoint's speed at each policy tick), and the clock term's pattern on the phase and
+    frequency the policy observed at the step."""
+    gc = setup.legs.env.gait_clock.model_copy(
+        update={"cadence": "similarity", "frequency_hz": None}
+    )
+    legs = setup.legs.model_copy(
+        update={"env": setup.legs.env.model_copy(update={"gait_clock": gc})}
+    )
+    similar = dataclasses.replace(setup, legs=legs)
+    cfg = coupled.model_copy(
+        update={"reward_terms": coupled.reward_terms.model_copy(update={"clock": 1.0})}
+    )
+    with pytest.raises(ValueError, match="needs the clock in the observation"):
+        _env(similar, cfg, clock=False)
+    env = _env(similar, cfg, clock=True, record_substeps=True)
+    tick_dt = env.plant.dt_s
+    env.reset(seed=2)
+    rng = np.random.default_rng(5)
+    seen = []
+    for k in range(40):
+        phase0, hz = env.obs.clock_at(k)  # what the step's observation held
+        assert hz == env.obs.similarity_cadence_hz(env.v_setpoint_mps)
+        obs, _, terminated, _, info = env.step(rng.uniform(-0.5, 0.5, 4))
+        phase = phase0 + hz * tick_dt * np.arange(env.frame_skip)
+        wanted = np.c_[phase % 1.0 < gc.duty, (phase - 0.5) % 1.0 < gc.duty]
+        moving = info["v_setpoint_mps"] >= setup.legs.env.reward.epsilon
+        want = float(np.mean(info["substeps"]["contact"] != wanted)) if moving else 0.0
+        assert info["clock_cost"] == pytest.approx(want, abs=1e-12)
+        turn = 2 * np.pi * env.obs.clock_at(k + 1)[0]
+        np.testing.assert_allclose(obs[-2:], [np.sin(turn), np.cos(turn)], atol=1e-6)
+        seen.append(hz)
+        if terminated:
+            break
+    # the command ramps from rest at reset: the clock starts slow and quickens with it
+    assert 0.0 < seen[0] < 0.5 * max(seen)
+
+
+def test_the_swing_height_term_is_the_swing_feet_s_shortfall_below_the_clock_s_swing(
+    setup, coupled
+) -> None:
+    height = 0.04
+    cfg = coupled.model_copy(
+        update={
+            "reward_terms": coupled.reward_terms.model_copy(update={"swing_height": 1.0}),
+            "env": coupled.env.model_copy(update={"swing_height_m": height}),
+        }
+    )
+    with pytest.raises(ValueError, match="swing_height needs env.swing_height_m"):
+        _env(setup, coupled.model_copy(update={"reward_terms": cfg.reward_terms}))
+    env = _env(setup, cfg, clock=True, record_substeps=True)
+    gc = setup.legs.env.gait_clock
+    dt, tick_dt = env.dt, env.plant.dt_s
+    ground = setup.legs.model.foot_radius_m
+    env.reset(seed=3)
+    rng = np.random.default_rng(8)
+    costs = []
+    for k in range(30):
+        _, reward, terminated, _, info = env.step(rng.uniform(-0.6, 0.6, 4))
+        phase = gc.frequency_hz * (k * dt + tick_dt * np.arange(env.frame_skip))
+        z = info["substeps"]["foot_pos_m"][:, :, 2] - ground
+        short = []
+        for f in range(2):
+            p = (phase - 0.5 * f) % 1.0
+            swing = p >= gc.duty
+            want = height * np.sin(np.pi * (p - gc.duty) / (1 - gc.duty))
+            short += list(np.maximum(want - z[:, f], 0.0)[swing])
+        moving = info["v_setpoint_mps"] >= setup.legs.env.reward.epsilon
+        expected = float(np.mean(short)) / height if moving and short else 0.0
+        assert info["swing_height_cost"] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+        assert info["swing_height"] == -info["swing_height_cost"]
+        costs.append(info["swing_height_cost"])
+        if terminated:
+            break
+    # thrashing legs barely lift the feet: most of the swing's height is missing
+    assert 0.5 < max(costs) <= 1.0
+
+
+def test_turns_walk_the_setpoint_round_at_the_commanded_yaw_rate(setup, coupled) -> None:
+    from twin.envs.config import TurnsConfig
+
+    turns = TurnsConfig(prob=1.0, max_yaw_rate_dps=20.0, max_speed_mps=1.0, yaw_accel_dps2=40.0)
+    env = _env(
+        setup, coupled.model_copy(update={"env": coupled.env.model_copy(update={"turns": turns})})
+    )
+    env.reset(seed=4)
+    dt = env.plant.dt_s
+    r_max, dr_max = np.radians(20.0), np.radians(40.0) * dt
+    rng = np.random.default_rng(2)
+    yaws, rates, speeds = [], [], []
+    for _ in range(60):
+        psi, r_before = env._heading, env._r_ref
+        action = rng.uniform(-0.3, 0.3, 4)
+        begin = env._step_begin(action)
+        setpoints = begin[1]
+        # each tick's yaw: the heading turned by the ramped rate, NED (clockwise)
+        yaw = np.array([sp[3] for sp in setpoints])
+        obs = env.robot.policy_step(begin[0], setpoints, *env._step_buffers())
+        _, _, terminated, _, _ = env._step_end(begin[0], obs, begin[2], begin[3])
+        assert abs(env._r_cmd) <= r_max
+        assert np.all(np.abs(np.diff(np.r_[-psi, yaw])) <= (r_max + 1e-12) * dt)
+        assert abs(env._r_ref - r_before) <= dr_max * env.frame_skip + 1e-12
+        # the velocity setpoint along the heading (north-east, NED)
+        (n, e, _), (vn, ve, _), _, y = setpoints[-1]
+        v = np.hypot(vn, ve)
+        if v > 0:
+            np.testing.assert_allclose([vn / v, ve / v], [np.cos(y), np.sin(y)], atol=1e-12)
+        yaws.append(y)
+        rates.append(env._r_cmd)
+        speeds.append(env._v_cmd)
+        if terminated:
+            break
+    rates, speeds = np.array(rates), np.array(speeds)
+    assert np.any(rates != 0.0)  # it turned
+    assert np.all(rates[speeds > 1.0] == 0.0)  # only up to the turns' speed
+    assert np.ptp(yaws) > np.radians(5.0)
+    # the robot's heading followed the setpoint's
+    assert abs(((env._readings.yaw_rad - yaws[-1] + np.pi) % (2 * np.pi)) - np.pi) < np.radians(
+        15.0
+    )
+
+
 def test_a_clock_term_needs_the_legs_gait_clock(setup, coupled) -> None:
     legs = setup.legs.model_copy(
         update={"env": setup.legs.env.model_copy(update={"gait_clock": None})}
