@@ -110,7 +110,9 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     paper's Algorithm 2 gives a forward velocity; the autopilot's setpoint follows it at
     ``setpoint_accel_mps2`` (the velocity and the position it integrates to).  With
     ``stand_prob`` an Algorithm-2 jump is a standing phase instead: the setpoint goes to 0 m/s
-    for the next k steps and Algorithm 1 asks for both feet down.
+    for the next k steps and Algorithm 1 asks for both feet down.  With ``turns`` a jump may
+    also start a turn: the setpoint's heading turns at a yaw rate drawn for the next k steps
+    (up to the turns' speed), the autopilot's yaw setpoint with it.
 
     **Action space.** ``Box(-1, 1, (4,))``, as ``PseudoLocomotion-v0``: servo targets mapped
     onto the joint range; hip_L, knee_L, hip_R, knee_R.
@@ -142,7 +144,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     phase; the body's own velocity never is below epsilon).  Optional terms (``reward_terms``,
     weight 0 = off): ``hip_torque``, ``ground_force``, ``action_rate``, ``pitch_rate``,
     ``pitch``, ``flight``, ``feet_off``, ``clock`` (the share of the step and the feet whose
-    contact is not the gait clock's pattern, while the body moves).  The reward is the sum of
+    contact is not the gait clock's pattern, while the body moves), ``swing_height`` (the swing
+    feet's shortfall below the clock's half-sine swing of ``swing_height_m``, in that height).
+    The legs' clock may run at a fixed frequency or at the cadence of dynamic similarity at the
+    walking command (``env.gait_clock.cadence: similarity``).  The reward is the sum of
     the terms in ``info``; ``info["score"]`` is Algorithm 1's part, and
     ``info["episode_score"]`` its running sum, the figure reported.
 
