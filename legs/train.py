@@ -338,7 +338,8 @@ def train(
     )
     curve = run_dir / "learning_curve.csv"
     t0 = time.perf_counter()
-    start = model.num_timesteps
+    # a new run (scratch or a fine-tune) counts from 0, whatever count a loaded model carries
+    start = model.num_timesteps if resume is not None else 0
     model.learn(
         total_timesteps=total,
         callback=CallbackList(

@@ -175,7 +175,11 @@ def test_train_smoke_writes_model_export_and_curve(tmp_path):
         "--fine-tune", str(out / "model.zip"), "--json", "--out", str(out3),
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
-    assert 300 <= json.loads(r.stdout)["samples"] < s["samples"]
+    tuned = json.loads(r.stdout)
+    assert 300 <= tuned["samples"] < s["samples"]
+    # the run's own samples (its pace's), not less the loaded model's count
+    assert tuned["samples_this_run"] == tuned["samples"]
+    assert tuned["samples_per_s"] > 0
 
 
 def test_bench_legs_json(tmp_path):
