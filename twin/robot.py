@@ -36,7 +36,7 @@ from twin.autopilot import MOTORS_OFF, Autopilot
 from twin.cosim.plant import Plant, PlantState
 from twin.errors import InputError
 from twin.onboard.imu import IMU_STREAM, ImuBlock, ImuModel
-from twin.onboard.loop import Onboard
+from twin.onboard.loop import measured_onboard
 from twin.onboard.mocap import MocapConfig, MocapModel
 from twin.scenario import Reference
 from twin.settings import Setup
@@ -100,22 +100,14 @@ class Robot:
                 )
         self.policy_ticks = setup.ticks(setup.twin.rates.policy_hz, "rates.policy_hz")
         self.mocap_ticks = setup.ticks(est_cfg.mocap.rate_hz, "mocap.rate_hz")
-        self.onboard = Onboard(
-            setup.legs,
-            est_cfg.estimator,
+        self.onboard = measured_onboard(
+            setup,
             self.policy,
-            policy_ticks=self.policy_ticks,
-            loop=loop,
             joint_sensors=plant.legs,
             lever_m=plant.lever_m,
-            # the height its body state is measured from: where the hip is held as it walks
-            ride_height_m=setup.twin.coupling.ride_height_m
-            + setup.twin.autopilot.walk_height_offset_m(),
-            stand=setup.twin.policy.stand,
-            targets=setup.twin.policy.targets,
             seed=seed,
+            loop=loop,
             observation=observation,
-            substeps=self.substeps,
         )
         self._needs_body = self.onboard.needs_body
         self._similarity_clock = self.onboard.obs.similarity_clock

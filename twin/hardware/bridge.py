@@ -49,7 +49,7 @@ from twin.hardware.mocap_in import Pose
 from twin.hardware.servo_out import ServoOutput
 from twin.hardware.vehicle_in import VehicleLink
 from twin.onboard.estimator import VelocityEstimator
-from twin.onboard.loop import Onboard
+from twin.onboard.loop import Onboard, measured_onboard
 from twin.onboard.mocap import MocapFrame
 from twin.settings import Setup
 
@@ -163,20 +163,13 @@ class Bridge:
             )
             self.joints = ServoJoints(plant.legs.joint_low, plant.legs.joint_high)
             self.lever_m = plant.lever_m
-            self.onboard = Onboard(
-                setup.legs,
-                setup.estimation.estimator,
+            self.onboard = measured_onboard(
+                setup,
                 self.policy,
-                policy_ticks=policy_ticks,
-                loop="measured",
                 joint_sensors=self.joints,  # type: ignore[arg-type]
                 lever_m=plant.lever_m,
-                ride_height_m=setup.twin.coupling.ride_height_m
-                + setup.twin.autopilot.walk_height_offset_m(),
-                stand=setup.twin.policy.stand,
-                targets=setup.twin.policy.targets,
                 seed=seed,
-                substeps=setup.substeps,
+                loop="measured",
             )
             self.onboard.obs.rng = None  # the servos' own readout noise, none added
             if hw.support is not None and setup.twin.autopilot.walk_mode == "weight_support":

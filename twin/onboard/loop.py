@@ -57,6 +57,30 @@ def body_state(
     )  # fmt: skip
 
 
+def measured_onboard(setup, policy, *, joint_sensors, lever_m: float, seed: int, **kw) -> Onboard:
+    """The onboard loop of ``setup`` (a :class:`twin.settings.Setup`: its legs, estimator,
+    policy rate, loop, standing and targets) on the robot's joints and its CG's lever above the
+    hip, its body state measured from where the walking mode holds the hip; ``kw``: the rest of
+    :class:`Onboard`'s (``loop``, ``observation``).  One build for the twin's robot and the
+    hardware bridge."""
+    tw = setup.twin
+    kw.setdefault("loop", tw.policy.joint_angles)
+    return Onboard(
+        setup.legs,
+        setup.estimation.estimator,
+        policy,
+        policy_ticks=setup.ticks(tw.rates.policy_hz, "rates.policy_hz"),
+        joint_sensors=joint_sensors,
+        lever_m=lever_m,
+        ride_height_m=tw.coupling.ride_height_m + tw.autopilot.walk_height_offset_m(),
+        stand=tw.policy.stand,
+        targets=tw.policy.targets,
+        seed=seed,
+        substeps=setup.substeps,
+        **kw,
+    )
+
+
 class Onboard:
     """The robot's computer.  ``policy_ticks``: ticks per policy step (the clock's divider).
     ``joint_sensors``: the robot's legs, read in the ``measured`` loop (on hardware, the servos'
