@@ -154,26 +154,30 @@ class Observation:
 
     def clock_phase(self, step: int) -> float:
         """The gait clock's phase (cycles, in [0, 1)) at policy step ``step`` (0: the first;
-        a similarity clock's: one of the last two steps built, or the next)."""
+        a similarity clock's: one of the last two steps built, or a later one)."""
         return self.clock_at(step)[0]
 
     def clock_at(self, step: int) -> tuple[float, float]:
         """The gait clock's phase (cycles, in [0, 1)) at policy step ``step`` and its
         frequency over that step (Hz): a fixed clock's at any step; a similarity clock's at
         one of the last two steps built (:meth:`build` sets the step's frequency from its
-        speed), or the next (its frequency then unknown, 0)."""
+        speed), or a later one (its frequency then unknown, 0): the next, or one after steps
+        the policy did not run (a flight's standing), the phase held since the last."""
         if not self._similarity:
             return (step * self._policy_dt_s * self.clock_hz) % 1.0, self.clock_hz
         if step == 0:
             return 0.0, self._clock_steps.get(0, (0.0, 0.0))[1]
         if step in self._clock_steps:
             return self._clock_steps[step]
-        if step - 1 in self._clock_steps:
-            phase, hz = self._clock_steps[step - 1]
+        last = max(self._clock_steps, default=-1)
+        if last < 0:
+            return 0.0, 0.0  # the policy's first step of a flight that began standing
+        if step > last:
+            # the next step, or a later one after steps the policy did not run (the legs
+            # stood, `twin fly`'s stand segments): the clock stood still with them
+            phase, hz = self._clock_steps[last]
             return (phase + self._policy_dt_s * hz) % 1.0, 0.0
-        raise ValueError(
-            f"the gait clock at step {step}: it has run to {max(self._clock_steps, default=-1)}"
-        )
+        raise ValueError(f"the gait clock at step {step}: it has run to {last}")
 
     @property
     def similarity_clock(self) -> bool:

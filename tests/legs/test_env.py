@@ -91,6 +91,13 @@ def test_a_similarity_clock_runs_at_the_cadence_of_dynamic_similarity(legs_cfg):
         prev = phase
         phase = (phase + dt * obs.similarity_cadence_hz(v)) % 1.0
     assert obs.clock_at(len(speeds))[0] == pytest.approx(phase)  # the next, from the last
+    # steps the policy did not run (a flight's stand segments): the clock stood still with them
+    later = len(speeds) + 40
+    assert obs.clock_at(later) == pytest.approx((phase, 0.0))
+    out = obs.build(0.5, q, step=later)
+    np.testing.assert_allclose(
+        out[-2:], [np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)], atol=1e-6
+    )
     with pytest.raises(ValueError, match="gait clock at step"):
         obs.clock_at(2)
     obs.build(0.5, q, step=0)  # a new episode starts it again
