@@ -161,11 +161,14 @@ class GaitClockConfig(_Strict):
     pattern).  ``cadence``: ``fixed``, a cycle at ``frequency_hz``; ``similarity``, the cycle
     of dynamic similarity at the body's forward speed the policy observes (the speed over the
     stride of ``legs.metrics.similarity_stride_m`` with the model's hip height: a clock that
-    stops when the body stands and quickens with its speed, as animals' walks do)."""
+    stops when the body stands and quickens with its speed, as animals' walks do);
+    ``stride_share``: a similarity clock's stride as a share of that stride (its cadence the
+    inverse share quicker: 0.5 asks for half the stride at twice the cadence)."""
 
     cadence: Literal["fixed", "similarity"] = "fixed"
     frequency_hz: float | None = Field(default=None, gt=0)
     duty: float = Field(gt=0, lt=1)
+    stride_share: float = Field(default=1.0, gt=0, le=1)
 
     @model_validator(mode="after")
     def _frequency(self) -> GaitClockConfig:
@@ -173,6 +176,8 @@ class GaitClockConfig(_Strict):
             raise ValueError("frequency_hz: a fixed cadence needs it")
         if self.cadence == "similarity" and self.frequency_hz is not None:
             raise ValueError("frequency_hz: the similarity cadence takes none (the speed sets it)")
+        if self.cadence == "fixed" and self.stride_share != 1.0:
+            raise ValueError("stride_share: only a similarity cadence takes it")
         return self
 
 

@@ -58,8 +58,10 @@ def test_gait_clock_counts_policy_steps_from_reset(legs_cfg):
     assert env.obs.clock_phase(11) == pytest.approx(11.0 / steps_per_cycle % 1.0)
 
 
-def _similarity_clock(legs_cfg):
-    gc = legs_cfg.env.gait_clock.model_copy(update={"cadence": "similarity", "frequency_hz": None})
+def _similarity_clock(legs_cfg, stride_share=1.0):
+    gc = legs_cfg.env.gait_clock.model_copy(
+        update={"cadence": "similarity", "frequency_hz": None, "stride_share": stride_share}
+    )
     return legs_cfg.model_copy(update={"env": legs_cfg.env.model_copy(update={"gait_clock": gc})})
 
 
@@ -75,6 +77,10 @@ def test_a_similarity_clock_runs_at_the_cadence_of_dynamic_similarity(legs_cfg):
     assert obs.similarity_cadence_hz(0.5) == pytest.approx(1.11, abs=0.01)
     assert obs.similarity_cadence_hz(1.5) / obs.similarity_cadence_hz(0.5) > 1.5
     assert obs.similarity_cadence_hz(0.0) == 0.0  # standing, the clock stands still
+    # a clock of a share of the stride runs the inverse share quicker
+    half = _similarity_clock(legs_cfg, stride_share=0.5)
+    half_obs = PseudoLocomotionEnv(config=half, observation="extended+clock").obs
+    assert half_obs.similarity_cadence_hz(1.0) == pytest.approx(2 * obs.similarity_cadence_hz(1.0))
     # each step's phase runs on at the frequency of the speed the step before observed
     dt = legs_cfg.sim.policy_dt_s
     q = np.zeros(4)
@@ -114,6 +120,8 @@ def test_a_clock_is_fixed_or_similar_and_a_policy_flies_only_its_own(legs_cfg):
         GaitClockConfig(duty=0.6)
     with pytest.raises(ValidationError, match="frequency_hz: the similarity cadence takes none"):
         GaitClockConfig(cadence="similarity", frequency_hz=2.0, duty=0.6)
+    with pytest.raises(ValidationError, match="stride_share: only a similarity cadence takes it"):
+        GaitClockConfig(frequency_hz=2.0, duty=0.6, stride_share=0.5)
     gc = legs_cfg.env.gait_clock
     meta = {"observation": "extended+body+clock"}
     # an export from before the cadence was a setting names the frequency and duty only

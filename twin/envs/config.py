@@ -116,7 +116,9 @@ class ReferenceGaitConfig(_Strict):
     """The scripted reference gait (twin/envs/reference.py): what a gait at the policy's rate
     that knows the plant's state can do on the coupled body."""
 
-    period_s: Annotated[float, Field(gt=0.0)]  # one stride of each leg
+    # one stride of each leg; none: the env's gait clock's (the legs' env.gait_clock, fixed or
+    # at the cadence of dynamic similarity), in its phase, the policy's clock observation
+    period_s: Annotated[float, Field(gt=0.0)] | None
     duty: Annotated[float, Field(gt=0.0, lt=1.0)]  # the share of it a foot is on the ground
     lift_m: _NonNeg  # the swing foot's clearance at mid-swing
     press_m: _NonNeg  # the stance foot's target below the ground, from the measured hip

@@ -370,6 +370,15 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         """The weight the walking mode leaves to the legs now (N)."""
         return (1.0 - self.robot.autopilot.share) * self._weight_n
 
+    def clock_now(self) -> tuple[float, float]:
+        """The gait clock's phase (cycles) at the policy step now and its frequency over the
+        step (Hz): what the observation holds and the clock term scores."""
+        if self._clock is None:
+            raise ValueError(f"{self.setup.source}: the legs' env.gait_clock: none")
+        if self._clock_similarity and not self.clock:
+            raise ValueError("a similarity gait clock runs on the observation's: env.clock true")
+        return self.obs.clock_at(self._step)
+
     def hip_height_error_m(self, r: Readings) -> float:
         """The hip's height above the ride height, from the autopilot's readings (NED CG)."""
         return float(

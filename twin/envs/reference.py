@@ -7,12 +7,14 @@ feet landed (privileged state).  It measures the plant instead: run through
 policy, so that a design change (the servos' stiffness, the walking mode's share) can be judged
 before any training, and it can demonstrate a gait to start one from.
 
-The gait: each leg in turn is on the ground for ``duty`` of a stride of ``period_s``, the legs
-half a stride apart.  On the ground the foot stays where it landed (its target: that point,
-``press_m`` below the ground under the measured hip); in the air it swings from behind the hip
-to ahead of it on a half-sine of height ``lift_m``.  The stride is the distance the body covers
-while a foot stands, ``v * duty * period_s``.  At a setpoint below ``STAND_MPS`` both legs hold
-the zero posture.  Targets are two-link inverse kinematics (the legs' link length and zero
+The gait: each leg in turn is on the ground for ``duty`` of a stride of ``period_s`` (or of
+the env's gait clock, in its phase: the similarity clock's cadence), the legs half a stride
+apart.  On the ground the foot stays where it landed (its target: that point, ``press_m``
+below the ground under the measured hip); in the air it swings from behind the hip to ahead
+of it on a half-sine of height ``lift_m``.  The stride is the distance the body covers while a
+foot stands, ``v * duty * period_s`` (a cycle covers ``v * period_s``: with the similarity
+clock, dynamic similarity's stride).  At a setpoint below ``STAND_MPS`` both legs hold the zero
+posture.  Targets are two-link inverse kinematics (the legs' link length and zero
 posture, ``configs/legs.yaml``), commanded once per policy step like a policy's.
 """
 
@@ -32,10 +34,10 @@ class ReferenceGait:
     """The gait as a policy-like object: ``attach(env)`` once per env, ``act(obs)`` each step
     (the observation is ignored: the gait reads the env's plant)."""
 
-    observation = "extended+body"
-
     def __init__(self, legs: LegsConfig, cfg: ReferenceGaitConfig):
         self.cfg = cfg
+        # the env it drives observes the gait clock where the gait follows it
+        self.observation = "extended+body" + ("+clock" if cfg.period_s is None else "")
         self.link_m = legs.model.link_length_m
         self.lean_rad = legs.model.zero_posture_lean_rad
         self.foot_radius_m = legs.model.foot_radius_m  # the foot's centre is this above ground
@@ -68,9 +70,13 @@ class ReferenceGait:
         r_foot = self.foot_radius_m
         ride = env.ride_height_m - r_foot  # the foot's centre under the hip at the ride height
         hip_x = hip[0] + v * dt  # where the hip will be when these targets hold
-        stride = max(v, 0.0) * cfg.duty * cfg.period_s
         walking = v > STAND_MPS
-        self._phase = (self._phase + dt / cfg.period_s) % 1.0 if walking else 0.0
+        if cfg.period_s is None:  # the env's gait clock, the phase the policy observes
+            self._phase, hz = env.clock_now()
+            stride = max(v, 0.0) * cfg.duty / hz if hz > 0.0 else 0.0
+        else:
+            stride = max(v, 0.0) * cfg.duty * cfg.period_s
+            self._phase = (self._phase + dt / cfg.period_s) % 1.0 if walking else 0.0
         if not walking:  # the twin's stand: the zero posture
             self._planted = [None, None]
             return env.obs.targets_to_action(np.zeros(4))

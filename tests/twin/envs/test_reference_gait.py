@@ -5,6 +5,7 @@ MuJoCo legs, the zero posture while standing, the stance foot held where it land
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -77,3 +78,31 @@ def test_eval_runs_the_reference_gait(tmp_path) -> None:
     (row,) = s["speeds"]
     assert row["speed_mps"] == 0.5 and "fell_at_x_m" in row
     assert np.isfinite(s["return_mean"])
+
+
+def test_without_a_period_the_gait_follows_the_envs_similarity_clock(training) -> None:
+    legs = training.setup.legs
+    gc = legs.env.gait_clock.model_copy(update={"cadence": "similarity", "frequency_hz": None})
+    legs = legs.model_copy(update={"env": legs.env.model_copy(update={"gait_clock": gc})})
+    setup = replace(training.setup, legs=legs)
+    coupled = training.coupled.model_copy(
+        update={"env": training.coupled.env.model_copy(update={"clock": True})}
+    )
+    cfg = training.coupled.reference_gait.model_copy(update={"period_s": None})
+    gait = ReferenceGait(legs, cfg)
+    assert gait.observation == "extended+body+clock"  # the env it drives observes the clock
+    env = PseudoLocomotionCoupledEnv(
+        config=coupled,
+        setup=setup,
+        body_motion=ConstantMotion(0.5, 0.5, 0.05),
+        observation=gait.observation,
+    )
+    obs, _ = env.reset(seed=0)
+    gait.attach(env)
+    for _ in range(40):
+        action = gait.act(obs)
+        # its phase is the clock's the policy observes (sine and cosine, the last two values)
+        turn = 2 * np.pi * gait._phase
+        np.testing.assert_allclose(obs[-2:], [np.sin(turn), np.cos(turn)], atol=1e-6)
+        obs, *_ = env.step(action)
+    assert env.clock_now()[1] == pytest.approx(env.obs.similarity_cadence_hz(0.5))  # 1.1 Hz
