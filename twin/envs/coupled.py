@@ -338,6 +338,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._s_foot_z = np.array([idx.foot_pos.start + 2, idx.foot_pos.start + 5])
         self._sub = {
             "pitch_rad": np.zeros(n),
+            "yaw_rad": np.zeros(n),
             "v_true_mps": np.zeros(n),
             "v_setpoint_mps": np.zeros(n),
         }
@@ -561,6 +562,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             rows[0] = self._readings_first
             self._readings_first = self._readings_rows[-1].copy()
             sub["pitch_rad"][:] = rows[:, PITCH]
+            sub["yaw_rad"][:] = rows[:, YAW]
             sub["v_true_mps"][:] = forward_speed(
                 rows[:, VEL_NED.start], rows[:, VEL_NED.start + 1], rows[:, YAW]
             )

@@ -89,6 +89,9 @@ def run_constant_speed(
         speed_mps=speed_mps, hip_height_m=legs.model.hip_height_m,
     )  # fmt: skip
     pitch = np.degrees(cat["pitch_rad"])
+    # the heading off the walking direction (the setpoint's, constant here): the gait's yaw
+    # moment against the rotors' yaw authority
+    heading = (cat["yaw_rad"] - env.sp.yaw_rad + np.pi) % (2 * np.pi) - np.pi
     # the hip's height off the walking mode's rig height, as the env holds it
     hip_err = cat["hip_pos_m"][:, 2] - env.ride_height_m
     row |= m | {
@@ -98,6 +101,7 @@ def run_constant_speed(
             "std": float(pitch.std()),
         },
         "hip_height_error_m": {"p95": float(np.percentile(np.abs(hip_err), 95))},
+        "heading_error_deg": {"max_abs": float(np.degrees(np.abs(heading).max()))},
         "velocity_rmse_mps": float(np.sqrt(np.mean(np.square(est_err)))),
         "peak_ground_force_n": float(cat["ground_force_n"].max()),
         # the hips' servo torque (their reaction is the airframe's to absorb, issue 9)

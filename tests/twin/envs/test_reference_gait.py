@@ -88,7 +88,7 @@ def test_without_a_period_the_gait_follows_the_envs_similarity_clock(training) -
     coupled = training.coupled.model_copy(
         update={"env": training.coupled.env.model_copy(update={"clock": True})}
     )
-    cfg = training.coupled.reference_gait.model_copy(update={"period_s": None})
+    cfg = training.coupled.reference_gait.model_copy(update={"period_s": None, "press_m": 0.0})
     gait = ReferenceGait(legs, cfg)
     assert gait.observation == "extended+body+clock"  # the env it drives observes the clock
     env = PseudoLocomotionCoupledEnv(
@@ -96,6 +96,7 @@ def test_without_a_period_the_gait_follows_the_envs_similarity_clock(training) -
         setup=setup,
         body_motion=ConstantMotion(0.5, 0.5, 0.05),
         observation=gait.observation,
+        record_substeps=True,
     )
     obs, _ = env.reset(seed=0)
     gait.attach(env)
@@ -104,5 +105,10 @@ def test_without_a_period_the_gait_follows_the_envs_similarity_clock(training) -
         # its phase is the clock's the policy observes (sine and cosine, the last two values)
         turn = 2 * np.pi * gait._phase
         np.testing.assert_allclose(obs[-2:], [np.sin(turn), np.cos(turn)], atol=1e-6)
-        obs, *_ = env.step(action)
+        obs, _, fell, _, info = env.step(action)
+        assert not fell
+        yaw = info["substeps"]["yaw_rad"]  # each tick's heading (the eval's heading error)
+        assert len(yaw) == len(info["substeps"]["pitch_rad"])
+        assert np.abs(yaw).max() < np.radians(training.coupled.env.fall_heading_deg)
+    assert np.abs(yaw).max() > 0.0  # the gait's yaw moment turns the body a little
     assert env.clock_now()[1] == pytest.approx(env.obs.similarity_cadence_hz(0.5))  # 1.1 Hz
