@@ -54,6 +54,7 @@ reward_terms:
   action_rate: 0.0
   pitch_rate: 0.0
   pitch: 0.0
+  heading: 0.0
   flight: 0.0
   feet_off: 0.0
   clock: 0.0

@@ -69,6 +69,9 @@ class RewardTermsConfig(_Strict):
     action_rate: _NonNeg = 0.0  # per squared norm of the change of the normalised action
     pitch_rate: _NonNeg = 0.0  # per (airframe pitch rate, rad/s)^2
     pitch: _NonNeg = 0.0  # per (airframe pitch, rad)^2
+    # per (heading off the one the vehicle is asked to hold, rad)^2: a fall's third cause
+    # (env.fall_heading_deg), the legs' yaw moment beyond the rotors' authority
+    heading: _NonNeg = 0.0
     flight: _NonNeg = 0.0  # per fraction of the step with neither foot on the ground
     feet_off: _NonNeg = 0.0  # per share of the feet off the ground, mean over the step
     # per share of the step and the feet off the gait clock's pattern (the legs' env.gait_clock)

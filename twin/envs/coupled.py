@@ -35,6 +35,7 @@ EXTRA_TERMS = (
     "action_rate",
     "pitch_rate",
     "pitch",
+    "heading",
     "flight",
     "feet_off",
     "clock",
@@ -143,9 +144,10 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     at its last one (``instant``), with ``v_body`` the autopilot's velocity setpoint (the task's
     phase; the body's own velocity never is below epsilon).  Optional terms (``reward_terms``,
     weight 0 = off): ``hip_torque``, ``ground_force``, ``action_rate``, ``pitch_rate``,
-    ``pitch``, ``flight``, ``feet_off``, ``clock`` (the share of the step and the feet whose
-    contact is not the gait clock's pattern, while the body moves), ``swing_height`` (the swing
-    feet's shortfall below the clock's half-sine swing of ``swing_height_m``, in that height).
+    ``pitch``, ``heading``, ``flight``, ``feet_off``, ``clock`` (the share of the step and the
+    feet whose contact is not the gait clock's pattern, while the body moves), ``swing_height``
+    (the swing feet's shortfall below the clock's half-sine swing of ``swing_height_m``, in that
+    height).
     The legs' clock may run at a fixed frequency or at the cadence of dynamic similarity at the
     walking command (``env.gait_clock.cadence: similarity``).  The reward is the sum of
     the terms in ``info``; ``info["score"]`` is Algorithm 1's part, and
@@ -581,8 +583,11 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     def _fallen(self, r: Readings) -> bool:
         if r.tilt_cos < self._fall_cos or abs(self.hip_height_error_m(r)) > self._fall_dz:
             return True
-        heading = (r.yaw_rad - self.sp.yaw_rad + math.pi) % (2.0 * math.pi) - math.pi
-        return bool(abs(heading) > self._fall_heading)
+        return bool(abs(self._heading_error_rad(r)) > self._fall_heading)
+
+    def _heading_error_rad(self, r: Readings) -> float:
+        """The heading off the one the vehicle is asked to hold, in (-pi, pi]."""
+        return (r.yaw_rad - self.sp.yaw_rad + math.pi) % (2.0 * math.pi) - math.pi
 
     def _get_rew(self, v_body: float, action: np.ndarray) -> dict[str, float]:
         rc = self._rcfg
@@ -638,6 +643,9 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             # the airframe's pitch at the step's end: a gait whose stance legs tow the body
             # (the servos pulling the hip back over a planted foot) tilts it to fly on
             "pitch": r.pitch_rad**2,
+            # the heading off the setpoint's at the step's end: a slow stride's stance foot,
+            # 6 cm to the side of the centre line, yaws the body beyond the rotors' 0.28 N m
+            "heading": self._heading_error_rad(r) ** 2,
             # a flight phase, both feet off: Algorithm 1 pays it as a step without support
             # (-beta) when the body moves; the term weighs it beyond that, stopped or moving
             "flight": flight,

@@ -276,6 +276,17 @@ def test_optional_terms_are_off_by_default(setup, coupled) -> None:
     # what each would cost is in info whatever its weight: the hips and the airframe move
     assert info["hip_torque_cost"] > 0 and info["pitch_rate_cost"] > 0 and info["pitch_cost"] > 0
     assert info["action_rate_cost"] == pytest.approx(np.sum(np.square(0.2 - held)), rel=1e-5)
+    r = env._readings  # the heading off the setpoint's, squared
+    off = (r.yaw_rad - env.sp.yaw_rad + np.pi) % (2 * np.pi) - np.pi
+    assert info["heading_cost"] == pytest.approx(off**2) and info["heading_cost"] > 0
+    weighted = coupled.model_copy(
+        update={"reward_terms": coupled.reward_terms.model_copy(update={"heading": 10.0})}
+    )
+    env = _env(setup, weighted)
+    env.reset(seed=1)
+    _, reward, _, _, info = env.step(np.full(4, 0.2))
+    assert info["heading"] == pytest.approx(-10.0 * info["heading_cost"])
+    assert reward == pytest.approx(info["score"] + info["heading"], abs=1e-12)
 
 
 def test_same_seed_same_episode(setup, coupled) -> None:
