@@ -215,6 +215,20 @@ def load_pipeline(path: Path, params: dict[str, Any] | None = None) -> Pipeline:
     path = Path(path)
     raw = read_yaml(path)
     text = path.read_text()
+    if "stages_from" in raw:
+        # another pipeline's stages first (the one beside it: paths are this folder's), then
+        # this file's; a run resumes only with both texts the same
+        name = raw.pop("stages_from")
+        first = path.parent / str(name)
+        if Path(str(name)).name != str(name) or not first.is_file():
+            raise InputError(f"{path}: stages_from: {name}: not a pipeline file beside this one")
+        before = read_yaml(first)
+        if "stages_from" in before:
+            raise InputError(f"{path}: stages_from: {name} takes stages from another (one level)")
+        if not isinstance(before.get("stages"), list) or not isinstance(raw.get("stages"), list):
+            raise InputError(f"{path}: stages_from: both files need a list of stages")
+        raw["stages"] = before["stages"] + raw["stages"]
+        text = f"{first.read_text()}\n# --- {path.name}\n{text}"
     for key, value in (params or {}).items():
         _set_param(raw, key, value, path)
     return Pipeline(validate(raw, PipelineFile, str(path)), path, text, dict(params or {}))

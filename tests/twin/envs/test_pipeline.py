@@ -348,3 +348,27 @@ def test_the_walking_pipeline_is_valid_as_committed() -> None:
     res = run_twin("legs", "train", "--pipeline", str(WALKING), "--dry-run", "--json", cwd=REPO)
     assert res.returncode == 0, res.stderr
     assert [s["samples"] for s in json.loads(res.stdout)["stages"]] == [s.samples for s in stages]
+
+
+def test_a_pipeline_may_run_the_stages_of_the_one_beside_it_first(tmp_path) -> None:
+    first = _derived(tmp_path, lambda d: None)
+    base = yaml.safe_load(first.read_text())
+    more = dict(base, stages=[dict(base["stages"][-1], name="more")], stages_from=first.name)
+    then = tmp_path / "then.yaml"
+    then.write_text(yaml.safe_dump(more, sort_keys=False))
+    pipe = load_pipeline(then)
+    names = [s.name for s in pipe.file.stages]
+    assert names == [s["name"] for s in base["stages"]] + ["more"]
+    validate_pipeline(pipe)  # the stages chain across the files
+    # a run resumes only while neither file has changed
+    assert first.read_text() in pipe.text and then.read_text() in pipe.text
+    for name, says in [
+        ("nope.yaml", "stages_from: nope.yaml: not a pipeline file beside this one"),
+        (str(first), "not a pipeline file beside this one"),  # a path, not a neighbour's name
+        (then.name, "takes stages from another (one level)"),
+    ]:
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(yaml.safe_dump(dict(more, stages_from=name), sort_keys=False))
+        with pytest.raises(InputError, match=r"bad\.yaml: stages_from: ") as err:
+            load_pipeline(bad)
+        assert says in str(err.value)
