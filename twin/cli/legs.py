@@ -76,6 +76,14 @@ def train_cmd(
     dry_run: Annotated[
         bool, typer.Option(help="With --pipeline: check the file, print its stages, train none.")
     ] = False,
+    from_changed: Annotated[
+        bool,
+        typer.Option(
+            help="With --pipeline and the --out of a run whose file has changed since: keep its "
+            "stages before the first changed one, move the rest into superseded/ and train "
+            "them again."
+        ),
+    ] = False,
 ) -> None:
     """Train the leg policy with PPO (paper Table I); logs, checkpoints, learning curve."""
     from legs.train import plot_learning_curve, train
@@ -88,10 +96,14 @@ def train_cmd(
         given = [k for k, v in given.items() if v is not None] + ["--env"] * (env != "paper")
         if given:
             raise InputError(f"--pipeline: {given[0]}: the stages' settings are the file's")
-        train_pipeline(pipeline, out, seed, json_, dry_run, machine_settings(n_envs, vec_env))
+        train_pipeline(
+            pipeline, out, seed, json_, dry_run, machine_settings(n_envs, vec_env), from_changed
+        )
         return
     if dry_run:
         raise InputError("--dry-run: only with --pipeline")
+    if from_changed:
+        raise InputError("--from-changed: only with --pipeline")
     if env not in ("paper", "coupled"):
         raise InputError(f"--env: {env!r}: must be paper or coupled")
     if resume is not None and fine_tune is not None:

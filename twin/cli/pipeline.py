@@ -19,10 +19,17 @@ def machine_settings(n_envs: int | None, vec_env: str | None) -> dict[str, Any]:
 
 
 def train_pipeline(
-    path: Path, out: Path | None, seed: int, json_: bool, dry_run: bool, machine: dict
+    path: Path,
+    out: Path | None,
+    seed: int,
+    json_: bool,
+    dry_run: bool,
+    machine: dict,
+    from_changed: bool = False,
 ) -> None:
     """``twin legs train --pipeline``: every stage into one run folder; ``out`` holding a run
-    of the same file and seed resumes it."""
+    of the same file and seed resumes it (``from_changed``: of a file changed since, from its
+    first changed stage)."""
     from twin.envs.pipeline import PipelineRun, load_pipeline, plan, table, validate_pipeline
 
     pipe = load_pipeline(path)
@@ -32,7 +39,7 @@ def train_pipeline(
                   for s, p in zip(pipe.file.stages, parts, strict=True)]  # fmt: skip
         finish(None, {"pipeline": str(path), "stages": stages}, json_, plan(pipe, parts))
         return
-    run = PipelineRun.open(pipe, out, seed, machine, log=log)
+    run = PipelineRun.open(pipe, out, seed, machine, from_changed=from_changed, log=log)
     log(f"pipeline {path}, seed {seed}, in {run.path} (tensorboard --logdir {run.path})")
     summary = run.run()
     finish(run.run_dir, summary, json_, table(summary))

@@ -450,6 +450,54 @@ def git_commit() -> dict[str, Any]:
     return {"commit": sha, "dirty": None if dirty is None else bool(dirty)}
 
 
+# what a run writes beside its stages once they are done (PipelineRun.run)
+_RUN_OUTPUTS = ("check", "policy.npz", "policy.json", "policy_sb3.zip", "summary.json",
+                "learning_curve.csv", "learning_curve.png")  # fmt: skip
+
+
+def _specs(pipe: Pipeline) -> list[dict[str, Any]]:
+    """Each stage's definition as the file gives it (what a changed file is compared on)."""
+    return [jsonable(s.model_dump(mode="json")) for s in pipe.file.stages]
+
+
+# a resolved config's path to another of its stage's (they name each other absolutely), which
+# holds the run folder's place: a run moved elsewhere compares the same
+_OWN_CONFIG = re.compile(r"\S*/(\d\d-[^/\s]+/config/)")
+
+
+def _config_texts(stage_dir: Path) -> dict[str, str]:
+    """A stage's resolved configs (``config/``, its parts' included), by relative path, with
+    the run folder's place left out."""
+    return {k: _OWN_CONFIG.sub(r"<run>/\1", v) for k, v in _config_files(stage_dir).items()}
+
+
+def _stage_snapshot(run_dir: Path, old: dict[str, Any]) -> dict[str, Any]:
+    """A run's stage definitions and resolved configs as they were, before a changed file
+    resolves its own over them.  A run from before definitions were recorded has them in its
+    pipeline text."""
+    specs = old.get("stage_specs")
+    if specs is None:
+        try:
+            raw = yaml.safe_load(old.get("pipeline_text", "")) or {}
+            specs = [
+                jsonable(Stage.model_validate(st).model_dump(mode="json"))
+                for st in raw.get("stages", [])
+            ]
+        except (yaml.YAMLError, ValueError):
+            specs = []  # nothing comparable: every stage trains again
+    configs = {f: _config_texts(run_dir / f) for f in old.get("stages", [])}
+    raw_configs = {f: _config_files(run_dir / f) for f in old.get("stages", [])}
+    return {"specs": specs, "configs": configs, "raw": raw_configs}
+
+
+def _config_files(stage_dir: Path) -> dict[str, str]:
+    """A stage's resolved configs as written, by relative path."""
+    cfg = stage_dir / "config"
+    if not cfg.is_dir():
+        return {}
+    return {str(p.relative_to(cfg)): p.read_text() for p in sorted(cfg.rglob("*.yaml"))}
+
+
 def _read_json(path: Path) -> dict[str, Any] | None:
     return json.loads(path.read_text()) if path.is_file() else None
 
@@ -557,23 +605,42 @@ class PipelineRun:
         out: Path | None,
         seed: int,
         machine: dict[str, Any] | None = None,
+        *,
+        from_changed: bool = False,
         **kw: Any,
     ) -> PipelineRun:
         """A new run folder (``out``, or ``runs/<UTC time>-legs-pipeline/``), or the run in
-        ``out`` resumed: the same pipeline text, sweep settings and seed, or bad input.  The
-        whole file is checked before the folder is made."""
+        ``out`` resumed: the same pipeline text, sweep settings and seed, or bad input.  With
+        ``from_changed`` the run's file may have changed since: the stages before the first
+        changed one (its definition or its resolved configs) are kept, that one and the rest
+        are moved aside into ``superseded/<UTC time>/`` and trained again (the training is
+        seeded: the same stages give the same models).  The whole file is checked before the
+        folder is made."""
         machine = dict(machine or {})
         validate_pipeline(pipe, machine)
         old = _read_json(Path(out) / RUN_JSON) if out is not None else None
         if old is not None:
             for key, now in (("pipeline_text", pipe.text), ("params", pipe.params), ("seed", seed)):
+                if key == "pipeline_text" and from_changed:
+                    continue
                 if old.get(key) != jsonable(now):
                     what = "pipeline file" if key == "pipeline_text" else key
+                    hint = (
+                        ", give a new folder, or --from-changed to keep its stages before the"
+                        " first changed one"
+                        if key == "pipeline_text"
+                        else ", or give a new folder"
+                    )
                     raise InputError(
                         f"--out: {out}: a run of another {what} ({old['pipeline']}, seed "
-                        f"{old['seed']}); resume it with the same, or give a new folder"
+                        f"{old['seed']}); resume it with the same{hint}"
                     )
             run = RunDir(Path(out))
+            if old.get("pipeline_text") != pipe.text:
+                before = _stage_snapshot(run.path, old)
+                changed = cls(pipe, run, seed, machine, **kw)  # the new file's configs
+                changed._supersede(old, before)
+                return changed
         else:
             run = RunDir.create("legs-pipeline", out)
             _write_json(
@@ -585,11 +652,71 @@ class PipelineRun:
                     "seed": seed,
                     "machine": machine,
                     "stages": [stage_folder(i, s) for i, s in enumerate(pipe.file.stages)],
+                    "stage_specs": _specs(pipe),
                 }
                 | git_commit(),
             )
             (run.path / "pipeline.yaml").write_text(pipe.text)
         return cls(pipe, run, seed, machine, **kw)
+
+    def _supersede(self, old: dict[str, Any], before: dict[str, Any]) -> None:
+        """After the file changed: move the old run's stages from the first changed one on
+        (and the run's export, check and summary) into ``superseded/<UTC time>/``, with their
+        configs as they were, and record the change in the run's json."""
+        import datetime as dt
+
+        specs, old_specs = _specs(self.pipe), before["specs"]
+        folders = [stage_folder(i, s) for i, s in enumerate(self.pipe.file.stages)]
+        keep = 0
+        for i, folder in enumerate(folders):
+            same = (
+                i < len(old_specs)
+                and old_specs[i] == specs[i]
+                and i < len(old["stages"])
+                and old["stages"][i] == folder
+                and before["configs"].get(folder) == _config_texts(self.path / folder)
+            )
+            if not same:
+                break
+            keep = i + 1
+        stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
+        aside = self.path / "superseded" / stamp
+        moved = []
+        for folder in old["stages"][keep:]:
+            src = self.path / folder
+            if not src.exists():
+                continue
+            aside.mkdir(parents=True, exist_ok=True)
+            shutil.move(src, aside / folder)
+            cfg = aside / folder / "config"
+            shutil.rmtree(cfg, ignore_errors=True)  # the new file's, written by the resolve
+            for rel, text in before["raw"].get(folder, {}).items():
+                (cfg / rel).parent.mkdir(parents=True, exist_ok=True)
+                (cfg / rel).write_text(text)
+            moved.append(folder)
+        for name in _RUN_OUTPUTS:
+            if (self.path / name).exists():
+                aside.mkdir(parents=True, exist_ok=True)
+                shutil.move(self.path / name, aside / name)
+        if aside.exists():
+            (aside / "pipeline.yaml").write_text(old.get("pipeline_text", ""))
+        run = dict(old)
+        run |= {
+            "pipeline": str(self.pipe.path),
+            "pipeline_text": self.pipe.text,
+            "stages": folders,
+            "stage_specs": specs,
+            "superseded": [
+                *old.get("superseded", []),
+                {"at": stamp, "kept": keep, "moved": moved, "folder": self._rel(aside)},
+            ],
+        }
+        _write_json(self.path / RUN_JSON, run)
+        (self.path / "pipeline.yaml").write_text(self.pipe.text)
+        kept = ", ".join(folders[:keep]) or "none"
+        self.log(f"the pipeline file changed: stages kept {kept}; the rest trained again")
+        # the stages moved aside had the new configs written into their old folders
+        self.parts = resolve(self.pipe, self.path, self.machine)
 
     # --- stages -------------------------------------------------------------------------
 

@@ -372,3 +372,38 @@ def test_a_pipeline_may_run_the_stages_of_the_one_beside_it_first(tmp_path) -> N
         with pytest.raises(InputError, match=r"bad\.yaml: stages_from: ") as err:
             load_pipeline(bad)
         assert says in str(err.value)
+
+
+def test_a_changed_file_resumes_from_its_first_changed_stage(tmp_path) -> None:
+    def two_stages(d):
+        d["stages"] = d["stages"][:2]
+        d.pop("check", None)
+
+    path = _derived(tmp_path, two_stages)
+    out = tmp_path / "run"
+    res = run_twin("legs", "train", "--pipeline", str(path), "--out", str(out), cwd=tmp_path)
+    assert res.returncode == 0, res.stderr[-2000:]
+    first = (out / "01-scratch" / "manifest.json").read_text()
+    second = _manifest(out, "02-terms")
+    # the second stage longer: refused as it was, unless asked to go on from the change
+    data = yaml.safe_load(path.read_text())
+    data["stages"][1]["samples"] = 768
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    res = run_twin("legs", "train", "--pipeline", str(path), "--out", str(out), cwd=tmp_path)
+    assert res.returncode == 2 and "--from-changed to keep its stages" in res.stderr
+    moved = tmp_path / "moved"  # a run folder may move
+    out.rename(moved)
+    res = run_twin("legs", "train", "--pipeline", str(path), "--out", str(moved),
+                   "--from-changed", "--json", cwd=tmp_path)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "stage 1/2 scratch: done, skipped" in res.stderr
+    assert (moved / "01-scratch" / "manifest.json").read_text() == first  # kept as it was
+    again = _manifest(moved, "02-terms")
+    assert again["samples"] >= 768 > second["samples"]
+    run = json.loads((moved / "run.json").read_text())
+    (change,) = run["superseded"]
+    assert change["kept"] == 1 and change["moved"] == ["02-terms"]
+    aside = moved / change["folder"]
+    assert _manifest(aside, "02-terms") == second  # the old stage kept aside, not lost
+    assert "samples: 512" in (aside / "pipeline.yaml").read_text()
+    assert run["pipeline_text"] == path.read_text()
