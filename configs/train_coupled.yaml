@@ -58,6 +58,8 @@ reward_terms:
   flight: 0.0
   feet_off: 0.0
   clock: 0.0
+  swing_height: 0.0
+  periodic: 0.0
 # The scripted reference gait (`twin legs eval --env coupled --policy reference`): two-link
 # inverse kinematics at the policy's 20 Hz with the plant's state in hand (the hip, the planted
 # feet), the swing foot on a half-sine.  Every figure a choice: a stride of 0.67 s (1.5 Hz, the

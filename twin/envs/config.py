@@ -79,6 +79,10 @@ class RewardTermsConfig(_Strict):
     # per shortfall of the swing feet below the clock's swing of env.swing_height_m (its
     # share of that height, the mean over the swings' rows), while the body moves
     swing_height: _NonNeg = 0.0
+    # per the gait clock's phases scored smoothly while the body moves (Siekmann et al. 2021):
+    # a swing foot's ground force over the legs' share of the weight, a stance foot's speed
+    # over the command's, each at most 1, the mean over the rows and feet
+    periodic: _NonNeg = 0.0
 
 
 class TurnsConfig(_Strict):

@@ -40,6 +40,7 @@ EXTRA_TERMS = (
     "feet_off",
     "clock",
     "swing_height",
+    "periodic",
 )
 
 
@@ -99,6 +100,23 @@ def swing_cost(foot_z, phase, duty, ground_z, height_m, first):
     return total / (count * height_m) if count else 0.0
 
 
+def periodic_cost(touch_n, speed, phase, duty, force_n, speed_mps, first):
+    """The gait clock's phases scored smoothly (Siekmann et al., "Sim-to-real learning of all
+    common bipedal gaits via periodic reward composition", ICRA 2021), from row ``first`` on:
+    each foot in its swing (the clock at ``phase`` has it in the air: the left foot down the
+    first ``duty`` of each cycle, the right half a cycle later) pays its ground force over
+    ``force_n``, in its stance its speed (``speed``, a row each) over ``speed_mps``, each at
+    most 1; the mean over the rows and feet."""
+    total = 0.0
+    for i in range(first, touch_n.shape[0]):
+        for f in range(2):
+            if (phase[i] - 0.5 * f) % 1.0 < duty:
+                total += min(speed[i, f] / speed_mps, 1.0)
+            else:
+                total += min(touch_n[i, f] / force_n, 1.0)
+    return total / (2 * (touch_n.shape[0] - first))
+
+
 class PseudoLocomotionCoupledEnv(gym.Env):
     """Make the legs walk under a quadrotor that really carries them (issue 9).
 
@@ -147,7 +165,8 @@ class PseudoLocomotionCoupledEnv(gym.Env):
     ``pitch``, ``heading``, ``flight``, ``feet_off``, ``clock`` (the share of the step and the
     feet whose contact is not the gait clock's pattern, while the body moves), ``swing_height``
     (the swing feet's shortfall below the clock's half-sine swing of ``swing_height_m``, in that
-    height).
+    height), ``periodic`` (the clock's phases scored smoothly: a swing foot's force, a stance
+    foot's speed).
     The legs' clock may run at a fixed frequency or at the cadence of dynamic similarity at the
     walking command (``env.gait_clock.cadence: similarity``).  The reward is the sum of
     the terms in ``info``; ``info["score"]`` is Algorithm 1's part, and
@@ -328,6 +347,9 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._v_first = 0.0
         self._speed = np.zeros((n, 2))  # each foot's speed, a row a tick
         self._cost_kernel = compiled(step_costs)  # every policy step
+        self._periodic_kernel = compiled(periodic_cost)
+        if cfg.reward_terms.periodic > 0.0 and gc is None:
+            raise ValueError(f"{setup.source}: reward_terms.periodic needs the legs' env.gait_clock")
         self._swing_kernel = compiled(swing_cost)
         # the swing foot's height asked for (reward_terms.swing_height), over its height
         # standing: the foot sensors' site is the foot sphere's centre
@@ -620,6 +642,21 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             if clock_on and self._swing_m is not None
             else 0.0
         )
+        periodic = (
+            # a foot's force against the legs' share of the weight (what a stance carries), its
+            # speed against the walking command's (a foot dragged along pays 1)
+            self._periodic_kernel(
+                touch_n,
+                speed,
+                phase,
+                gc.duty,
+                self.legs_share_n or self._weight_n,
+                max(v_body, rc.epsilon),
+                first,
+            )
+            if clock_on
+            else 0.0
+        )
         terms = reward_terms_mean(
             v_body,
             touch_n[first:] > 0.0,
@@ -662,6 +699,9 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             # half-sine from lift-off to touchdown), in that height, while the body moves: a
             # shuffle's 2-5 mm pays nearly 1
             "swing_height": swing,
+            # the clock's phases scored smoothly, while the body moves: a swing foot's ground
+            # force, a stance foot's speed (each its share, at most 1)
+            "periodic": periodic,
         }
         for k, c in self._costs.items():
             terms[k] = -getattr(w, k) * c

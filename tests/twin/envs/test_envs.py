@@ -266,6 +266,23 @@ def test_a_clock_term_needs_the_legs_gait_clock(setup, coupled) -> None:
         _env(bare, cfg)
 
 
+def test_the_periodic_term_scores_a_swing_foots_force_and_a_stance_foots_speed() -> None:
+    from twin.envs.coupled import periodic_cost
+
+    # two rows; the clock at 0.1 (left down, right up) then 0.7 (left up, right down)
+    touch = np.array([[3.0, 1.0], [0.0, 2.0]])
+    speed = np.array([[0.2, 0.0], [0.9, 0.05]])
+    cost = periodic_cost(touch, speed, np.array([0.1, 0.7]), 0.6, 4.0, 0.5, 0)
+    # row 0: left stance 0.2 / 0.5, right swing 1 / 4; row 1: left swing 0, right stance 0.1
+    assert cost == pytest.approx((0.4 + 0.25 + 0.0 + 0.1) / 4)
+    assert periodic_cost(touch, speed, np.array([0.1, 0.7]), 0.6, 4.0, 0.5, 1) == pytest.approx(
+        0.05
+    )
+    # each share at most 1: a swing foot pressing hard, a stance foot dragged fast
+    assert periodic_cost(np.array([[9.0, 9.0]]), np.array([[5.0, 5.0]]), np.array([0.1]),
+                         0.6, 4.0, 0.5, 0) == 1.0  # fmt: skip
+
+
 def test_optional_terms_are_off_by_default(setup, coupled) -> None:
     env = _env(setup, coupled)
     obs, _ = env.reset(seed=1)
