@@ -349,7 +349,9 @@ class PseudoLocomotionCoupledEnv(gym.Env):
         self._cost_kernel = compiled(step_costs)  # every policy step
         self._periodic_kernel = compiled(periodic_cost)
         if cfg.reward_terms.periodic > 0.0 and gc is None:
-            raise ValueError(f"{setup.source}: reward_terms.periodic needs the legs' env.gait_clock")
+            raise ValueError(
+                f"{setup.source}: reward_terms.periodic needs the legs' env.gait_clock"
+            )
         self._swing_kernel = compiled(swing_cost)
         # the swing foot's height asked for (reward_terms.swing_height), over its height
         # standing: the foot sensors' site is the foot sphere's centre
