@@ -437,6 +437,76 @@ def _eval_table(s: dict) -> str:
     return "\n".join(lines)
 
 
+def _parse_list(opt: str, text: str, *, low: float, high: float) -> list[float]:
+    """A comma-separated list of numbers in [low, high], or one line of bad input."""
+    try:
+        values = [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise InputError(f"{opt}: {text!r} is not a comma-separated list of numbers") from None
+    if not values or not all(math.isfinite(v) and low <= v <= high for v in values):
+        raise InputError(f"{opt}: {text!r}: give one or more numbers in [{low:g}, {high:g}]")
+    return values
+
+
+@app.command("tradeoff")
+def tradeoff_cmd(
+    config: ConfigOpt = None,
+    out: OutOpt = None,
+    seed: SeedOpt = 0,
+    json_: JsonOpt = False,
+    policy: Annotated[
+        Path | None,
+        typer.Option(help="policy.npz (default: the paper's walker, legs/policies/walker.npz)."),
+    ] = None,
+    scales: Annotated[
+        str, typer.Option(help="Comma-separated scales of its servo targets about the zero pose.")
+    ] = "0.25,0.5,0.75,1",
+    shares: Annotated[
+        str,
+        typer.Option(
+            help="Comma-separated shares of the weight the vehicle carries walking, "
+            "'schedule' among them for the twin's own (autopilot.weight_support)."
+        ),
+    ] = "schedule",
+    speeds: Annotated[str, typer.Option(help="Comma-separated m/s.")] = "0.5,1.0",
+) -> None:
+    """What a natural gait costs the coupled body: a walker's servo targets scaled about the
+    zero posture (stride and swing scaled together), flown at constant speeds for each walking
+    share; each row the gait's figures beside the airframe's peak pitch and the heading's error
+    (twin/envs/tradeoff.py; --config: a coupled training config, default train_walking.yaml)."""
+    from legs.export import NumpyPolicy
+    from twin.envs.tradeoff import table, tradeoff
+    from twin.envs.training import load_training
+
+    scale_list = _parse_list("--scales", scales, low=0.0, high=2.0)
+    items = [x.strip() for x in shares.split(",")]
+    numbers = ",".join(x for x in items if x != "schedule")
+    share_list: list[float | None] = [None] * ("schedule" in items)
+    if numbers or not share_list:
+        share_list += _parse_list("--shares", numbers, low=0.0, high=1.0)
+    speed_list = _parse_speeds(speeds, [])
+    path = policy or SHIPPED_POLICY
+    if not path.is_file():
+        raise InputError(f"--policy: {path}: no such file")
+    pol = NumpyPolicy.load(path)
+    tr = load_training(config or default_config("train_walking.yaml"))
+    run = RunDir.create("legs-tradeoff", out)
+    run.write_config({"coupled": tr.coupled.model_dump(), "policy": str(path)})
+    from tqdm import tqdm
+
+    n = len(scale_list) * len(share_list) * len(speed_list)
+    with tqdm(total=n, desc="tradeoff", unit="flight", leave=False) as bar:
+        try:
+            rows = tradeoff(
+                pol, tr, scales=scale_list, shares=share_list, speeds=speed_list, seed=seed,
+                progress=lambda: bar.update(1),
+            )  # fmt: skip
+        except ValueError as exc:  # a policy whose observation the env cannot give
+            raise InputError(f"--policy: {path}: {exc}") from None
+    summary = {"policy": str(path), "config": str(tr.source), "seed": seed, "rows": rows}
+    finish(run, summary, json_, table(rows))
+
+
 @app.command("export")
 def export_cmd(
     model: Annotated[Path, typer.Option(help="An SB3 model or checkpoint .zip.")],
