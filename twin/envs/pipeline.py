@@ -597,6 +597,16 @@ class PipelineRun:
         self.path = run.path.resolve()
         self.progress, self.log = progress, log
         self.parts = resolve(pipe, self.path, machine)
+        # the evaluation's and the check's configs as they are now: a config edited while
+        # the run trains does not reach its later stages (their own are resolved above)
+        ev, chk = pipe.file.eval, pipe.file.check
+        self._eval_tr = load_training(pipe.folder / ev.config) if ev.config is not None else None
+        self._check_setup = None
+        if chk is not None:
+            from twin.settings import load_setup
+
+            scenario = pipe.folder / chk.scenario if chk.scenario is not None else None
+            self._check_setup = load_setup(pipe.folder / chk.config, scenario=scenario)
 
     @classmethod
     def open(
@@ -819,9 +829,8 @@ class PipelineRun:
         return state
 
     def _eval_training(self, i: int) -> CoupledTraining:
-        ev = self.pipe.file.eval
-        if ev.config is not None:
-            return load_training(self.pipe.folder / ev.config)
+        if self._eval_tr is not None:
+            return self._eval_tr
         part = self.parts[i][-1]
         return part.training if part.training is not None else load_training(None)
 
@@ -962,15 +971,14 @@ class PipelineRun:
 
         from legs.export import NumpyPolicy
         from twin.flights.walk_check import check_policy, with_seeds
-        from twin.settings import load_setup
 
         done = _read_json(self.path / "check" / "summary.json")
         if done is not None:
             return done
         spec = self.pipe.file.check
         policy = self.stage_dir(len(self.parts) - 1) / "policy.npz"
-        scenario = self.pipe.folder / spec.scenario if spec.scenario is not None else None
-        setup = load_setup(self.pipe.folder / spec.config, scenario=scenario)
+        setup = self._check_setup
+        assert setup is not None  # the file has its check
         setup = with_seeds(dataclasses.replace(setup, policy_path=policy.resolve()), spec.seeds)
         episodes = spec.episodes or setup.legs.eval.episodes
         out = RunDir(self.path / "check.partial")

@@ -407,3 +407,17 @@ def test_a_changed_file_resumes_from_its_first_changed_stage(tmp_path) -> None:
     assert _manifest(aside, "02-terms") == second  # the old stage kept aside, not lost
     assert "samples: 512" in (aside / "pipeline.yaml").read_text()
     assert run["pipeline_text"] == path.read_text()
+
+
+def test_configs_edited_while_a_run_trains_do_not_reach_it(tmp_path) -> None:
+    from twin.envs.pipeline import PipelineRun
+
+    evaluated = tmp_path / "eval.yaml"
+    evaluated.write_text(
+        f"base: {REPO / 'configs' / 'train_walking.yaml'}\ntwin: {REPO / 'configs' / 'twin.yaml'}\n"
+    )
+    path = _derived(tmp_path, lambda d: d["eval"].update(config=str(evaluated)))
+    run = PipelineRun.open(load_pipeline(path), tmp_path / "run", 0)
+    evaluated.write_text("reward_terms: {pitch: nope}\n")  # edited after the run began
+    tr = run._eval_training(0)  # what each stage's evaluation flies on
+    assert tr.coupled.reward_terms.pitch == 10.0  # train_walking.yaml's, as it was
