@@ -180,6 +180,14 @@ class GaitClockConfig(_Strict):
             raise ValueError("stride_share: only a similarity cadence takes it")
         return self
 
+    def meta(self) -> dict:
+        """What a policy's export records of its clock (``stride_share`` where it is not 1,
+        so that an export from before it was a setting reads the same)."""
+        d = self.model_dump()
+        if d["stride_share"] == 1.0:
+            del d["stride_share"]
+        return d
+
 
 class EnvConfig(_Strict):
     episode_steps: int = Field(ge=1)

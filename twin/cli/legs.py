@@ -551,7 +551,7 @@ def export_cmd(
     if observation_parts(obs)[2]:
         # the clock it was trained on, which the loops that run it check theirs against: the
         # one its training run recorded, else the config's
-        meta["gait_clock"] = _trained_clock(model, cfg.env.gait_clock.model_dump(), config)
+        meta["gait_clock"] = _trained_clock(model, cfg.env.gait_clock.meta(), config)
     from_sb3(sb3, meta).save(out)
     finish(None, {"policy": str(out)} | meta, json_, f"policy written to {out}")
 
@@ -573,9 +573,7 @@ def _trained_clock(model: Path, clock: dict, config: Path | None) -> dict:
     from legs.config import GaitClockConfig
 
     # (a run's config from before the clock's cadence was a setting names none: fixed)
-    recorded = validate(
-        recorded, GaitClockConfig, f"{run_config}: legs.env.gait_clock"
-    ).model_dump()
+    recorded = validate(recorded, GaitClockConfig, f"{run_config}: legs.env.gait_clock").meta()
     if config is not None and recorded != clock:
         raise InputError(
             f"--config: {config}: env.gait_clock {clock} is not the clock {model}'s run trained "

@@ -105,7 +105,7 @@ class CoupledTraining:
     def _clock_meta(self) -> dict:
         """A +clock policy's clock (the loops that run it check theirs against it)."""
         gc = self.legs.env.gait_clock
-        return {"gait_clock": gc.model_dump()} if self.coupled.env.clock and gc else {}
+        return {"gait_clock": gc.meta()} if self.coupled.env.clock and gc else {}
 
 
 def load_training(path: Path | None = None, train_overrides: dict | None = None) -> CoupledTraining:
