@@ -1,0 +1,24 @@
+# The natural walker (a walk's look across 0.25-1.5 m/s and in turns): `twin legs train
+# --pipeline configs/pipeline_gait.yaml --seed N` trains it from scratch into one run folder
+# (twin/envs/pipeline.py).  Paths are relative to this file.
+what: the natural walker (configs/twin_gait.yaml's robot), from scratch
+eval:
+  config: train_gait.yaml
+  speeds_mps: [0.5, 1.0, 1.5]
+  episodes: 4
+check:
+  config: twin_gait.yaml
+  seeds: [0, 1, 2, 3]
+stages:
+  # from scratch on the similarity clock with the gait's terms (train_gait.yaml): the run it
+  # repeats (docs/runs/gait_study.md, g8) flew the whole range scenario at 2.5M, swing 27-49 mm
+  # and strides 0.53-0.73 of similarity's, both feet off 14-33 % and the pitch 7-17 deg
+  - name: scratch
+    config: train_gait.yaml
+    samples: 2500000
+  # on with the same settings, for the walking bars (both feet off, pitch)
+  - name: longer
+    config: train_gait.yaml
+    samples: 6000000
+    start: final
+    mode: resume
