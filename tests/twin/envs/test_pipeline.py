@@ -421,3 +421,22 @@ def test_configs_edited_while_a_run_trains_do_not_reach_it(tmp_path) -> None:
     evaluated.write_text("reward_terms: {pitch: nope}\n")  # edited after the run began
     tr = run._eval_training(0)  # what each stage's evaluation flies on
     assert tr.coupled.reward_terms.pitch == 10.0  # train_walking.yaml's, as it was
+
+
+def test_the_gait_pipeline_is_valid_as_committed() -> None:
+    pipe = load_pipeline(REPO / "configs" / "pipeline_gait.yaml")
+    parts = validate_pipeline(pipe)
+    first = parts[0][0]
+    assert pipe.file.stages[0].start == "scratch"
+    # it trains on the similarity clock at 0.6 of its stride, observed, with the gait's terms
+    gc = first.legs.env.gait_clock
+    assert (gc.cadence, gc.stride_share) == ("similarity", 0.6)
+    assert first.observation == "extended+body+clock"
+    terms = first.training.coupled.reward_terms
+    assert terms.periodic > 0 and terms.swing_height > 0 and terms.feet_off == 0
+    assert first.training.coupled.env.turns is not None
+    # and checks the export on the robot with those legs
+    from twin.settings import load_setup
+
+    checked = load_setup(REPO / "configs" / pipe.file.check.config)
+    assert checked.legs.env.gait_clock == gc
