@@ -24,16 +24,22 @@ def _config(path: Path | None):
     return load(path or default_config("legs.yaml"), LegsConfig)
 
 
+def _numbers(opt: str, text: str, ok, want: str) -> list[float]:
+    """A comma-separated list of finite numbers each ``ok``, or one line of bad input that
+    asks for ``want``."""
+    try:
+        values = [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise InputError(f"{opt}: {text!r} is not a comma-separated list of numbers") from None
+    if not values or not all(math.isfinite(v) and ok(v) for v in values):
+        raise InputError(f"{opt}: {text!r}: give one or more {want}")
+    return values
+
+
 def _parse_speeds(text: str | None, default: list[float]) -> list[float]:
     if text is None:
         return list(default)
-    try:
-        speeds = [float(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise InputError(f"--speeds: {text!r} is not a comma-separated list of numbers") from None
-    if not speeds or not all(math.isfinite(v) and v > 0 for v in speeds):
-        raise InputError(f"--speeds: {text!r}: give one or more speeds > 0 m/s")
-    return speeds
+    return _numbers("--speeds", text, lambda v: v > 0, "speeds > 0 m/s")
 
 
 @app.command("train")
@@ -439,13 +445,7 @@ def _eval_table(s: dict) -> str:
 
 def _parse_list(opt: str, text: str, *, low: float, high: float) -> list[float]:
     """A comma-separated list of numbers in [low, high], or one line of bad input."""
-    try:
-        values = [float(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise InputError(f"{opt}: {text!r} is not a comma-separated list of numbers") from None
-    if not values or not all(math.isfinite(v) and low <= v <= high for v in values):
-        raise InputError(f"{opt}: {text!r}: give one or more numbers in [{low:g}, {high:g}]")
-    return values
+    return _numbers(opt, text, lambda v: low <= v <= high, f"numbers in [{low:g}, {high:g}]")
 
 
 @app.command("tradeoff")

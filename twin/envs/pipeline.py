@@ -465,10 +465,9 @@ def _specs(pipe: Pipeline) -> list[dict[str, Any]]:
 _OWN_CONFIG = re.compile(r"\S*/(\d\d-[^/\s]+/config/)")
 
 
-def _config_texts(stage_dir: Path) -> dict[str, str]:
-    """A stage's resolved configs (``config/``, its parts' included), by relative path, with
-    the run folder's place left out."""
-    return {k: _OWN_CONFIG.sub(r"<run>/\1", v) for k, v in _config_files(stage_dir).items()}
+def _placeless(configs: dict[str, str]) -> dict[str, str]:
+    """A stage's resolved configs with the run folder's place left out (what is compared)."""
+    return {k: _OWN_CONFIG.sub(r"<run>/\1", v) for k, v in configs.items()}
 
 
 def _stage_snapshot(run_dir: Path, old: dict[str, Any]) -> dict[str, Any]:
@@ -485,9 +484,8 @@ def _stage_snapshot(run_dir: Path, old: dict[str, Any]) -> dict[str, Any]:
             ]
         except (yaml.YAMLError, ValueError):
             specs = []  # nothing comparable: every stage trains again
-    configs = {f: _config_texts(run_dir / f) for f in old.get("stages", [])}
-    raw_configs = {f: _config_files(run_dir / f) for f in old.get("stages", [])}
-    return {"specs": specs, "configs": configs, "raw": raw_configs}
+    configs = {f: _config_files(run_dir / f) for f in old.get("stages", [])}
+    return {"specs": specs, "configs": configs}
 
 
 def _config_files(stage_dir: Path) -> dict[str, str]:
@@ -684,7 +682,8 @@ class PipelineRun:
                 and old_specs[i] == specs[i]
                 and i < len(old["stages"])
                 and old["stages"][i] == folder
-                and before["configs"].get(folder) == _config_texts(self.path / folder)
+                and _placeless(before["configs"].get(folder, {}))
+                == _placeless(_config_files(self.path / folder))
             )
             if not same:
                 break
@@ -700,7 +699,7 @@ class PipelineRun:
             shutil.move(src, aside / folder)
             cfg = aside / folder / "config"
             shutil.rmtree(cfg, ignore_errors=True)  # the new file's, written by the resolve
-            for rel, text in before["raw"].get(folder, {}).items():
+            for rel, text in before["configs"].get(folder, {}).items():
                 (cfg / rel).parent.mkdir(parents=True, exist_ok=True)
                 (cfg / rel).write_text(text)
             moved.append(folder)
