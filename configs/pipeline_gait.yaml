@@ -10,9 +10,10 @@ check:
   config: twin_gait.yaml
   seeds: [0, 1, 2, 3]
 stages:
-  # from scratch on the similarity clock with the gait's terms (train_gait.yaml): the run it
-  # repeats (docs/runs/gait_study.md, g8) flew the whole range scenario at 2.5M, swing 27-49 mm
-  # and strides 0.53-0.73 of similarity's, both feet off 14-33 % and the pitch 7-17 deg
+  # from scratch on the similarity clock with the gait's terms (train_gait.yaml): on the bolted
+  # walking inertia the same stage (docs/runs/gait_study.md, g8) flew the whole range scenario at
+  # 2.5M, swing 27-49 mm and strides 0.53-0.73 of similarity's, both feet off 14-33 % and the
+  # pitch 7-17 deg; twin_gait.yaml flies the whole robot's
   - name: scratch
     config: train_gait.yaml
     samples: 2500000
