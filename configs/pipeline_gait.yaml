@@ -1,19 +1,18 @@
 # The natural walker (a walk's look across 0.25-1.5 m/s and in turns): `twin legs train
 # --pipeline configs/pipeline_gait.yaml --seed N` trains it from scratch into one run folder
 # (twin/envs/pipeline.py).  Paths are relative to this file.
-what: the natural walker (configs/twin_gait.yaml's robot), from scratch
+what: the natural walker (configs/twin_natural.yaml's robot), from scratch
 eval:
   config: train_gait.yaml
   speeds_mps: [0.5, 1.0, 1.5]
   episodes: 4
 check:
-  config: twin_gait.yaml
+  config: twin_natural.yaml
   seeds: [0, 1, 2, 3]
 stages:
-  # from scratch on the similarity clock with the gait's terms (train_gait.yaml): on the bolted
-  # walking inertia the same stage (docs/runs/gait_study.md, g8) flew the whole range scenario at
-  # 2.5M, swing 27-49 mm and strides 0.53-0.73 of similarity's, both feet off 14-33 % and the
-  # pitch 7-17 deg; twin_gait.yaml flies the whole robot's
+  # from scratch on the similarity clock with the gait's terms (train_gait.yaml): the run it
+  # repeats (docs/runs/gait_study.md, g8) flew the whole range scenario at 2.5M, swing 27-49 mm
+  # and strides 0.53-0.73 of similarity's, both feet off 14-33 % and the pitch 7-17 deg
   - name: scratch
     config: train_gait.yaml
     samples: 2500000
@@ -21,5 +20,14 @@ stages:
   - name: longer
     config: train_gait.yaml
     samples: 6000000
+    start: final
+    mode: resume
+  # on the robot it walks on (twin_natural.yaml: the rate loop on the whole robot's inertia):
+  # 1M samples of it from seed 0's second stage (docs/runs/gait_study.md, g13) brought both
+  # feet off to 0.00-0.03 and the pitch to 0.9-3.3 deg up to 0.75 m/s, walking bars 77 -> 101 of
+  # 108, gait 101 -> 108 of 116
+  - name: composite
+    config: train_gait_composite.yaml
+    samples: 2000000
     start: final
     mode: resume
