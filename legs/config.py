@@ -144,6 +144,11 @@ class PaperMotionConfig(_Strict):
     mu: float
     sigma2: float = Field(ge=0)
     k: int = Field(ge=1)
+    # the episode's first speed drawn uniformly in [0, this] before the first step's jump (a
+    # choice beyond the paper, whose episodes start at rest: 0).  Algorithm 2's random walk
+    # from rest reaches the upper speeds seldom in an episode; a walker trained for them can
+    # start there
+    start_max_mps: float = Field(default=0.0, ge=0)
 
     @field_validator("b")
     @classmethod
@@ -151,6 +156,14 @@ class PaperMotionConfig(_Strict):
         a = info.data.get("a")
         if a is not None and not a < v:
             raise ValueError(f"must be greater than a = {a} (X ~ U(a, b))")
+        return v
+
+    @field_validator("start_max_mps")
+    @classmethod
+    def _start(cls, v: float, info: ValidationInfo) -> float:
+        top = info.data.get("v_max_mps")
+        if top is not None and v > top:
+            raise ValueError(f"must be at most v_max_mps = {top}")
         return v
 
 

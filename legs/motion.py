@@ -40,7 +40,8 @@ class PaperMotion:
     of the paper's own evaluation (Fig. 5) would never occur in training. The clip to ``[0,
     v_max]`` is applied after both branches, so the velocity is never negative (the pseudo-code
     clips only after X, which lets the jitter push it below zero). The episode starts at rest
-    (``v = 0``), so the first step's jump starts it moving.
+    (``v = 0``), so the first step's jump starts it moving; with ``start_max_mps`` (not the
+    paper's) it starts at a speed drawn uniformly up to that, and the jump follows.
     """
 
     def __init__(self, cfg: PaperMotionConfig):
@@ -60,7 +61,9 @@ class PaperMotion:
         return self._v
 
     def reset(self, rng: np.random.Generator) -> float:
-        self._i, self._v = 0, 0.0
+        top = self.cfg.start_max_mps
+        # no draw at 0: the paper's episodes, and every run before the option, stay bit for bit
+        self._i, self._v = 0, (float(rng.uniform(0.0, top)) if top > 0 else 0.0)
         return self._advance(rng)
 
     def step(self, rng: np.random.Generator) -> float:

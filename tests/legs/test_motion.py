@@ -58,3 +58,26 @@ def test_constant_motion_ramps_then_holds():
     assert v[0] == pytest.approx(0.025)
     assert v[39] == pytest.approx(1.0) and v[-1] == 1.0
     assert np.all(np.diff(v) >= 0)
+
+
+def test_a_start_speed_spreads_the_first_speeds_and_zero_keeps_the_paper_s(legs_cfg):
+    cfg = legs_cfg.env.body_motion
+    assert cfg.start_max_mps == 0.0  # the paper's: from rest
+    wide = cfg.model_copy(update={"start_max_mps": 1.5})
+    first = np.array([_run(wide, s, 1)[0] for s in range(400)])
+    # the start uniform in [0, 1.5], then the first jump of U(a, b), clipped at 0
+    assert first.max() > 1.5 + cfg.a and first.max() <= 1.5 + cfg.b
+    assert (first > 1.0).mean() == pytest.approx(0.33, abs=0.08)
+    # at 0 the episode starts at rest and draws nothing more: its first speed is the first
+    # jump alone, the paper's stream draw for draw
+    for s in range(50):
+        jump = np.random.default_rng(s).uniform(cfg.a, cfg.b)
+        assert _run(cfg, s, 1)[0] == np.clip(jump, 0.0, cfg.v_max_mps)
+
+
+def test_a_start_speed_above_the_top_is_refused(legs_cfg):
+    from legs.config import PaperMotionConfig
+
+    raw = legs_cfg.env.body_motion.model_dump() | {"start_max_mps": 2.0}
+    with pytest.raises(ValueError, match="start_max_mps"):
+        PaperMotionConfig.model_validate(raw)
