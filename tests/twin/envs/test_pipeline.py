@@ -440,3 +440,9 @@ def test_the_gait_pipeline_is_valid_as_committed() -> None:
 
     checked = load_setup(REPO / "configs" / pipe.file.check.config)
     assert checked.legs.env.gait_clock == gc
+    # the first stages fly the bolted inertia's softer rate loop, the last and the check the
+    # whole robot's, as the walker walks
+    assert first.training.setup.twin.autopilot.walk_inertia == "bolted"
+    last = parts[-1][0]
+    assert last.training.setup.twin.autopilot.walk_inertia == "composite"
+    assert checked.twin.autopilot.walk_inertia == "composite"
