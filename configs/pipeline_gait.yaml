@@ -3,7 +3,8 @@
 # (twin/envs/pipeline.py).  Paths are relative to this file.
 what: the natural walker (configs/twin_natural.yaml's robot), from scratch
 eval:
-  config: train_gait.yaml
+  # each stage's short evaluation flies the robot the walker walks on
+  config: train_gait_composite.yaml
   speeds_mps: [0.5, 1.0, 1.5]
   episodes: 4
 check:
@@ -29,5 +30,15 @@ stages:
   - name: composite
     config: train_gait_composite.yaml
     samples: 2000000
+    start: final
+    mode: resume
+  # episodes that start at a speed drawn up to 1.5 m/s (Algorithm 2 from rest spends 16 % of
+  # its time from 1.25 m/s, from these 30 %): 1M samples of it after 1M of the last stage
+  # (docs/runs/gait_study.md, g14 against the same 2M of the last stage alone): both feet off
+  # at 1.0 m/s 0.02-0.04 against 0.14-0.15, walking bars 103 against 99 of 108
+  - name: speeds
+    config: train_gait_composite.yaml
+    legs: {env: {body_motion: {start_max_mps: 1.5}}}
+    samples: 1000000
     start: final
     mode: resume
