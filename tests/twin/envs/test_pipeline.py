@@ -445,4 +445,7 @@ def test_the_gait_pipeline_is_valid_as_committed() -> None:
     assert first.training.setup.twin.autopilot.walk_inertia == "bolted"
     last = parts[-1][0]
     assert last.training.setup.twin.autopilot.walk_inertia == "composite"
+    # its episodes start at speed, the first stage's at rest as the paper's
+    assert first.legs.env.body_motion.start_max_mps == 0.0
+    assert last.legs.env.body_motion.start_max_mps == 1.5
     assert checked.twin.autopilot.walk_inertia == "composite"
