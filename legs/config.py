@@ -6,8 +6,9 @@ The units are in the names; the sources of the figures are in the YAML file next
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -167,6 +168,21 @@ class PaperMotionConfig(_Strict):
         return v
 
 
+class DutyBySpeed(_Strict):
+    """A gait clock's duty at rising walking speeds (m/s), linear between."""
+
+    speeds_mps: list[Annotated[float, Field(ge=0)]] = Field(min_length=2)
+    duties: list[Annotated[float, Field(gt=0, lt=1)]] = Field(min_length=2)
+
+    @model_validator(mode="after")
+    def _rising(self) -> DutyBySpeed:
+        if len(self.duties) != len(self.speeds_mps):
+            raise ValueError("duties: one for each of speeds_mps")
+        if any(b <= a for a, b in zip(self.speeds_mps, self.speeds_mps[1:], strict=False)):
+            raise ValueError("speeds_mps: must rise")
+        return self
+
+
 class GaitClockConfig(_Strict):
     """The gait clock a ``+clock`` policy observes (``legs.env.Observation``): a phase from the
     policy's first step, the left foot's stance the first ``duty`` of each cycle and the right
@@ -176,12 +192,23 @@ class GaitClockConfig(_Strict):
     stride of ``legs.metrics.similarity_stride_m`` with the model's hip height: a clock that
     stops when the body stands and quickens with its speed, as animals' walks do);
     ``stride_share``: a similarity clock's stride as a share of that stride (its cadence the
-    inverse share quicker: 0.5 asks for half the stride at twice the cadence)."""
+    inverse share quicker: 0.5 asks for half the stride at twice the cadence).
+    ``duty_by_speed``: the duty scheduled on the walking command instead, linear between its
+    speeds and held beyond them (a walk's duty falls as it quickens: the swing foot's mean
+    speed about the hip is v d / (1 - d), and the servos' top speed bounds it)."""
 
     cadence: Literal["fixed", "similarity"] = "fixed"
     frequency_hz: float | None = Field(default=None, gt=0)
     duty: float = Field(gt=0, lt=1)
     stride_share: float = Field(default=1.0, gt=0, le=1)
+    duty_by_speed: DutyBySpeed | None = None
+
+    def duty_at(self, speed_mps: float) -> float:
+        """The duty at a walking command of ``speed_mps``."""
+        s = self.duty_by_speed
+        if s is None:
+            return self.duty
+        return float(np.interp(speed_mps, s.speeds_mps, s.duties))
 
     @model_validator(mode="after")
     def _frequency(self) -> GaitClockConfig:
@@ -199,6 +226,8 @@ class GaitClockConfig(_Strict):
         d = self.model_dump()
         if d["stride_share"] == 1.0:
             del d["stride_share"]
+        if d["duty_by_speed"] is None:
+            del d["duty_by_speed"]
         return d
 
 

@@ -256,3 +256,37 @@ def test_the_servos_readout_noise_is_seeded_and_the_models_own_angles_exact(legs
     np.testing.assert_array_equal(clean_exact[0], exact[0])
     env.obs.rng = None
     np.testing.assert_array_equal(env.obs.joint_angles(), env.legs.joint_angles())
+
+
+def test_a_clock_s_duty_may_follow_the_speed_and_a_policy_flies_on_another_duty(legs_cfg):
+    from pydantic import ValidationError
+
+    from legs.config import GaitClockConfig
+    from legs.env import check_policy_clock
+
+    gc = legs_cfg.env.gait_clock
+    assert gc.duty_at(0.3) == gc.duty_at(1.7) == gc.duty  # no schedule: the one duty
+    sched = gc.model_copy(
+        update={"duty_by_speed": {"speeds_mps": [1.0, 1.5], "duties": [0.6, 0.55]}}
+    )
+    sched = GaitClockConfig.model_validate(sched.model_dump())
+    assert sched.duty_at(0.5) == 0.6 and sched.duty_at(2.0) == 0.55  # held beyond the ends
+    assert sched.duty_at(1.25) == pytest.approx(0.575)  # linear between
+    assert "duty_by_speed" not in gc.meta() and sched.meta()["duty_by_speed"]["duties"] == [
+        0.6,
+        0.55,
+    ]
+    for bad, msg in (
+        ({"speeds_mps": [0.5, 1.0, 1.5], "duties": [0.6, 0.55]}, "one for each of speeds_mps"),
+        ({"speeds_mps": [1.5, 1.0], "duties": [0.6, 0.55]}, "must rise"),
+        ({"speeds_mps": [1.0, 1.5], "duties": [0.6, 1.0]}, "less than 1"),
+    ):
+        with pytest.raises(ValidationError, match=msg):
+            GaitClockConfig.model_validate(gc.model_dump() | {"duty_by_speed": bad})
+    # the duty is the reward's pattern, not what the policy sees: a policy trained on one flies
+    # on a legs config of another; a clock of another cadence is refused as before
+    meta = {"observation": "extended+body+clock", "gait_clock": sched.meta()}
+    check_policy_clock(meta, legs_cfg)
+    quicker = gc.model_copy(update={"frequency_hz": gc.frequency_hz * 2})
+    with pytest.raises(ValueError, match="trained on the gait clock"):
+        check_policy_clock(meta | {"gait_clock": quicker.model_dump()}, legs_cfg)

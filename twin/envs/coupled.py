@@ -626,20 +626,21 @@ class PseudoLocomotionCoupledEnv(gym.Env):
             phase = self._step * self._clock_step + self._clock_sub
         first = len(s) - 1 if self.reward_sampling == "instant" else 0
         speed = self._speed
+        duty = gc.duty_at(v_body) if gc is not None else 0.0
         hip, excess, flight, feet_off, clock = self._cost_kernel(
             touch_n,
             s[:, self._s_footvel],
             self._hip_torque_buf,
             self.legs_share_n,
             phase,
-            gc.duty if gc is not None else 0.0,
+            duty,
             clock_on,
             first,
             speed,
         )
         swing = (
             self._swing_kernel(
-                s[:, self._s_foot_z], phase, gc.duty, self._foot_ground_z, self._swing_m, first
+                s[:, self._s_foot_z], phase, duty, self._foot_ground_z, self._swing_m, first
             )
             if clock_on and self._swing_m is not None
             else 0.0
@@ -651,7 +652,7 @@ class PseudoLocomotionCoupledEnv(gym.Env):
                 touch_n,
                 speed,
                 phase,
-                gc.duty,
+                duty,
                 self.legs_share_n or self._weight_n,
                 max(v_body, rc.epsilon),
                 first,

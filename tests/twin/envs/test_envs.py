@@ -131,6 +131,41 @@ def test_clock_term_is_the_share_of_contacts_off_the_gait_clocks_pattern(setup, 
     assert max(costs) > 0.0 and min(costs) < 1.0
 
 
+def test_a_scheduled_duty_sets_the_clock_term_s_pattern_at_the_walking_command(
+    setup, coupled
+) -> None:
+    """``gait_clock.duty_by_speed``: the clock term's pattern has the duty of the step's
+    walking command (Algorithm 1's v_body, the setpoint the step ends at)."""
+    sched = {"speeds_mps": [0.0, 0.3], "duties": [0.75, 0.5]}
+    gc = setup.legs.env.gait_clock.model_copy(update={"duty_by_speed": None})
+    gc = type(gc).model_validate(gc.model_dump() | {"duty_by_speed": sched})
+    legs = setup.legs.model_copy(
+        update={"env": setup.legs.env.model_copy(update={"gait_clock": gc})}
+    )
+    cfg = coupled.model_copy(
+        update={"reward_terms": coupled.reward_terms.model_copy(update={"clock": 1.0})}
+    )
+    env = _env(dataclasses.replace(setup, legs=legs), cfg, clock=True, record_substeps=True)
+    dt, tick_dt = env.dt, env.plant.dt_s
+    env.reset(seed=2)
+    rng = np.random.default_rng(5)
+    duties = []
+    for k in range(30):
+        _, _, terminated, _, info = env.step(rng.uniform(-0.5, 0.5, 4))
+        v = info["substeps"]["v_setpoint_mps"][-1]  # the setpoint at the step's last tick
+        duty = float(np.interp(v, sched["speeds_mps"], sched["duties"]))
+        phase = gc.frequency_hz * (k * dt + tick_dt * np.arange(env.frame_skip))
+        wanted = np.c_[phase % 1.0 < duty, (phase - 0.5) % 1.0 < duty]
+        moving = v >= setup.legs.env.reward.epsilon
+        want = float(np.mean(info["substeps"]["contact"] != wanted)) if moving else 0.0
+        assert info["clock_cost"] == pytest.approx(want, abs=1e-12)
+        duties.append(duty)
+        if terminated:
+            break
+    # the command ramped through the schedule: the pattern's duty changed with it
+    assert max(duties) - min(duties) > 0.05
+
+
 def test_a_similarity_clock_term_follows_the_observed_clock(setup, coupled) -> None:
     """``cadence: similarity``: the clock runs at the cadence of the walking command (the
     setpoint's speed at each policy tick), and the clock term's pattern on the phase and
