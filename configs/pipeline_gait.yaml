@@ -35,7 +35,8 @@ stages:
   # episodes that start at a speed drawn up to 1.5 m/s (Algorithm 2 from rest spends 16 % of
   # its time from 1.25 m/s, from these 30 %): 1M samples of it after 1M of the last stage
   # (docs/runs/gait_study.md, g14 against the same 2M of the last stage alone): both feet off
-  # at 1.0 m/s 0.02-0.04 against 0.14-0.15, walking bars 103 against 99 of 108
+  # at 1.0 m/s 0.02-0.04 against 0.14-0.15, walking bars 103 against 99 of 108; after the last
+  # stage's whole 2M (seed 0) 95 against 99, the paper env's return 88.4 % against 85.8 %
   - name: speeds
     config: train_gait_composite.yaml
     legs: {env: {body_motion: {start_max_mps: 1.5}}}
