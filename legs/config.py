@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal
 
-import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -168,18 +167,37 @@ class PaperMotionConfig(_Strict):
         return v
 
 
+def check_knots(speeds_mps: list[float], values: list[float], name: str) -> None:
+    """A speed schedule's knots (``ValueError``): one of ``name`` for each speed, the speeds
+    increasing strictly."""
+    if len(values) != len(speeds_mps):
+        raise ValueError(f"{name}: {len(values)} for {len(speeds_mps)} speeds_mps")
+    if any(b <= a for a, b in zip(speeds_mps, speeds_mps[1:], strict=False)):
+        raise ValueError(f"speeds_mps must increase strictly, got {speeds_mps}")
+
+
+def value_at(
+    speed_mps: float, speeds_mps: list[float], values: list[float], at_rest: float
+) -> float:
+    """A speed schedule's value: linear through (0, ``at_rest``) and the knots, the last
+    beyond them."""
+    v0, s0 = 0.0, at_rest
+    for v1, s1 in zip(speeds_mps, values, strict=True):
+        if speed_mps < v1:
+            return s0 + (s1 - s0) * (speed_mps - v0) / (v1 - v0)
+        v0, s0 = v1, s1
+    return s0
+
+
 class DutyBySpeed(_Strict):
-    """A gait clock's duty at rising walking speeds (m/s), linear between."""
+    """A gait clock's duty at rising walking speeds (m/s)."""
 
     speeds_mps: list[Annotated[float, Field(ge=0)]] = Field(min_length=2)
     duties: list[Annotated[float, Field(gt=0, lt=1)]] = Field(min_length=2)
 
     @model_validator(mode="after")
-    def _rising(self) -> DutyBySpeed:
-        if len(self.duties) != len(self.speeds_mps):
-            raise ValueError("duties: one for each of speeds_mps")
-        if any(b <= a for a, b in zip(self.speeds_mps, self.speeds_mps[1:], strict=False)):
-            raise ValueError("speeds_mps: must rise")
+    def _knots(self) -> DutyBySpeed:
+        check_knots(self.speeds_mps, self.duties, "duties")
         return self
 
 
@@ -193,9 +211,10 @@ class GaitClockConfig(_Strict):
     stops when the body stands and quickens with its speed, as animals' walks do);
     ``stride_share``: a similarity clock's stride as a share of that stride (its cadence the
     inverse share quicker: 0.5 asks for half the stride at twice the cadence).
-    ``duty_by_speed``: the duty scheduled on the walking command instead, linear between its
-    speeds and held beyond them (a walk's duty falls as it quickens: the swing foot's mean
-    speed about the hip is v d / (1 - d), and the servos' top speed bounds it)."""
+    ``duty_by_speed``: the duty scheduled on the walking command, linear through (0,
+    ``duty``) and its knots, the last beyond them, as the walking share's ``by_speed`` (a
+    walk's duty falls as it quickens: the swing foot's mean speed about the hip is v d / (1 -
+    d), and the servos' top speed bounds it)."""
 
     cadence: Literal["fixed", "similarity"] = "fixed"
     frequency_hz: float | None = Field(default=None, gt=0)
@@ -208,7 +227,7 @@ class GaitClockConfig(_Strict):
         s = self.duty_by_speed
         if s is None:
             return self.duty
-        return float(np.interp(speed_mps, s.speeds_mps, s.duties))
+        return value_at(speed_mps, s.speeds_mps, s.duties, self.duty)
 
     @model_validator(mode="after")
     def _frequency(self) -> GaitClockConfig:

@@ -15,7 +15,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from aero.config import AeroConfig, AeroFile
-from legs.config import LegsConfig
+from legs.config import LegsConfig, check_knots, value_at
 from twin.clock import divider
 from twin.config import REPO_ROOT, default_config, load, validate
 from twin.cosim.scene import CouplingConfig
@@ -77,21 +77,12 @@ class ShareSchedule(_Strict):
 
     @model_validator(mode="after")
     def _knots(self) -> ShareSchedule:
-        v = self.speeds_mps
-        if len(self.shares) != len(v):
-            raise ValueError(f"shares: {len(self.shares)} for {len(v)} speeds_mps")
-        if any(b <= a for a, b in zip(v, v[1:], strict=False)):
-            raise ValueError(f"speeds_mps must increase strictly, got {v}")
+        check_knots(self.speeds_mps, self.shares, "shares")
         return self
 
     def share_at(self, speed_mps: float, at_rest: float) -> float:
         """Linear through (0, ``at_rest``) and the knots, the last share beyond them."""
-        v0, s0 = 0.0, at_rest
-        for v1, s1 in zip(self.speeds_mps, self.shares, strict=True):
-            if speed_mps < v1:
-                return s0 + (s1 - s0) * (speed_mps - v0) / (v1 - v0)
-            v0, s0 = v1, s1
-        return s0
+        return value_at(speed_mps, self.speeds_mps, self.shares, at_rest)
 
 
 class WeightSupportConfig(_Strict):

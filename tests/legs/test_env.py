@@ -277,8 +277,8 @@ def test_a_clock_s_duty_may_follow_the_speed_and_a_policy_flies_on_another_duty(
         0.55,
     ]
     for bad, msg in (
-        ({"speeds_mps": [0.5, 1.0, 1.5], "duties": [0.6, 0.55]}, "one for each of speeds_mps"),
-        ({"speeds_mps": [1.5, 1.0], "duties": [0.6, 0.55]}, "must rise"),
+        ({"speeds_mps": [0.5, 1.0, 1.5], "duties": [0.6, 0.55]}, "duties: 2 for 3 speeds_mps"),
+        ({"speeds_mps": [1.5, 1.0], "duties": [0.6, 0.55]}, "must increase strictly"),
         ({"speeds_mps": [1.0, 1.5], "duties": [0.6, 1.0]}, "less than 1"),
     ):
         with pytest.raises(ValidationError, match=msg):
