@@ -214,16 +214,22 @@ class GaitClockConfig(_Strict):
     ``duty_by_speed``: the duty scheduled on the walking command, linear through (0,
     ``duty``) and its knots, the last beyond them, as the walking share's ``by_speed`` (a
     walk's duty falls as it quickens: the swing foot's mean speed about the hip is v d / (1 -
-    d), and the servos' top speed bounds it)."""
+    d), and the servos' top speed bounds it).  ``stand_below_mps``: below this walking command
+    the pattern is a stand, both feet down (a duty of 1: no swing asked), as Algorithm 1 asks
+    of a body at rest; Algorithm 2's clip at 0 stops the paper's body for single steps while
+    it crawls, and a walk caught mid-swing there pays alpha + beta for each."""
 
     cadence: Literal["fixed", "similarity"] = "fixed"
     frequency_hz: float | None = Field(default=None, gt=0)
     duty: float = Field(gt=0, lt=1)
     stride_share: float = Field(default=1.0, gt=0, le=1)
     duty_by_speed: DutyBySpeed | None = None
+    stand_below_mps: float = Field(default=0.0, ge=0)
 
     def duty_at(self, speed_mps: float) -> float:
-        """The duty at a walking command of ``speed_mps``."""
+        """The duty at a walking command of ``speed_mps`` (1 below ``stand_below_mps``)."""
+        if speed_mps < self.stand_below_mps:
+            return 1.0
         s = self.duty_by_speed
         if s is None:
             return self.duty
@@ -241,12 +247,15 @@ class GaitClockConfig(_Strict):
 
     def meta(self) -> dict:
         """What a policy's export records of its clock (``stride_share`` where it is not 1,
-        so that an export from before it was a setting reads the same)."""
+        the duty's schedule and the stand's speed where set, so that an export from before
+        they were settings reads the same)."""
         d = self.model_dump()
         if d["stride_share"] == 1.0:
             del d["stride_share"]
         if d["duty_by_speed"] is None:
             del d["duty_by_speed"]
+        if d["stand_below_mps"] == 0.0:
+            del d["stand_below_mps"]
         return d
 
 

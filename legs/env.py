@@ -75,15 +75,16 @@ def observation_name(base: str, body_state: bool, clock: bool = False) -> str:
 def check_policy_clock(meta: dict, cfg: LegsConfig) -> None:
     """``ValueError`` (one line) if a policy's export meta records a gait clock
     (``gait_clock``) whose phase runs otherwise than the legs config's ``env.gait_clock``,
-    which would run it.  The duty (and its schedule) is the reward's pattern on that phase,
-    not what the policy observes: a policy flies on a clock of another duty."""
+    which would run it.  The duty (its schedule, the stand below a speed) is the reward's
+    pattern on that phase, not what the policy observes: a policy flies on a clock of another
+    duty."""
     theirs = meta.get("gait_clock")
     if theirs is None or not observation_parts(meta.get("observation", "paper"))[2]:
         return
     ours = cfg.env.gait_clock
 
     def phase_of(gc: GaitClockConfig) -> dict:
-        return gc.model_dump(exclude={"duty", "duty_by_speed"})
+        return gc.model_dump(exclude={"duty", "duty_by_speed", "stand_below_mps"})
 
     try:
         same = ours is not None and phase_of(GaitClockConfig.model_validate(theirs)) == phase_of(

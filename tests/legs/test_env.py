@@ -290,3 +290,25 @@ def test_a_clock_s_duty_may_follow_the_speed_and_a_policy_flies_on_another_duty(
     quicker = gc.model_copy(update={"frequency_hz": gc.frequency_hz * 2})
     with pytest.raises(ValueError, match="trained on the gait clock"):
         check_policy_clock(meta | {"gait_clock": quicker.model_dump()}, legs_cfg)
+
+
+def test_below_its_stand_speed_a_clock_asks_for_a_stand(legs_cfg):
+    from pydantic import ValidationError
+
+    from legs.config import GaitClockConfig
+    from legs.env import check_policy_clock
+
+    gc = legs_cfg.env.gait_clock
+    sched = {"speeds_mps": [1.0, 1.5], "duties": [0.6, 0.55]}
+    stand = GaitClockConfig.model_validate(
+        gc.model_dump() | {"duty_by_speed": sched, "stand_below_mps": 0.1}
+    )
+    # a duty of 1 (both feet down, no swing) below the stand speed, the schedule from it on
+    assert stand.duty_at(0.0) == stand.duty_at(0.099) == 1.0
+    assert stand.duty_at(0.1) == 0.6 and stand.duty_at(2.0) == 0.55
+    assert gc.duty_at(0.0) == gc.duty  # off (0) by default
+    assert "stand_below_mps" not in gc.meta() and stand.meta()["stand_below_mps"] == 0.1
+    with pytest.raises(ValidationError, match="greater than or equal to 0"):
+        GaitClockConfig.model_validate(gc.model_dump() | {"stand_below_mps": -0.1})
+    # the reward's pattern, not the phase the policy sees: a policy flies on a clock without it
+    check_policy_clock({"observation": "extended+body+clock", "gait_clock": stand.meta()}, legs_cfg)

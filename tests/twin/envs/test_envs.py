@@ -538,3 +538,35 @@ def test_ramped_targets_slew_to_each_step_s_over_its_period(setup, coupled) -> N
     np.testing.assert_allclose(got[n:], t1 + f * (t2 - t1))
     np.testing.assert_allclose(got[n - 1], t1)
     assert np.all(np.abs(np.diff(got[n:], axis=0)) <= np.abs(t2 - t1) / n + 1e-12)
+
+
+def test_below_the_clock_s_stand_speed_its_terms_ask_for_both_feet_down(setup, coupled) -> None:
+    """``gait_clock.stand_below_mps``: below it the clock term's pattern is a stand (each tick
+    a foot off pays), and the swing term asks for no swing."""
+    gc = setup.legs.env.gait_clock
+    gc = type(gc).model_validate(gc.model_dump() | {"stand_below_mps": 10.0})
+    legs = setup.legs.model_copy(
+        update={"env": setup.legs.env.model_copy(update={"gait_clock": gc})}
+    )
+    w = coupled.reward_terms.model_copy(update={"clock": 1.0, "swing_height": 1.0})
+    cfg = coupled.model_copy(
+        update={
+            "reward_terms": w,
+            "env": coupled.env.model_copy(update={"swing_height_m": 0.03}),
+        }
+    )
+    env = _env(dataclasses.replace(setup, legs=legs), cfg, clock=True, record_substeps=True)
+    env.reset(seed=2)
+    rng = np.random.default_rng(5)
+    paid = []
+    for _ in range(30):
+        _, _, terminated, _, info = env.step(rng.uniform(-0.5, 0.5, 4))
+        v = info["substeps"]["v_setpoint_mps"][-1]
+        off = float(np.mean(~info["substeps"]["contact"]))
+        moving = v >= setup.legs.env.reward.epsilon
+        assert info["clock_cost"] == pytest.approx(off if moving else 0.0, abs=1e-12)
+        assert info["swing_height_cost"] == 0.0
+        paid.append(info["clock_cost"])
+        if terminated:
+            break
+    assert max(paid) > 0.0  # the random actions lifted a foot, and it was paid for
