@@ -107,19 +107,52 @@ def series_rows(rec: SpeedRecording):
         yield row
 
 
-def episode_returns(policy: NumpyPolicy, cfg: LegsConfig, episodes: int, seed: int) -> np.ndarray:
-    """Returns of seeded Algorithm-2 episodes with the paper's reward (seeds seed .. seed+n-1)."""
+# the width of the speed bands ``twin legs eval`` splits the return's shortfall into (m/s;
+# a report's choice: Fig. 5's speeds fall one to a band)
+LOSS_BAND_MPS = 0.5
+
+
+def episode_returns(
+    policy: NumpyPolicy, cfg: LegsConfig, episodes: int, seed: int, lost: dict | None = None
+) -> np.ndarray:
+    """Returns of seeded Algorithm-2 episodes with the paper's reward (seeds seed .. seed+n-1).
+
+    ``lost``, where given, gets each step's shortfall below alpha by the body's speed: under
+    ``"stopped"`` (Algorithm 1's body at rest, below epsilon) and under each band of
+    :data:`LOSS_BAND_MPS` by its lower edge, ``[steps, shortfall]``."""
     check_policy_clock(getattr(policy, "meta", {}), cfg)
     env = PseudoLocomotionEnv(config=cfg, observation=policy.observation, reward_sampling="instant")
+    rc = cfg.env.reward
     out = []
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed + ep)
         total = 0.0
         for _ in range(cfg.env.episode_steps):
-            obs, r, _, _, _ = env.step(policy.act(obs))
+            obs, r, _, _, info = env.step(policy.act(obs))
             total += r
+            if lost is not None:
+                v = info["v_body_mps"]
+                key = "stopped" if v < rc.epsilon else LOSS_BAND_MPS * int(v // LOSS_BAND_MPS)
+                row = lost.setdefault(key, [0, 0.0])
+                row[0] += 1
+                row[1] += rc.alpha - r
         out.append(total)
     return np.array(out)
+
+
+def lost_by_speed(lost: dict, max_return: float, episodes: int) -> list[dict]:
+    """:func:`episode_returns`' ``lost`` as rows: each band's share of the steps and the
+    points of the maximum return its steps lost (the points sum to 100 less the return's)."""
+    total = sum(n for n, _ in lost.values())
+    keys = (["stopped"] if "stopped" in lost else []) + sorted(k for k in lost if k != "stopped")
+    return [
+        {
+            "speeds_mps": "stopped" if k == "stopped" else [k, k + LOSS_BAND_MPS],
+            "steps_frac": lost[k][0] / total,
+            "lost_pct": 100 * lost[k][1] / (max_return * episodes),
+        }
+        for k in keys
+    ]
 
 
 def evaluate(
@@ -156,9 +189,12 @@ def evaluate(
         on_recording(rec)
         rows.append({"speed_mps": v} | m)
         on_progress(f"{v} m/s done")
-    returns = episode_returns(policy, cfg, episodes, seed)
+    lost: dict = {}
+    returns = episode_returns(policy, cfg, episodes, seed, lost)
     on_progress(f"{episodes} Algorithm-2 episodes done")
-    return returns_summary(returns, theoretical_max_return(cfg), policy, rows), recs
+    top = theoretical_max_return(cfg)
+    summary = returns_summary(returns, top, policy, rows)
+    return summary | {"return_lost_by_speed": lost_by_speed(lost, top, episodes)}, recs
 
 
 def returns_summary(

@@ -41,3 +41,14 @@ def test_evaluation_is_deterministic(legs_cfg, result):
     again = evaluate(NumpyPolicy.load(SHIPPED), legs_cfg, speeds_mps=[0.5], episodes=1, seed=0)[0]
     first = next(r for r in result["speeds"] if r["speed_mps"] == 0.5)
     assert again["speeds"][0] == first
+
+
+def test_the_return_s_shortfall_is_split_by_the_body_s_speed(result, legs_cfg):
+    """``return_lost_by_speed``: where the paper walker's return goes, the stops first; the
+    bands' points add up to what the return falls short of its maximum."""
+    rows = result["return_lost_by_speed"]
+    assert rows[0]["speeds_mps"] == "stopped"  # Algorithm 2's clip at 0 stops the body
+    assert [r["speeds_mps"][0] for r in rows[1:]] == sorted(r["speeds_mps"][0] for r in rows[1:])
+    assert sum(r["steps_frac"] for r in rows) == pytest.approx(1.0)
+    assert sum(r["lost_pct"] for r in rows) == pytest.approx(100 - result["return_pct"])
+    assert all(r["steps_frac"] > 0 for r in rows)

@@ -438,6 +438,17 @@ def _eval_table(s: dict) -> str:
             f"{r['stride_m']:>7.3f} {r['cadence_hz']:>6.2f} {r['duty_factor']:>5.2f} "
             f"{r['airborne_frac']:>5.2f} {r['stride_vs_similarity']:>5.2f} {_swing(r):>11}"
         )
+
+    def band(b: dict) -> str:
+        lo_hi = b["speeds_mps"]
+        return "stopped" if lo_hi == "stopped" else f"{lo_hi[0]:g}-{lo_hi[1]:g} m/s"
+
+    lost = [
+        f"{band(b)} {b['lost_pct']:.1f} ({100 * b['steps_frac']:.0f} % of the steps)"
+        for b in s.get("return_lost_by_speed", [])
+    ]
+    if lost:
+        lines.append("return lost, points of the maximum: " + ", ".join(lost))
     failed = [k for k, ok in s["pass"].items() if not ok]
     lines.append("bars: all hold" if not failed else "bars failing: " + ", ".join(failed))
     return "\n".join(lines)
