@@ -304,7 +304,7 @@ def check_walking(
         "observation": observation,
         "flights": flights,
         "range": ranged,
-        "paper_env": {"return_pct": paper["return_pct"], "speeds": paper["speeds"]},
+        "paper_env": {k: paper[k] for k in ("return_pct", "speeds", "return_lost_by_speed")},
         "bars": checks,
         "groups": groups,
         "all": all(checks.values()),
