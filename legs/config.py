@@ -216,8 +216,10 @@ class GaitClockConfig(_Strict):
     walk's duty falls as it quickens: the swing foot's mean speed about the hip is v d / (1 -
     d), and the servos' top speed bounds it).  ``stand_below_mps``: below this walking command
     the pattern is a stand, both feet down (a duty of 1: no swing asked), as Algorithm 1 asks
-    of a body at rest; Algorithm 2's clip at 0 stops the paper's body for single steps while
-    it crawls, and a walk caught mid-swing there pays alpha + beta for each."""
+    of a body at rest, and the clock the policy observes reads (0, 0) (legged_gym-style gait
+    policies zero their clock inputs at a standing command); Algorithm 2's clip at 0 stops the
+    paper's body for single steps and short runs of them while it crawls, and a walk caught
+    mid-swing there pays alpha + beta for each."""
 
     cadence: Literal["fixed", "similarity"] = "fixed"
     frequency_hz: float | None = Field(default=None, gt=0)

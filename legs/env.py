@@ -75,16 +75,16 @@ def observation_name(base: str, body_state: bool, clock: bool = False) -> str:
 def check_policy_clock(meta: dict, cfg: LegsConfig) -> None:
     """``ValueError`` (one line) if a policy's export meta records a gait clock
     (``gait_clock``) whose phase runs otherwise than the legs config's ``env.gait_clock``,
-    which would run it.  The duty (its schedule, the stand below a speed) is the reward's
-    pattern on that phase, not what the policy observes: a policy flies on a clock of another
-    duty."""
+    which would run it.  The duty (and its schedule) is the reward's pattern on that phase,
+    not what the policy observes: a policy flies on a clock of another duty.  The stand below a
+    speed the policy observes (the clock reads (0, 0) there): it must match."""
     theirs = meta.get("gait_clock")
     if theirs is None or not observation_parts(meta.get("observation", "paper"))[2]:
         return
     ours = cfg.env.gait_clock
 
     def phase_of(gc: GaitClockConfig) -> dict:
-        return gc.model_dump(exclude={"duty", "duty_by_speed", "stand_below_mps"})
+        return gc.model_dump(exclude={"duty", "duty_by_speed"})
 
     try:
         same = ours is not None and phase_of(GaitClockConfig.model_validate(theirs)) == phase_of(
@@ -122,6 +122,7 @@ class Observation:
         self.clock_hz = 0.0  # a fixed clock's frequency
         self._similarity = False  # or the cadence of dynamic similarity at the body's speed
         self._stride_share = 1.0  # of the similarity stride, a similarity clock's
+        self._stand_below_mps = 0.0  # below this walking command the clock reads a stand
         if self.clock:
             gc = cfg.env.gait_clock
             if gc is None:
@@ -129,6 +130,7 @@ class Observation:
             self._similarity = gc.cadence == "similarity"
             self.clock_hz = gc.frequency_hz or 0.0
             self._stride_share = gc.stride_share
+            self._stand_below_mps = gc.stand_below_mps
         self._hip_height_m = cfg.model.hip_height_m
         # a similarity clock's phase and frequency at the last policy steps built (the phase
         # runs on with each step's speed): {step: (phase, frequency_hz)}
@@ -228,15 +230,19 @@ class Observation:
             if step is None:
                 raise ValueError(f"a {self.kind!r} observation needs the policy step")
             phase = self.clock_phase(step)
+            # the step's speed (clipped to the policy's range)
+            v = v_body_mps if cadence_speed_mps is None else cadence_speed_mps
+            v = min(max(v, float(self.low[0])), float(self.high[0]))
             if self._similarity:
-                # the step's frequency from its speed (clipped to the policy's range)
-                v = v_body_mps if cadence_speed_mps is None else cadence_speed_mps
-                v = min(max(v, float(self.low[0])), float(self.high[0]))
+                # the step's frequency from its speed
                 steps = {k: x for k, x in self._clock_steps.items() if k == step - 1}
                 steps[step] = (phase, self.similarity_cadence_hz(v))
                 self._clock_steps = steps
             turn = 2.0 * np.pi * phase
-            parts.append([np.sin(turn), np.cos(turn)])
+            # below the stand speed the clock reads (0, 0), a stand, whatever its phase: the
+            # pattern the reward asks for there is both feet down (GaitClockConfig.duty_at)
+            stand = v < self._stand_below_mps
+            parts.append([0.0, 0.0] if stand else [np.sin(turn), np.cos(turn)])
         return np.clip(np.concatenate(parts).astype(np.float32), self.low, self.high)
 
     def action_to_targets(self, action: np.ndarray) -> np.ndarray:

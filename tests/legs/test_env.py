@@ -310,5 +310,33 @@ def test_below_its_stand_speed_a_clock_asks_for_a_stand(legs_cfg):
     assert "stand_below_mps" not in gc.meta() and stand.meta()["stand_below_mps"] == 0.1
     with pytest.raises(ValidationError, match="greater than or equal to 0"):
         GaitClockConfig.model_validate(gc.model_dump() | {"stand_below_mps": -0.1})
-    # the reward's pattern, not the phase the policy sees: a policy flies on a clock without it
-    check_policy_clock({"observation": "extended+body+clock", "gait_clock": stand.meta()}, legs_cfg)
+    # the policy sees it (its clock reads a stand): one trained on it is refused by a legs
+    # config without it, and the other way round
+    meta = {"observation": "extended+body+clock", "gait_clock": stand.meta()}
+    with pytest.raises(ValueError, match="trained on the gait clock"):
+        check_policy_clock(meta, legs_cfg)
+    with pytest.raises(ValueError, match="trained on the gait clock"):
+        check_policy_clock(meta | {"gait_clock": gc.meta()}, _with_clock(legs_cfg, stand))
+    check_policy_clock(meta, _with_clock(legs_cfg, stand))
+
+
+def _with_clock(cfg, gc):
+    return cfg.model_copy(update={"env": cfg.env.model_copy(update={"gait_clock": gc})})
+
+
+def test_below_its_stand_speed_the_policy_s_clock_reads_a_stand(legs_cfg):
+    from legs.config import GaitClockConfig
+
+    gc = legs_cfg.env.gait_clock
+    stand = GaitClockConfig.model_validate(gc.model_dump() | {"stand_below_mps": 0.1})
+    env = PseudoLocomotionEnv(config=_with_clock(legs_cfg, stand), observation="extended+clock")
+    env.reset(seed=0)
+    obs = env.obs
+    # 3 policy steps in, the phase is off (0, 0) at a walking speed, (0, 0) below the stand
+    walking = obs.build(0.5, np.zeros(4), step=3)[-2:]
+    assert np.hypot(*walking) == pytest.approx(1.0, abs=1e-6)
+    np.testing.assert_array_equal(obs.build(0.05, np.zeros(4), step=3)[-2:], [0.0, 0.0])
+    # the cadence speed decides where the caller gives one (the walking command)
+    np.testing.assert_array_equal(
+        obs.build(0.5, np.zeros(4), step=3, cadence_speed_mps=0.0)[-2:], [0.0, 0.0]
+    )
