@@ -533,16 +533,21 @@ def _curve_rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
-def _truncate_curve(path: Path, samples: int) -> None:
+def _truncate_curve(path: Path, samples: int, since: int = -1) -> float:
     """Keep the learning curve's episodes up to ``samples`` (a resumed stage's later ones were
-    trained by the model that was lost)."""
+    trained by the model that was lost); the training's wall time (s) to the last kept
+    episode after ``since`` samples (the killed attempt's: each training's ``wall_s`` counts
+    from its start), 0 where none."""
     if not path.is_file():
-        return
+        return 0.0
     with path.open(newline="") as fh:
         rows = list(csv.reader(fh))
     keep = [rows[0]] + [r for r in rows[1:] if int(float(r[0])) <= samples]
     with path.open("w", newline="") as fh:
         csv.writer(fh).writerows(keep)
+    wall = rows[0].index("wall_s") if "wall_s" in rows[0] else None
+    killed = [float(r[wall]) for r in keep[1:] if wall is not None and int(float(r[0])) > since]
+    return max(killed, default=0.0)
 
 
 def best_checkpoint(stage_dir: Path, window: int, final: tuple[int, Path]) -> dict[str, Any]:
@@ -777,6 +782,7 @@ class PipelineRun:
             # the latest model saved whole: a checkpoint, or the last part's end (a run killed
             # while it wrote one leaves a damaged zip); none: the stage starts again
             saved = checkpoints(sdir)
+            prior = state["samples"]  # where the killed attempt started
             if state["parts_done"] > 0:
                 saved.append((state["samples"], sdir / "model.zip"))
             for n_saved, path in sorted(saved, key=lambda s: s[0], reverse=True):
@@ -789,7 +795,14 @@ class PipelineRun:
             if model is not None:
                 state["resumed_at"].append(state["samples"])
                 self.log(f"{st.name}: resuming at {state['samples']} samples ({model.name})")
-            _truncate_curve(sdir / "learning_curve.csv", state["samples"] if model else -1)
+            # the killed attempt's training to the checkpoint resumed from counts, as its
+            # samples do
+            wall = _truncate_curve(
+                sdir / "learning_curve.csv", state["samples"] if model else -1, prior
+            )
+            if model is not None and state["samples"] > prior:
+                state["train_wall_s"] = round(state["train_wall_s"] + wall, 1)
+                state["trained"] += state["samples"] - prior
         start = self.path / state["start"]["model"] if state["start"]["model"] else None
         n = len(parts)
         for k, part in enumerate(parts):

@@ -195,8 +195,14 @@ def test_a_run_killed_in_a_stage_resumes_at_its_last_checkpoint(tmp_path) -> Non
     assert man["resumed_at"] == [at] and man["samples"] == 3072
     assert man["samples_total"] == 1024 + 3072
     # the learning curve goes on from the checkpoint: no episode of the lost part is kept
-    samples = [int(r["samples"]) for r in _curve(stage / "learning_curve.csv")]
+    rows = _curve(stage / "learning_curve.csv")
+    samples = [int(r["samples"]) for r in rows]
     assert samples == sorted(samples) and samples[-1] <= 1024 + 3072
+    # the killed attempt's training to the checkpoint counts in the stage's wall time, beside
+    # the attempt that finished it (each attempt's wall_s in the curve counts from its start)
+    killed = max(float(r["wall_s"]) for r in rows if int(r["samples"]) <= at)
+    finished = max(float(r["wall_s"]) for r in rows if int(r["samples"]) > at)
+    assert killed > 0 and man["train_wall_s"] >= killed + finished - 0.1
 
 
 def test_the_final_check_flies_the_export_and_goes_in_its_provenance(tmp_path) -> None:
