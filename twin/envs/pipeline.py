@@ -536,7 +536,7 @@ def _curve_rows(path: Path) -> list[dict[str, str]]:
 def _truncate_curve(path: Path, samples: int, since: int = -1) -> float:
     """Keep the learning curve's episodes up to ``samples`` (a resumed stage's later ones were
     trained by the model that was lost); the training's wall time (s) to the last kept
-    episode after ``since`` samples (the killed attempt's: each training's ``wall_s`` counts
+    episode after ``since`` samples (the killed attempts': each training's ``wall_s`` counts
     from its start), 0 where none."""
     if not path.is_file():
         return 0.0
@@ -545,9 +545,13 @@ def _truncate_curve(path: Path, samples: int, since: int = -1) -> float:
     keep = [rows[0]] + [r for r in rows[1:] if int(float(r[0])) <= samples]
     with path.open("w", newline="") as fh:
         csv.writer(fh).writerows(keep)
-    wall = rows[0].index("wall_s") if "wall_s" in rows[0] else None
-    killed = [float(r[wall]) for r in keep[1:] if wall is not None and int(float(r[0])) > since]
-    return max(killed, default=0.0)
+    if "wall_s" not in rows[0]:
+        return 0.0
+    col = rows[0].index("wall_s")
+    walls = [float(r[col]) for r in keep[1:] if int(float(r[0])) > since]
+    # each attempt's wall_s counts from its start: one killed again before a part ended left
+    # its episodes before the next attempt's, whose clock starts again from 0
+    return sum(a for a, b in zip(walls, [*walls[1:], -1.0], strict=True) if b < a)
 
 
 def best_checkpoint(stage_dir: Path, window: int, final: tuple[int, Path]) -> dict[str, Any]:

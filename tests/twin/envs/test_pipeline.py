@@ -455,3 +455,18 @@ def test_the_gait_pipeline_is_valid_as_committed() -> None:
     assert first.legs.env.body_motion.start_max_mps == 0.0
     assert last.legs.env.body_motion.start_max_mps == 1.5
     assert checked.twin.autopilot.walk_inertia == "composite"
+
+
+def test_a_stage_killed_twice_counts_both_attempts_wall_time(tmp_path) -> None:
+    from twin.envs.pipeline import _truncate_curve
+
+    # a finished part to 10 samples (4 s), then two attempts killed (9 s to 30, 7 s to 40),
+    # each attempt's wall_s counting from its start; resumed at the checkpoint at 40
+    rows = [(10, 4), (20, 6), (30, 9), (35, 3), (40, 7), (50, 1)]
+    curve = tmp_path / "learning_curve.csv"
+    with curve.open("w", newline="") as fh:
+        csv.writer(fh).writerows(
+            [("samples", "return", "length", "wall_s")] + [(n, 0, 1, w) for n, w in rows]
+        )
+    assert _truncate_curve(curve, 40, since=10) == pytest.approx(9 + 7)
+    assert [int(r["samples"]) for r in _curve(curve)] == [10, 20, 30, 35, 40]
