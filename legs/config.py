@@ -201,6 +201,18 @@ class DutyBySpeed(_Strict):
         return self
 
 
+class StrideShareBySpeed(_Strict):
+    """A similarity clock's stride share at rising walking speeds (m/s)."""
+
+    speeds_mps: list[Annotated[float, Field(ge=0)]] = Field(min_length=2)
+    shares: list[Annotated[float, Field(gt=0, le=1)]] = Field(min_length=2)
+
+    @model_validator(mode="after")
+    def _knots(self) -> StrideShareBySpeed:
+        check_knots(self.speeds_mps, self.shares, "shares")
+        return self
+
+
 class GaitClockConfig(_Strict):
     """The gait clock a ``+clock`` policy observes (``legs.env.Observation``): a phase from the
     policy's first step, the left foot's stance the first ``duty`` of each cycle and the right
@@ -211,6 +223,10 @@ class GaitClockConfig(_Strict):
     stops when the body stands and quickens with its speed, as animals' walks do);
     ``stride_share``: a similarity clock's stride as a share of that stride (its cadence the
     inverse share quicker: 0.5 asks for half the stride at twice the cadence).
+    ``stride_share_by_speed``: that share scheduled on the speed the clock runs at, linear
+    through (0, ``stride_share``) and its knots, the last beyond them (a longer stride at
+    speed is a slower cadence and a longer swing: the swing's time, not its height, is what
+    the servos' bandwidth bounds).
     ``duty_by_speed``: the duty scheduled on the walking command, linear through (0,
     ``duty``) and its knots, the last beyond them, as the walking share's ``by_speed`` (a
     walk's duty falls as it quickens: the swing foot's mean speed about the hip is v d / (1 -
@@ -225,6 +241,7 @@ class GaitClockConfig(_Strict):
     frequency_hz: float | None = Field(default=None, gt=0)
     duty: float = Field(gt=0, lt=1)
     stride_share: float = Field(default=1.0, gt=0, le=1)
+    stride_share_by_speed: StrideShareBySpeed | None = None
     duty_by_speed: DutyBySpeed | None = None
     stand_below_mps: float = Field(default=0.0, ge=0)
 
@@ -237,6 +254,13 @@ class GaitClockConfig(_Strict):
             return self.duty
         return value_at(speed_mps, s.speeds_mps, s.duties, self.duty)
 
+    def stride_share_at(self, speed_mps: float) -> float:
+        """A similarity clock's stride share at a speed of ``speed_mps``."""
+        s = self.stride_share_by_speed
+        if s is None:
+            return self.stride_share
+        return value_at(speed_mps, s.speeds_mps, s.shares, self.stride_share)
+
     @model_validator(mode="after")
     def _frequency(self) -> GaitClockConfig:
         if self.cadence == "fixed" and self.frequency_hz is None:
@@ -245,15 +269,19 @@ class GaitClockConfig(_Strict):
             raise ValueError("frequency_hz: the similarity cadence takes none (the speed sets it)")
         if self.cadence == "fixed" and self.stride_share != 1.0:
             raise ValueError("stride_share: only a similarity cadence takes it")
+        if self.cadence == "fixed" and self.stride_share_by_speed is not None:
+            raise ValueError("stride_share_by_speed: only a similarity cadence takes it")
         return self
 
     def meta(self) -> dict:
         """What a policy's export records of its clock (``stride_share`` where it is not 1,
-        the duty's schedule and the stand's speed where set, so that an export from before
-        they were settings reads the same)."""
+        the stride share's and the duty's schedules and the stand's speed where set, so that
+        an export from before they were settings reads the same)."""
         d = self.model_dump()
         if d["stride_share"] == 1.0:
             del d["stride_share"]
+        if d["stride_share_by_speed"] is None:
+            del d["stride_share_by_speed"]
         if d["duty_by_speed"] is None:
             del d["duty_by_speed"]
         if d["stand_below_mps"] == 0.0:

@@ -121,7 +121,7 @@ class Observation:
         self.kind = kind
         self.clock_hz = 0.0  # a fixed clock's frequency
         self._similarity = False  # or the cadence of dynamic similarity at the body's speed
-        self._stride_share = 1.0  # of the similarity stride, a similarity clock's
+        self._gait_clock: GaitClockConfig | None = None  # a similarity clock's stride share
         self._stand_below_mps = 0.0  # below this walking command the clock reads a stand
         if self.clock:
             gc = cfg.env.gait_clock
@@ -129,7 +129,7 @@ class Observation:
                 raise ValueError(f"a {kind!r} observation needs the legs' env.gait_clock")
             self._similarity = gc.cadence == "similarity"
             self.clock_hz = gc.frequency_hz or 0.0
-            self._stride_share = gc.stride_share
+            self._gait_clock = gc
             self._stand_below_mps = gc.stand_below_mps
         self._hip_height_m = cfg.model.hip_height_m
         # a similarity clock's phase and frequency at the last policy steps built (the phase
@@ -199,10 +199,12 @@ class Observation:
 
     def similarity_cadence_hz(self, speed_mps: float) -> float:
         """A similarity clock's frequency at ``speed_mps``: the speed over dynamic similarity's
-        stride, or the clock's share of it (0 at rest)."""
+        stride, or the clock's share of it at that speed (0 at rest)."""
         if speed_mps <= 0.0:
             return 0.0
-        stride = self._stride_share * similarity_stride_m(speed_mps, self._hip_height_m)
+        gc = self._gait_clock
+        share = 1.0 if gc is None else gc.stride_share_at(speed_mps)
+        stride = share * similarity_stride_m(speed_mps, self._hip_height_m)
         return speed_mps / stride
 
     def build(

@@ -110,6 +110,48 @@ def test_a_similarity_clock_runs_at_the_cadence_of_dynamic_similarity(legs_cfg):
     assert obs.clock_at(0) == (0.0, obs.similarity_cadence_hz(0.5))
 
 
+def test_a_similarity_clock_s_stride_share_may_follow_the_speed(legs_cfg):
+    from pydantic import ValidationError
+
+    from legs.config import GaitClockConfig
+    from legs.env import check_policy_clock
+
+    plain = _similarity_clock(legs_cfg, stride_share=0.6)
+    gc = plain.env.gait_clock
+    sched = GaitClockConfig.model_validate(
+        gc.model_dump()
+        | {"stride_share_by_speed": {"speeds_mps": [0.5, 1.5], "shares": [0.6, 0.7]}}
+    )
+    assert sched.stride_share_at(0.25) == sched.stride_share_at(0.5) == 0.6
+    assert sched.stride_share_at(1.0) == pytest.approx(0.65)  # linear between the knots
+    assert sched.stride_share_at(2.0) == 0.7  # held beyond the last
+    cfg = plain.model_copy(update={"env": plain.env.model_copy(update={"gait_clock": sched})})
+    a = PseudoLocomotionEnv(config=plain, observation="extended+clock").obs
+    b = PseudoLocomotionEnv(config=cfg, observation="extended+clock").obs
+    # the same cadence to the first knot; beyond it the longer stride is the slower cadence
+    assert b.similarity_cadence_hz(0.5) == pytest.approx(a.similarity_cadence_hz(0.5))
+    assert b.similarity_cadence_hz(1.5) == pytest.approx(a.similarity_cadence_hz(1.5) * 0.6 / 0.7)
+    assert b.similarity_cadence_hz(1.5) / b.similarity_cadence_hz(0.5) > 1.2  # still rising
+    assert "stride_share_by_speed" not in gc.meta()
+    assert sched.meta()["stride_share_by_speed"]["shares"] == [0.6, 0.7]
+    # the schedule runs the phase the policy observes: a policy flies only on its own
+    meta = {"observation": "extended+body+clock", "gait_clock": sched.meta()}
+    check_policy_clock(meta, cfg)
+    with pytest.raises(ValueError, match="trained on the gait clock"):
+        check_policy_clock(meta, plain)
+    with pytest.raises(ValidationError, match="shares: 2 for 3 speeds_mps"):
+        GaitClockConfig.model_validate(
+            gc.model_dump()
+            | {"stride_share_by_speed": {"speeds_mps": [0.5, 1.0, 1.5], "shares": [0.6, 0.7]}}
+        )
+    with pytest.raises(ValidationError, match="only a similarity cadence takes it"):
+        GaitClockConfig(
+            frequency_hz=2.0,
+            duty=0.6,
+            stride_share_by_speed={"speeds_mps": [0.5, 1.5], "shares": [0.6, 0.7]},
+        )
+
+
 def test_a_clock_is_fixed_or_similar_and_a_policy_flies_only_its_own(legs_cfg):
     from pydantic import ValidationError
 
