@@ -235,7 +235,11 @@ class GaitClockConfig(_Strict):
     of a body at rest, and the clock the policy observes reads (0, 0) (legged_gym-style gait
     policies zero their clock inputs at a standing command); Algorithm 2's clip at 0 stops the
     paper's body for single steps and short runs of them while it crawls, and a walk caught
-    mid-swing there pays alpha + beta for each."""
+    mid-swing there pays alpha + beta for each.  ``at_rest``: what a similarity clock does
+    while its speed is 0 (it stands still): ``hold`` its phase, or move it on to the middle of
+    its next double support (``double_support``: both feet in stance, which needs a duty above
+    0.5), so that the clock a policy observes at rest reads the stance of both feet Algorithm
+    1 asks for there, and the walk resumes from it."""
 
     cadence: Literal["fixed", "similarity"] = "fixed"
     frequency_hz: float | None = Field(default=None, gt=0)
@@ -244,6 +248,7 @@ class GaitClockConfig(_Strict):
     stride_share_by_speed: StrideShareBySpeed | None = None
     duty_by_speed: DutyBySpeed | None = None
     stand_below_mps: float = Field(default=0.0, ge=0)
+    at_rest: Literal["hold", "double_support"] = "hold"
 
     def duty_at(self, speed_mps: float) -> float:
         """The duty at a walking command of ``speed_mps`` (1 below ``stand_below_mps``)."""
@@ -253,6 +258,18 @@ class GaitClockConfig(_Strict):
         if s is None:
             return self.duty
         return value_at(speed_mps, s.speeds_mps, s.duties, self.duty)
+
+    def rest_phase(self, phase: float) -> float:
+        """Where the clock at ``phase`` (cycles) stands at rest (``at_rest``): the phase held,
+        or the middle of the next double support (the left foot down the first duty of each
+        cycle, the right half a cycle later: both down from 0 and from 0.5 for duty - 0.5)."""
+        if self.at_rest == "hold":
+            return phase
+        half = 0.5 * (self.duty_at(0.0) - 0.5)
+        for mid in (half, 0.5 + half):
+            if phase <= mid:
+                return mid
+        return half
 
     def stride_share_at(self, speed_mps: float) -> float:
         """A similarity clock's stride share at a speed of ``speed_mps``."""
@@ -271,6 +288,14 @@ class GaitClockConfig(_Strict):
             raise ValueError("stride_share: only a similarity cadence takes it")
         if self.cadence == "fixed" and self.stride_share_by_speed is not None:
             raise ValueError("stride_share_by_speed: only a similarity cadence takes it")
+        if self.at_rest == "double_support":
+            if self.cadence == "fixed":
+                raise ValueError("at_rest: only a similarity cadence stands still at rest")
+            if self.duty_at(0.0) <= 0.5:
+                raise ValueError(
+                    f"at_rest: double_support needs a duty above 0.5 at rest, got "
+                    f"{self.duty_at(0.0)}"
+                )
         return self
 
     def meta(self) -> dict:
@@ -286,6 +311,8 @@ class GaitClockConfig(_Strict):
             del d["duty_by_speed"]
         if d["stand_below_mps"] == 0.0:
             del d["stand_below_mps"]
+        if d["at_rest"] == "hold":
+            del d["at_rest"]
         return d
 
 

@@ -179,7 +179,7 @@ class Observation:
         if not self._similarity:
             return (step * self._policy_dt_s * self.clock_hz) % 1.0, self.clock_hz
         if step == 0:
-            return 0.0, self._clock_steps.get(0, (0.0, 0.0))[1]
+            return self._clock_steps.get(0, (0.0, 0.0))
         if step in self._clock_steps:
             return self._clock_steps[step]
         last = max(self._clock_steps, default=-1)
@@ -231,11 +231,13 @@ class Observation:
         if self.clock:
             if step is None:
                 raise ValueError(f"a {self.kind!r} observation needs the policy step")
-            phase = self.clock_phase(step)
+            phase = 0.0 if step == 0 else self.clock_phase(step)  # (a new episode's first)
             # the step's speed (clipped to the policy's range)
             v = v_body_mps if cadence_speed_mps is None else cadence_speed_mps
             v = min(max(v, float(self.low[0])), float(self.high[0]))
             if self._similarity:
+                if v <= 0.0:  # at rest the clock stands still: held, or at a double support
+                    phase = self._gait_clock.rest_phase(phase)
                 # the step's frequency from its speed
                 steps = {k: x for k, x in self._clock_steps.items() if k == step - 1}
                 steps[step] = (phase, self.similarity_cadence_hz(v))

@@ -152,6 +152,51 @@ def test_a_similarity_clock_s_stride_share_may_follow_the_speed(legs_cfg):
         )
 
 
+def test_at_rest_a_similarity_clock_may_move_on_to_its_next_double_support(legs_cfg):
+    from pydantic import ValidationError
+
+    from legs.config import GaitClockConfig
+
+    plain = _similarity_clock(legs_cfg, stride_share=0.6)
+    gc = plain.env.gait_clock.model_copy(update={"duty": 0.6})
+    rest = GaitClockConfig.model_validate(gc.model_dump() | {"at_rest": "double_support"})
+    # both feet down from 0 and from 0.5 for 0.1 of a cycle: the middles 0.05 and 0.55
+    assert rest.rest_phase(0.0) == pytest.approx(0.05)
+    assert rest.rest_phase(0.3) == pytest.approx(0.55)  # the right foot's swing: it lands
+    assert rest.rest_phase(0.55) == pytest.approx(0.55)
+    assert rest.rest_phase(0.8) == pytest.approx(0.05)  # the left's: on into the next cycle
+    assert gc.rest_phase(0.3) == 0.3  # held, by default
+    assert "at_rest" not in gc.meta() and rest.meta()["at_rest"] == "double_support"
+    cfg = plain.model_copy(update={"env": plain.env.model_copy(update={"gait_clock": rest})})
+    obs = PseudoLocomotionEnv(config=cfg, observation="extended+clock").obs
+    q = np.zeros(4)
+    dt = legs_cfg.sim.policy_dt_s
+    phase = 0.0
+    for k, v in enumerate([0.5, 0.5, 0.5]):
+        obs.build(v, q, step=k)
+        assert obs.clock_phase(k) == pytest.approx(phase)
+        phase = (phase + dt * obs.similarity_cadence_hz(v)) % 1.0
+    stop = rest.rest_phase(phase)
+    assert stop != pytest.approx(phase)
+    for k in (3, 4):  # stopped: on to the double support, and held there
+        out = obs.build(0.0, q, step=k)
+        assert obs.clock_at(k) == pytest.approx((stop, 0.0))
+        np.testing.assert_allclose(
+            out[-2:], [np.sin(2 * np.pi * stop), np.cos(2 * np.pi * stop)], atol=1e-6
+        )
+    obs.build(0.5, q, step=5)  # the walk resumes from it
+    assert obs.clock_phase(5) == pytest.approx(stop)
+    assert obs.clock_phase(6) == pytest.approx(stop + dt * obs.similarity_cadence_hz(0.5))
+    obs.build(0.0, q, step=0)  # an episode that starts at rest starts at a double support
+    assert obs.clock_at(0) == pytest.approx((0.05, 0.0))
+    obs.build(0.5, q, step=0)  # and one that starts walking at 0, as before
+    assert obs.clock_phase(0) == 0.0
+    with pytest.raises(ValidationError, match="needs a duty above 0.5 at rest"):
+        GaitClockConfig.model_validate(gc.model_dump() | {"at_rest": "double_support", "duty": 0.5})
+    with pytest.raises(ValidationError, match="only a similarity cadence stands still"):
+        GaitClockConfig(frequency_hz=2.0, duty=0.6, at_rest="double_support")
+
+
 def test_a_clock_is_fixed_or_similar_and_a_policy_flies_only_its_own(legs_cfg):
     from pydantic import ValidationError
 
