@@ -337,8 +337,14 @@ def check_policy(
         return summary
 
     # the paper's env as `twin legs eval` has it: the legs' file as written, without the
-    # twin's servo settings (those are the robot's, not the paper's body)
-    paper_legs = setup.paper_legs
+    # twin's servo settings (those are the robot's, not the paper's body), on the paper's
+    # episodes: Algorithm 2 from rest (a file's start_max_mps is a training setting, and
+    # episodes that start at speed stop less often)
+    legs_env = setup.paper_legs.env
+    motion = legs_env.body_motion.model_copy(update={"start_max_mps": 0.0})
+    paper_legs = setup.paper_legs.model_copy(
+        update={"env": legs_env.model_copy(update={"body_motion": motion})}
+    )
 
     def paper_eval() -> dict:
         pol = NumpyPolicy.load(setup.policy_path)

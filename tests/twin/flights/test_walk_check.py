@@ -10,7 +10,7 @@ import json
 
 import pytest
 import yaml
-from flights import CHECK, PAPER_TWIN, run_twin, write_twin_config
+from flights import CHECK, PAPER_TWIN, REPO, run_twin, write_twin_config
 
 from twin.config import load
 from twin.errors import InputError
@@ -318,11 +318,27 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, says) -> None:
 
 
 def test_the_paper_env_is_the_legs_file_not_the_robots_servos(tmp_path) -> None:
-    # a robot whose servos are set soft: its flights fly them, the paper's env stays the paper's
+    # a robot whose servos are set soft: its flights fly them, the paper's env stays the
+    # paper's; and a legs file that trains on episodes started at speed: the paper's env runs
+    # the paper's episodes, from rest
     from legs.evaluate import evaluate
     from legs.export import NumpyPolicy
 
-    twin_yaml = write_twin_config(tmp_path, lambda d: d.update(servo={"kp_nm_per_rad": 10.0}))
+    legs_yaml = tmp_path / "legs_start.yaml"
+    legs_yaml.write_text(
+        yaml.safe_dump(
+            {
+                "base": str(REPO / "configs" / "legs.yaml"),
+                "env": {"body_motion": {"start_max_mps": 1.5}},
+            }
+        )
+    )
+
+    def soft_and_started(d: dict) -> None:
+        d.update(servo={"kp_nm_per_rad": 10.0})
+        d["files"]["legs"] = str(legs_yaml)
+
+    twin_yaml = write_twin_config(tmp_path, soft_and_started)
     scen = tmp_path / "check.yaml"
     scen.write_text(yaml.safe_dump(SCENARIO))
     res = run_twin(
