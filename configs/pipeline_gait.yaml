@@ -43,3 +43,26 @@ stages:
     samples: 1000000
     start: final
     mode: resume
+  # the clock's duty falling with speed, 0.6 to 0.55 from 1.0 to 1.5 m/s (gait_clock.duty_by_speed:
+  # the reward's pattern, not what the policy observes): 1M samples of it from seed 0's export
+  # (docs/runs/gait_study.md, g15 against g17, the same samples without it): both feet off at
+  # 1.0 m/s 0.03-0.04 against 0.16-0.20, at 1.25 m/s 0.22-0.26 against 0.35-0.37
+  - name: duty
+    config: train_gait_composite.yaml
+    legs: &duty
+      env:
+        body_motion: {start_max_mps: 1.5}
+        gait_clock: {duty_by_speed: {speeds_mps: [1.0, 1.5], duties: [0.6, 0.55]}}
+    samples: 1000000
+    start: final
+    mode: resume
+  # the pitch term at 40 instead of 10: 1M samples of it after the last stage (g19, seed 0):
+  # walking bars 98 -> 103 of 108, range 207 -> 222 of 276, gait 92 -> 108 of 116; both feet off
+  # at 1.25 m/s 0.22-0.26 -> 0.16-0.17, though the pitch at 1.0 m/s rose, 5.2-5.4 -> 6.0-6.2 deg
+  - name: pitch
+    config: train_gait_composite.yaml
+    legs: *duty
+    coupled: {reward_terms: {pitch: 40.0}}
+    samples: 1000000
+    start: final
+    mode: resume
