@@ -121,7 +121,7 @@ class Observation:
         self.kind = kind
         self.clock_hz = 0.0  # a fixed clock's frequency
         self._similarity = False  # or the cadence of dynamic similarity at the body's speed
-        self._gait_clock: GaitClockConfig | None = None  # a similarity clock's stride share
+        self._gait_clock: GaitClockConfig | None = None  # a similarity clock: share, rest
         self._stand_below_mps = 0.0  # below this walking command the clock reads a stand
         if self.clock:
             gc = cfg.env.gait_clock
