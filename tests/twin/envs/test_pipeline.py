@@ -1,7 +1,8 @@
 """The training pipeline (twin/envs/pipeline.py, ``twin legs train --pipeline``): the smoke
 pipeline end to end (its stages' folders, manifests, resolved configs, evaluation, export), a
 run killed in a stage resumed at its last checkpoint, done stages skipped, the best checkpoint,
-bad input before anything trains, and the committed walking pipeline valid as written."""
+bad input before anything trains, the committed pipelines valid as written, and each ablation
+the gait pipeline's first stage less one ingredient."""
 
 from __future__ import annotations
 
@@ -455,6 +456,60 @@ def test_the_gait_pipeline_is_valid_as_committed() -> None:
     assert first.legs.env.body_motion.start_max_mps == 0.0
     assert last.legs.env.body_motion.start_max_mps == 1.5
     assert checked.twin.autopilot.walk_inertia == "composite"
+
+
+def _settings_apart(a: object, b: object, at: str = "") -> dict[str, tuple]:
+    """Where two dumped settings differ: dotted path -> (a's, b's); the files' and scenarios'
+    paths left out (a config in another folder names the same files by other relative paths)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out: dict[str, tuple] = {}
+        for k in a.keys() | b.keys():
+            if k not in ("files", "scenario"):
+                out |= _settings_apart(a.get(k), b.get(k), f"{at}.{k}" if at else k)
+        return out
+    return {} if a == b else {at: (a, b)}
+
+
+@pytest.mark.parametrize(
+    ("name", "left_out"),
+    [
+        ("no_heading", {"coupled.reward_terms.heading": (10.0, 0.0)}),
+        ("no_periodic", {"coupled.reward_terms.periodic": (4.0, 0.0)}),
+        ("no_swing", {"coupled.reward_terms.swing_height": (2.0, 0.0)}),
+        ("no_turns", {"coupled.env.turns": ("set", None)}),
+        ("share1", {"legs.env.gait_clock.stride_share": (0.6, 1.0)}),
+    ],
+)
+def test_an_ablation_is_the_gait_pipelines_first_stage_less_one_ingredient(
+    name: str, left_out: dict[str, tuple]
+) -> None:
+    from twin.settings import load_setup
+
+    gait = validate_pipeline(load_pipeline(REPO / "configs" / "pipeline_gait.yaml"))[0][0]
+    path = REPO / "configs" / "ablations" / f"gait_{name}.yaml"
+    pipe = load_pipeline(path)
+    parts = validate_pipeline(pipe)
+    assert len(parts) == 1 and len(parts[0]) == 1
+    ablated = parts[0][0]
+    assert (ablated.stage.start, ablated.stage.samples) == ("scratch", gait.stage.samples)
+    assert ablated.observation == gait.observation
+    dumps = {
+        "coupled": (gait.training.coupled, ablated.training.coupled),
+        "legs": (gait.legs, ablated.legs),
+        "twin": (gait.training.setup.twin, ablated.training.setup.twin),
+        "train": (gait.legs.train, ablated.legs.train),
+    }
+    apart: dict[str, tuple] = {}
+    for key, (a, b) in dumps.items():
+        # (the coupled file's twin: the path of the one compared here, in each run's folder)
+        da, db = (m.model_dump(exclude={"twin"} if key == "coupled" else None) for m in (a, b))
+        apart |= _settings_apart(da, db, key)
+    apart = {k: ("set" if isinstance(v[0], dict) else v[0], v[1]) for k, v in apart.items()}
+    assert apart == left_out
+    # checked on a robot whose legs are the ones it trained with
+    checked = load_setup(path.parent / pipe.file.check.config)
+    assert checked.legs.env.gait_clock == ablated.legs.env.gait_clock
+    assert checked.twin.autopilot == gait.training.setup.twin.autopilot
 
 
 def test_a_stage_killed_twice_counts_both_attempts_wall_time(tmp_path) -> None:
