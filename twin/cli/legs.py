@@ -835,3 +835,36 @@ def check_cmd(
     finish(run, summary, json_, _check_table(summary))
     if not summary["all"]:
         raise typer.Exit(EXIT_CHECK_FAILED)
+
+
+@app.command("compare")
+def compare_cmd(
+    checks: Annotated[
+        list[Path],
+        typer.Argument(help="twin legs check folders (or their summary.json), one per walker."),
+    ],
+    names: Annotated[
+        str | None,
+        typer.Option(help="Comma-separated column names (default: each check's folder name)."),
+    ] = None,
+    json_: JsonOpt = False,
+) -> None:
+    """Walkers side by side from their twin legs check folders: the bars held by group, the
+    paper env's return, and per scenario and segment the figures over the seeds (min-max):
+    both feet off, pitch, stance foot, stride per similarity, steps/s, swing height."""
+    from twin.flights.compare import compare, load_check, markdown
+
+    summaries = [load_check(p) for p in checks]
+    if names is None:
+        # a pipeline's check is its run folder's check/: name it by the run
+        cols = [(p.parent if p.name in ("check", "summary.json") else p).name for p in checks]
+    else:
+        cols = [n.strip() for n in names.split(",")]
+        if len(cols) != len(checks) or not all(cols):
+            raise InputError(
+                f"--names: {names!r}: give one name for each of the {len(checks)} checks"
+            )
+    if len(set(cols)) != len(cols):
+        raise InputError(f"columns {cols}: two checks of one name (give --names)")
+    table = compare(dict(zip(cols, summaries, strict=True)))
+    finish(None, table, json_, markdown(table))
