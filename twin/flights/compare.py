@@ -30,9 +30,11 @@ SCENARIOS = (("default", "flights"), ("range", "range"))
 
 
 def load_check(path: Path) -> dict[str, Any]:
-    """A check's summary: ``path`` its folder (``summary.json`` in it) or the file itself;
-    InputError (one line) if it is not one."""
+    """A check's summary: ``path`` its folder (``summary.json`` in it), a pipeline's run folder
+    (its export's ``check/``) or the file itself; InputError (one line) if it is not one."""
     file = path / "summary.json" if path.is_dir() else path
+    if path.is_dir() and (path / "run.json").is_file():  # a pipeline's run folder
+        file = path / "check" / "summary.json"
     if not file.is_file():
         raise InputError(f"{path}: no summary.json of a twin legs check")
     try:

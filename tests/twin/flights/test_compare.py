@@ -90,6 +90,15 @@ def test_the_command_prints_the_table_and_its_json(check: Path, tmp_path) -> Non
     assert "| default walk_0.50 | " in res.stdout
 
 
+def test_a_pipelines_run_folder_reads_as_its_exports_check(check: Path, tmp_path) -> None:
+    run = tmp_path / "gait_s0"
+    (run / "check").mkdir(parents=True)
+    (run / "run.json").write_text("{}")
+    (run / "summary.json").write_text(json.dumps({"stages": []}))  # the pipeline's own
+    (run / "check" / "summary.json").write_text((check / "summary.json").read_text())
+    assert load_check(run) == load_check(check)
+
+
 @pytest.mark.parametrize(
     ("args", "says"),
     [
