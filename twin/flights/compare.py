@@ -82,7 +82,8 @@ def compare(checks: dict[str, dict[str, Any]]) -> dict[str, Any]:
     [[title, cell per check], ...]}``."""
     names = list(checks)
     rows: list[list[str]] = []
-    groups = sorted({g for s in checks.values() for g in s["groups"]}, key=_group_order)
+    # the groups in the checks' own order (walk_check.GROUPS), any a later check adds after
+    groups = list(dict.fromkeys(g for s in checks.values() for g in s["groups"]))
     for g in groups:
         cells = []
         for s in checks.values():
@@ -109,12 +110,6 @@ def compare(checks: dict[str, dict[str, Any]]) -> dict[str, Any]:
             cells = [segment_cell(x, seg) if x is not None else "not flown" for x in runs.values()]
             rows.append([f"{scen} {seg}", *cells])
     return {"columns": names, "figures": FIGURE_TITLE, "rows": rows}
-
-
-def _group_order(g: str) -> tuple[int, str]:
-    from twin.flights.walk_check import GROUPS
-
-    return (GROUPS.index(g), g) if g in GROUPS else (len(GROUPS), g)
 
 
 def markdown(table: dict[str, Any]) -> str:
