@@ -86,8 +86,9 @@ estimator:
     # one, or over a gap, the acceleration it measured is held, its change a white jerk of this
     # density (m^2/s^5).  Choice, by the link test (tests/twin/onboard/test_estimator_link.py,
     # walking with 10 m/s^2 foot strikes, seeds 0-7, queries at every phase of the readings):
-    # mean NEES of a 200 Hz stream (the rate the bridge asks) 5.99 in 5.88-6.12 (1500: 7.15,
-    # 3000: 5.65); at 2500 the others are conservative (1 kHz about 4.9, 250 Hz about 5.0) and
-    # 100 Hz overconfident (about 11).  The twin's own readings hold until the next, always
-    # there: it does not apply to them
-    hold_jerk_psd_m2ps5: 2500
+    # mean NEES of a 200 Hz stream (the rate the bridge asks) 6.01 in 5.88-6.12 (1000: 7.14,
+    # 2000: 5.38); at 1500 the others: 1 kHz 5.27, 250 Hz 5.10, 100 Hz 6.62.  (It was 2500 while
+    # the filter moved the position with each hold's new velocity, h^2 instead of h^2 / 2 of
+    # the acceleration: the jerk's extra variance stood for that error.)  The twin's own
+    # readings hold until the next, always there: it does not apply to them
+    hold_jerk_psd_m2ps5: 1500

@@ -106,6 +106,7 @@ class Robot:
             joint_sensors=plant.legs,
             lever_m=plant.lever_m,
             seed=seed,
+            motion_step_s=plant.physics_dt_s,  # the plant's CG moves in MuJoCo's steps
             loop=loop,
             observation=observation,
         )

@@ -51,6 +51,9 @@ class Recording:
     truth_velocity_mps: np.ndarray | None = None
     imu: list[ImuSample] = field(default_factory=list)
     mocap: MocapConfig | None = None  # the mocap model that made the frames (twin runs)
+    # the step in which the body's velocity changed: a twin run's physics step, 0 for a real
+    # body (the IMU-aided filter's estimator.imu.motion_step_s)
+    motion_step_s: float = 0.0
 
     @property
     def has_truth(self) -> bool:
@@ -128,7 +131,10 @@ def load_twin_run(folder: Path) -> Recording:
                 model = ImuModel(imu_cfg, np.random.default_rng((seed, IMU_STREAM)))
                 acc = arrays["accel_flu_mps2"]
                 imu = [model.read(int(times_us[k]), acc[k], quat[k]) for k in range(n - 1)]
-            return Recording("twin run", folder, frames, times_us, pos, vel, imu, mocap)
+            return Recording(
+                "twin run", folder, frames, times_us, pos, vel, imu, mocap,
+                motion_step_s=float(arrays["dt_s"]),
+            )  # fmt: skip
     cols = _read_columns(flight, ["t_s", "hip_x_m", "hip_y_m", "hip_z_m", "vel_x_mps",
                                   "vel_y_mps", "vel_z_mps", "yaw_rad"])  # fmt: skip
     times_us = np.round(cols["t_s"] * _US_PER_S).astype(np.int64)

@@ -95,9 +95,18 @@ def _headings(rec: Recording, times_us: np.ndarray) -> np.ndarray:
     return yaw[idx]
 
 
+def on_recording(cfg: EstimatorConfig, rec: Recording) -> EstimatorConfig:
+    """``cfg`` with the IMU-aided filter told the step of the recording's motion
+    (``Recording.motion_step_s``: a twin run's physics step)."""
+    if cfg.imu is None or cfg.imu.motion_step_s == rec.motion_step_s:
+        return cfg
+    imu = cfg.imu.model_copy(update={"motion_step_s": rec.motion_step_s})
+    return cfg.model_copy(update={"imu": imu})
+
+
 def run_kalman(rec: Recording, cfg: EstimatorConfig, name: str = "Kalman") -> Series:
     """The estimator of ``cfg`` over the recording, as the live loop would run it."""
-    est = VelocityEstimator(cfg)
+    est = VelocityEstimator(on_recording(cfg, rec))
     est.innovations = []
     q = query_times_us(rec)
     out = run_series(est, rec.frames, q, rec.imu if cfg.aiding == "imu" else ())
@@ -350,7 +359,7 @@ def without_outliers(rec: Recording, cfg: EstimatorConfig) -> Recording:
     """The recording with the frames that ``cfg``'s filter rejects as outliers marked invalid."""
     import dataclasses
 
-    est = VelocityEstimator(cfg)
+    est = VelocityEstimator(on_recording(cfg, rec))
     run_series(est, rec.frames, [rec.frames[-1].arrival_time_us], rec.imu)
     out = {t for t, _, ok in est.nis_log if not ok}
     frames = [dataclasses.replace(f, valid=False) if f.capture_time_us in out else f

@@ -22,7 +22,7 @@ from legs.evaluate import run_constant_speed
 from legs.metrics import gait_metrics
 from twin.clock import Pacer
 from twin.cosim.plant import PlantState
-from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
+from twin.onboard.consistency import chi2_mean_interval, effective_samples, lag_s, nees
 from twin.robot import Robot
 from twin.scenario import Reference
 from twin.settings import Setup
@@ -235,8 +235,8 @@ def _rms(x: np.ndarray) -> float:
 def _consistency(rec: FlightRecord, mask: np.ndarray, pmask: np.ndarray) -> dict[str, Any]:
     """The estimator's lag against the truth and its consistency over ``mask``: the mean NEES
     of the forward velocity the policy read (1 dof) and the mean NIS of the mocap frames
-    captured in it (3 dof, accepted frames), each with its chi-square 95 % interval
-    (``twin.onboard.consistency``)."""
+    captured in it (3 dof, accepted frames), each with its chi-square 95 % interval, the
+    NEES's for the independent samples its estimates are worth (``twin.onboard.consistency``)."""
     steps = np.flatnonzero(mask)
     t_pol = rec.policy_tick[pmask] * rec.dt_s
     lag = lag_s(t_pol, rec.v_est_mps[pmask], steps * rec.dt_s, rec.v_true_step_mps[steps])
@@ -244,12 +244,13 @@ def _consistency(rec: FlightRecord, mask: np.ndarray, pmask: np.ndarray) -> dict
     var = rec.v_std_mps[pmask] ** 2
     ok = np.isfinite(var) & (var > 0.0)
     e = nees(err[ok], var[ok])
+    n_eff = effective_samples(err[ok] / np.sqrt(var[ok]))
     k = np.clip(np.round(rec.nis[:, 0] / rec.dt_s).astype(int), 0, len(mask) - 1)
     s = rec.nis[mask[k], 1] if len(rec.nis) else np.zeros(0)
     return {
         "velocity_lag_ms": lag * 1e3 if np.isfinite(lag) else float("nan"),
         "nees_mean": float(e.mean()) if len(e) else float("nan"),
-        "nees_interval_95": list(chi2_mean_interval(1, len(e))),
+        "nees_interval_95": list(chi2_mean_interval(1, n_eff)),
         "nis_mean": float(s.mean()) if len(s) else float("nan"),
         "nis_interval_95": list(chi2_mean_interval(3, len(s))),
     }

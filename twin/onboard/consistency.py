@@ -8,8 +8,22 @@ Bar-Shalom, Li, Kirubarajan (2001), sec. 5.4: for a consistent filter the normal
 error squared ``NEES = e^T P^-1 e`` (against the truth) and the normalised innovation squared
 ``NIS = y^T S^-1 y`` are chi-square distributed with the state's and the measurement's
 dimension as degrees of freedom; the mean of ``n`` independent ones, times ``n``, is chi-square
-with ``n`` times those.  Samples of one run are correlated in time: the interval for ``n``
-samples is then narrower than it should be, a strict test.
+with ``n`` times those.  That holds for independent samples: the NIS of an optimal filter's
+innovations (white), not the NEES of its estimates a policy period apart, whose errors carry
+over from one to the next.  The mean of ``n`` correlated NEES values varies as that of
+``n_eff`` independent ones (Bayley and Hammersley, J. R. Stat. Soc. Suppl. 8(2), 1946: the
+variance of a mean of a stationary series is ``sigma^2 / n`` times its integrated
+autocorrelation time ``tau``, ``n_eff = n / tau``); for a 1-dof NEES, the square of a normalised
+error ``z`` that is normal, the correlation of ``z_k^2`` and ``z_{k+j}^2`` is ``rho_j^2``
+(Isserlis, Biometrika 12, 1918), ``rho`` the autocorrelation of ``z``, so
+``tau = 1 + 2 sum_j rho_j^2``, summed over Sokal's automatic window (A. Sokal, "Monte Carlo
+methods in statistical mechanics", 1997, sec. 3: the smallest ``M >= 5 tau(M)``).  Its interval is
+the chi-square's with ``n_eff`` degrees of freedom over ``n_eff`` (mean 1, variance
+``2 / n_eff``).  On a filter consistent by construction (the IMU-aided filter on its own
+model's walking body, 24 flights of 600 estimates 50 ms apart: tests/twin/onboard/
+test_estimator_imu.py) the flights' mean NEES scatter by 0.115 where 600 independent samples
+would give 0.058, and the interval for independent samples leaves out 6 of the 24 flights,
+``n_eff``'s 2 (``n_eff`` about 180-280 of the 600).
 """
 
 from __future__ import annotations
@@ -26,9 +40,10 @@ from scipy.stats import chi2
 LAG_SIGNAL_TO_NOISE = 2.0
 
 
-def chi2_mean_interval(dof: int, n: int, probability: float = 0.95) -> tuple[float, float]:
-    """The two-sided ``probability`` interval of the mean of ``n`` chi-square(``dof``)
-    values (NaN for ``n`` = 0)."""
+def chi2_mean_interval(dof: int, n: float, probability: float = 0.95) -> tuple[float, float]:
+    """The two-sided ``probability`` interval of the mean of ``n`` independent
+    chi-square(``dof``) values, or of values worth ``n`` independent ones (a fraction:
+    :func:`effective_samples`); NaN for ``n`` = 0."""
     if n <= 0:
         return (math.nan, math.nan)
     tail = 0.5 * (1.0 - probability)
@@ -36,6 +51,32 @@ def chi2_mean_interval(dof: int, n: int, probability: float = 0.95) -> tuple[flo
         float(chi2.ppf(tail, dof * n) / n),
         float(chi2.ppf(1.0 - tail, dof * n) / n),
     )
+
+
+# Sokal's window: the autocorrelation summed to the first lag M >= SOKAL_WINDOW * tau(M)
+SOKAL_WINDOW = 5.0
+
+
+def effective_samples(z: np.ndarray) -> float:
+    """How many independent samples the mean of ``z**2`` is worth (module docstring): ``n``
+    over ``1 + 2 sum_j rho_j^2``, ``rho`` the sample autocorrelation of the normalised errors
+    ``z`` (in time order), summed over Sokal's window.  ``n`` itself for fewer than 3 samples
+    or a constant ``z``."""
+    z = np.asarray(z, float)
+    n = len(z)
+    if n < 3:
+        return float(n)
+    x = z - z.mean()
+    spec = np.fft.rfft(x, 2 * n)
+    acov = np.fft.irfft(spec * np.conj(spec), 2 * n)[:n]
+    if acov[0] <= 0.0:
+        return float(n)
+    rho2 = (acov[1:] / acov[0]) ** 2
+    tau = 1.0 + 2.0 * np.cumsum(rho2)
+    lags = np.arange(1, n)
+    within = np.flatnonzero(lags >= SOKAL_WINDOW * tau)
+    t = tau[within[0]] if len(within) else tau[-1]
+    return float(n / max(t, 1.0))
 
 
 def nees(errors: np.ndarray, covs: np.ndarray) -> np.ndarray:
@@ -116,20 +157,24 @@ def velocity_consistency(
     ``velocity_rmse_mps``, ``velocity_lag_ms`` (:func:`lag_s`; NaN where it cannot be told),
     ``nees_mean`` (1 dof, the samples with a positive finite variance) and ``nis_mean``, each
     with its two-sided ``probability`` chi-square interval (:func:`chi2_mean_interval`) and
-    sample count.  NaN where there are no samples."""
+    sample count; the NEES's for the independent samples its correlated ones are worth
+    (``nees_effective_samples``, :func:`effective_samples`), the NIS's for independent ones
+    (an optimal filter's innovations are white).  NaN where there are no samples."""
     v_est, v_true = np.asarray(v_est, float), np.asarray(v_true, float)
     var = np.asarray(v_std, float) ** 2
     nis = np.asarray(nis, float)
     err = v_est - v_true
     ok = np.isfinite(var) & (var > 0.0)
     e = nees(err[ok], var[ok])
+    n_eff = effective_samples(err[ok] / np.sqrt(var[ok]))
     lag = lag_s(t_s, v_est, t_true_s, v_true_fine)
     return {
         "velocity_rmse_mps": float(np.sqrt(np.mean(err**2))) if len(err) else math.nan,
         "velocity_lag_ms": lag * 1e3,
         "nees_mean": float(e.mean()) if len(e) else math.nan,
-        "nees_interval": list(chi2_mean_interval(1, len(e), probability)),
+        "nees_interval": list(chi2_mean_interval(1, n_eff, probability)),
         "nees_samples": len(e),
+        "nees_effective_samples": n_eff,
         "nis_mean": float(nis.mean()) if len(nis) else math.nan,
         "nis_interval": list(chi2_mean_interval(nis_dof, len(nis), probability)),
         "nis_samples": len(nis),

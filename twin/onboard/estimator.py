@@ -32,9 +32,16 @@ bias in body axes, and the accelerometer is the filter's control input (a strapd
 prediction, as in Groves, "Principles of GNSS, Inertial, and Multisensor Integrated
 Navigation Systems", 2nd ed., Artech House 2013, ch. 14, loosely coupled; from memory, not
 checked here): each reading ``f`` with its attitude ``R`` (body to world) is held until the
-next, ``a = R (f - b) + g``, and over a hold of ``h``: ``v += a h``, ``p += v h`` with the new
-``v`` (the plant's semi-implicit integrator steps the same way).  An autopilot's integrated
-reading (``ImuSample.interval_us``: the mean over the interval that ends at its stamp) holds
+next, ``a = R (f - b) + g``, and over a hold of ``h``: ``p += v h + a h^2 / 2``, ``v += a h``
+(a body that moves continuously under a constant ``a``), or ``p += v h + a h (h + s) / 2`` for
+one whose velocity changes in steps of ``s`` (``imu.motion_step_s``: the twin's plant, whose
+semi-implicit integrator moves the position with each 1 ms step's new velocity, ``s / 2`` of
+the velocity's change ahead of the continuous body's).  Either composes: predicting over ``a``
+then ``b`` is predicting over ``a + b``.  (Moved as ``v h`` with the new ``v``, the twin's
+walking-part mean NEES came out up to 0.14 higher at its 200 Hz readings, the mean NIS over its
+interval on some seeds: docs/runs/gait_study.md, "The estimator on a natural gait".)  An
+autopilot's integrated reading (``ImuSample.interval_us``: the mean over the interval that ends
+at its stamp) holds
 from its interval's start to the next reading's; where the next starts inside twice its
 interval (stamps that jitter) its specific force is scaled by its interval over that hold (its
 change of velocity is its own, gravity acts over the time that passes), past its interval (a
@@ -143,6 +150,10 @@ class ImuAidingConfig(BaseModel):
     # acceleration it measured is held, its change a white jerk of this spectral density
     # (m^2/s^5); None: none (the twin's own readings hold until the next, always there)
     hold_jerk_psd_m2ps5: Annotated[float, Field(ge=0.0, le=1e7)] | None = None
+    # the step (s) in which the body's velocity changes: 0 for a real body (it moves
+    # continuously); the twin's plant moves in its physics steps, each position step with the
+    # step's new velocity, and its robot sets this to that step (twin.robot.Robot)
+    motion_step_s: Annotated[float, Field(ge=0.0, le=0.1)] = 0.0
 
 
 class EstimatorConfig(BaseModel):
@@ -238,8 +249,9 @@ def transition(model: str, dt_s: float, psd: float, tau_s: float = 1.0):
 
 
 def _imu_prediction_py(
-    times, quats, forces, intervals, lo, n, t0, t1, g, q_acc, q_bias, q_hold, f_out, u_out, q_out
-):
+    times, quats, forces, intervals, lo, n, t0, t1, g, q_acc, q_bias, q_hold, step,
+    f_out, u_out, q_out,
+):  # fmt: skip
     """The IMU-aided prediction from ``t0`` to ``t1`` (us) over the readings ``[lo, n)``:
     ``x(t1) = F x(t0) + u``, ``P(t1) = F P F^T + Q``, into ``f_out``, ``u_out``, ``q_out``.
 
@@ -249,6 +261,8 @@ def _imu_prediction_py(
     next starts inside twice its interval has its force scaled by its interval over that hold
     (its own change of velocity); past its interval (a gap, or the newest) it is held on, the
     change of the acceleration it measured a white jerk of density ``q_hold`` over that span.
+    The position takes ``h (h + step) / 2`` of a hold's acceleration (``step``: the motion's,
+    ``ImuAidingConfig.motion_step_s``).
     Its rotation matrix is ``aero.frames.quat_to_rotmat``'s,
     written out here because this loop is compiled (the IMU-aided tests check the two agree
     through the prediction's exactness)."""
@@ -301,14 +315,18 @@ def _imu_prediction_py(
             ) * k_f
         accw[2] -= g
         fk[:, :] = 0.0
+        # the position's share of the acceleration over the hold: h^2 / 2 for a body that moves
+        # continuously, h (h + step) / 2 for one whose velocity changes in steps of ``step``
+        # (an integrator's: the position moves with each step's new velocity)
+        h_p = h * (h + step) / 2.0
         for k in range(9):
             fk[k, k] = 1.0
         for r in range(3):
             fk[r, 3 + r] = h
             for c in range(3):
-                fk[r, 6 + c] = -h * h * rot[r, c] * k_f
+                fk[r, 6 + c] = -h_p * rot[r, c] * k_f
                 fk[3 + r, 6 + c] = -h * rot[r, c] * k_f
-            dk[r] = h * h * accw[r]
+            dk[r] = h_p * accw[r]
             dk[3 + r] = h * accw[r]
             dk[6 + r] = 0.0
         qk[:, :] = 0.0
@@ -424,6 +442,7 @@ class VelocityEstimator:
             self._q_acc = np.array([n_h**2, n_h**2, n_v**2])  # world x, y, z
             self._q_bias = cfg.imu.accel_bias_walk_mps2_rts**2
             self._q_hold = cfg.imu.hold_jerk_psd_m2ps5 or 0.0
+            self._motion_step_s = cfg.imu.motion_step_s
             self._imu_t = np.zeros(_IMU_BUFFER, dtype=np.int64)
             self._imu_quat = np.zeros((_IMU_BUFFER, 4))
             self._imu_force = np.zeros((_IMU_BUFFER, 3))
@@ -591,6 +610,7 @@ class VelocityEstimator:
             self._q_acc,
             self._q_bias,
             self._q_hold,
+            self._motion_step_s,
             self._imu_f,
             self._imu_u,
             self._imu_q,

@@ -57,17 +57,24 @@ def body_state(
     )  # fmt: skip
 
 
-def measured_onboard(setup, policy, *, joint_sensors, lever_m: float, seed: int, **kw) -> Onboard:
+def measured_onboard(
+    setup, policy, *, joint_sensors, lever_m: float, seed: int, motion_step_s: float = 0.0, **kw
+) -> Onboard:
     """The onboard loop of ``setup`` (a :class:`twin.settings.Setup`: its legs, estimator,
     policy rate, loop, standing and targets) on the robot's joints and its CG's lever above the
     hip, its body state measured from where the walking mode holds the hip; ``kw``: the rest of
     :class:`Onboard`'s (``loop``, ``observation``).  One build for the twin's robot and the
-    hardware bridge."""
+    hardware bridge; ``motion_step_s``: the step of the body's motion the IMU-aided estimator
+    assumes (``estimator.imu.motion_step_s``: the twin's physics step, 0 on hardware)."""
     tw = setup.twin
     kw.setdefault("loop", tw.policy.joint_angles)
+    estimator = setup.estimation.estimator
+    if estimator.imu is not None and motion_step_s:
+        imu = estimator.imu.model_copy(update={"motion_step_s": motion_step_s})
+        estimator = estimator.model_copy(update={"imu": imu})
     return Onboard(
         setup.legs,
-        setup.estimation.estimator,
+        estimator,
         policy,
         policy_ticks=setup.ticks(tw.rates.policy_hz, "rates.policy_hz"),
         joint_sensors=joint_sensors,

@@ -36,7 +36,11 @@ def test_the_default_autopilot_rate_changes_no_flight_figure_beyond_its_noise() 
     setup = load_setup()
     rate = setup.twin.rates.autopilot_hz
     assert rate is not None and rate < 1e6 / setup.aero.dt_us  # the default is multi-rate
-    out = compare_rates(setup, rate, setup.twin.bars.walking.seeds)
+    # both seed sets `twin legs check` flies (its seeds and the held-out ones): the rate moves
+    # walk_0.75's both feet off by about its resolution (5 % of the bar, 0.0025), 0.0023-0.0031
+    # on four seeds or eight, and four seeds alone cannot tell that from the noise
+    walking = setup.twin.bars.walking
+    out = compare_rates(setup, rate, [*walking.seeds, *walking.held_out_seeds])
     moved = {k: f for k, f in out["figures"].items() if not f["within_noise"]}
     assert not moved
     assert len(out["figures"]) > 25  # every walking segment's figures were flown

@@ -13,7 +13,12 @@ import pytest
 from filterpy.kalman import KalmanFilter
 from scipy.linalg import solve_discrete_are
 
-from twin.onboard.consistency import chi2_mean_interval, inside, velocity_consistency
+from twin.onboard.consistency import (
+    chi2_mean_interval,
+    effective_samples,
+    inside,
+    velocity_consistency,
+)
 
 DT_S = 0.01  # the mocap's frame period
 Q_TRUE = 0.2  # m^2/s^3, the track's white-noise acceleration
@@ -81,7 +86,10 @@ def test_a_filter_told_the_true_noise_is_consistent(track) -> None:
     assert inside(got["nis_mean"], got["nis_interval"]), got
     assert got["nees_mean"] == pytest.approx(1.0, abs=0.1)
     assert got["nis_mean"] == pytest.approx(1.0, abs=0.05)
-    assert got["nees_interval"] == pytest.approx(chi2_mean_interval(1, got["nees_samples"]))
+    assert got["nees_samples"] / 2 < got["nees_effective_samples"] <= got["nees_samples"]
+    assert got["nees_interval"] == pytest.approx(
+        chi2_mean_interval(1, got["nees_effective_samples"])
+    )
     # a causal filter is late: in steady state (gains alpha, beta) a ramp of acceleration a
     # leaves its velocity a T (alpha / beta - 1/2) behind, a lag of T (alpha / beta - 1/2)
     assert got["velocity_lag_ms"] == pytest.approx(_steady_state_lag_s() * 1e3, abs=1.0)
@@ -163,3 +171,63 @@ def test_inside() -> None:
     assert inside(1.0, (0.9, 1.1)) and inside(0.9, [0.9, 1.1])
     assert not inside(1.2, (0.9, 1.1)) and not inside(0.8, (0.9, 1.1))
     assert not inside(math.nan, (0.9, 1.1)) and not inside(1.0, (math.nan, math.nan))
+
+
+def _steady_state_errors(tracks: int, n: int, seed: int) -> np.ndarray:
+    """The normalised velocity errors ``(n, tracks)`` of the steady-state Kalman filter (the
+    discrete Riccati equation's gain and covariance) on ``tracks`` independent tracks of the
+    model it is told, one estimate a frame: consistent by construction, its errors correlated
+    from frame to frame."""
+    rng = np.random.default_rng(seed)
+    f = np.array([[1.0, DT_S], [0.0, 1.0]])
+    q = Q_TRUE * np.array([[DT_S**3 / 3, DT_S**2 / 2], [DT_S**2 / 2, DT_S]])
+    h = np.array([[1.0, 0.0]])
+    prior = solve_discrete_are(f.T, h.T, q, np.array([[R_TRUE_M**2]]))
+    s = (h @ prior @ h.T)[0, 0] + R_TRUE_M**2
+    k = (prior @ h.T)[:, 0] / s
+    post = prior - np.outer(k, k) * s
+    x = np.zeros((tracks, 2))
+    est = rng.multivariate_normal(np.zeros(2), post, size=tracks)  # the steady state's error
+    z = np.zeros((n, tracks))
+    for t in range(n):
+        x = x @ f.T + rng.multivariate_normal(np.zeros(2), q, size=tracks)
+        meas = x[:, 0] + R_TRUE_M * rng.standard_normal(tracks)
+        est = est @ f.T
+        est += np.outer(meas - est[:, 0], k)
+        z[t] = (est[:, 1] - x[:, 1]) / math.sqrt(post[1, 1])
+    return z
+
+
+def test_the_nees_interval_holds_its_probability_on_correlated_estimates() -> None:
+    """A consistent filter read at every frame (its errors carry over): the interval for the
+    independent samples the estimates are worth leaves out about 5 % of the tracks, as a 95 %
+    interval should; the one for as many independent samples leaves out about 19 %.  A filter
+    whose variance is 1.44 times too small is still caught on nearly every track."""
+    z = _steady_state_errors(400, 600, seed=0)
+
+    def left_out(scale: float, independent: bool) -> float:
+        out = 0
+        for col in z.T:
+            zz = scale * col
+            n = len(zz) if independent else effective_samples(zz)
+            out += not inside(float(np.mean(zz**2)), chi2_mean_interval(1, n))
+        return out / z.shape[1]
+
+    assert 0.02 <= left_out(1.0, independent=False) <= 0.08
+    assert left_out(1.0, independent=True) > 0.12
+    assert left_out(1.2, independent=False) >= 0.95
+
+
+def test_effective_samples_of_independent_and_of_correlated_values() -> None:
+    rng = np.random.default_rng(0)
+    white = rng.standard_normal(2000)
+    assert 0.9 * 2000 < effective_samples(white) <= 2000
+    # a normal AR(1) series, rho_j = phi^j: tau = 1 + 2 sum phi^(2j) = (1 + phi^2) / (1 - phi^2)
+    phi, n = 0.8, 4000
+    ar = np.zeros(n)
+    for k in range(1, n):
+        ar[k] = phi * ar[k - 1] + math.sqrt(1 - phi**2) * rng.standard_normal()
+    tau = (1 + phi**2) / (1 - phi**2)
+    assert effective_samples(ar) == pytest.approx(n / tau, rel=0.2)
+    assert effective_samples(np.ones(10)) == 10.0
+    assert effective_samples(np.array([1.0, 2.0])) == 2.0

@@ -31,7 +31,9 @@ def files() -> EstimationFile:
 
 
 def _imu_cfg(files, density=None):
-    est = files.estimator.model_copy(update={"aiding": "imu"})
+    # the walking body's velocity changes in its integrator's 1 ms steps (walking_body)
+    imu = files.estimator.imu.model_copy(update={"motion_step_s": DT_US / 1e6})
+    est = files.estimator.model_copy(update={"aiding": "imu", "imu": imu})
     if density is not None:  # the filter assumes exactly the simulated part's noise
         imu = est.imu.model_copy(
             update={
@@ -229,12 +231,18 @@ def test_the_compiled_prediction_rotates_as_the_frames_module():
     f_body = rng.normal(size=3)
     f_out, u_out, q_out = np.zeros((9, 9)), np.zeros(9), np.zeros((9, 9))
     h = 0.002
-    _imu_prediction(np.array([0], dtype=np.int64), q[None, :], f_body[None, :],
-                    np.zeros(1, dtype=np.int64), 0, 1, 0, round(h * 1e6), G, np.zeros(3), 0.0, 0.0,
-                    f_out, u_out, q_out)  # fmt: skip
     rot = quat_to_rotmat(q)
-    np.testing.assert_allclose(f_out[3:6, 6:9], -h * rot, atol=1e-15)
-    np.testing.assert_allclose(u_out[3:6], h * (rot @ f_body + np.array([0.0, 0.0, -G])))
+    acc = rot @ f_body + np.array([0.0, 0.0, -G])
+    # a body that moves continuously (step 0), and one whose velocity changes in 1 ms steps
+    for step, share in ((0.0, h * h / 2), (0.001, h * (h + 0.001) / 2)):
+        _imu_prediction(np.array([0], dtype=np.int64), q[None, :], f_body[None, :],
+                        np.zeros(1, dtype=np.int64), 0, 1, 0, round(h * 1e6), G, np.zeros(3),
+                        0.0, 0.0, step, f_out, u_out, q_out)  # fmt: skip
+        np.testing.assert_allclose(f_out[3:6, 6:9], -h * rot, atol=1e-15)
+        np.testing.assert_allclose(u_out[3:6], h * acc)
+        np.testing.assert_allclose(f_out[0:3, 3:6], h * np.eye(3))
+        np.testing.assert_allclose(f_out[0:3, 6:9], -share * rot, atol=1e-15)
+        np.testing.assert_allclose(u_out[0:3], share * acc)
 
 
 def test_a_dropout_longer_than_the_imu_buffer_is_predicted_through(files):
@@ -338,5 +346,37 @@ def test_the_vertical_noise_density_is_the_world_z_axis():
     q_acc = np.array([1.0, 1.0, 4.0])
     _imu_prediction(np.array([0], dtype=np.int64), tilted[None, :], np.zeros((1, 3)),
                     np.zeros(1, dtype=np.int64), 0, 1, 0,
-                    round(h * 1e6), G, q_acc, 0.0, 0.0, f_out, u_out, q_out)  # fmt: skip
+                    round(h * 1e6), G, q_acc, 0.0, 0.0, 0.0, f_out, u_out, q_out)  # fmt: skip
     np.testing.assert_allclose(np.diag(q_out)[3:6], [h, h, 4.0 * h], rtol=1e-12)
+
+
+def test_the_forward_nees_at_the_policy_rate_is_consistent_within_its_interval(files):
+    """The check's figure (``twin legs check``: the mean NEES of the forward velocity read at
+    the policy's 20 Hz, 600 estimates) on the filter's own model, the part's noise and bias,
+    the filter told the same: consistent by construction.  Its flights' means scatter by more
+    than 600 independent samples' would (the estimates 50 ms apart are correlated), and the
+    interval for the samples they are worth leaves out about one flight in twenty."""
+    from twin.onboard.consistency import effective_samples, inside
+
+    cfg = _imu_cfg(files, density=files.imu.accel_noise_density_mps2_rthz)
+    mocap = files.mocap.model_copy(update={"dropout_prob": 0.0, "burst_prob": 0.0,
+                                           "outlier_prob": 0.0})  # fmt: skip
+    means, out_iid, out_eff = [], 0, 0
+    flights = 24
+    for seed in range(flights):
+        times, pos, vel, yaw, quat, f = walking_body(32.0, seed, strike_mps2=10.0,
+                                                     strike_period_s=0.3)  # fmt: skip
+        rng = np.random.default_rng(1000 + seed)
+        frames = simulate(times, pos, yaw, mocap, rng)
+        part = ImuModel(files.imu, rng)
+        readings = [part.read(int(times[k]), f[k], quat[k]) for k in range(len(times))]
+        q = times[(times % 50_000 == 0) & (times >= 2_000_000)]  # the policy's ticks
+        out = run_series(VelocityEstimator(cfg), frames, q, readings)
+        z = np.array([o.velocity_mps[0] for o in out]) - vel[q // DT_US, 0]
+        z /= np.sqrt([o.cov[3, 3] for o in out])
+        means.append(float(np.mean(z**2)))
+        out_iid += not inside(means[-1], chi2_mean_interval(1, len(z)))
+        out_eff += not inside(means[-1], chi2_mean_interval(1, effective_samples(z)))
+    assert np.mean(means) == pytest.approx(1.0, abs=0.06)
+    assert np.std(means) > 1.4 * math.sqrt(2 / 600)
+    assert out_eff <= 3 < out_iid

@@ -51,7 +51,9 @@ def _stream(files, times, quat, f, rate_hz, rng, *, late_us=0, swap=0.0):
 def _fly(files, rate_hz, **kw):
     """Seeds 0-7: the forward velocity's RMSE, the NEES of position and velocity, its 95 %
     interval, and the readings put in their place / dropped."""
-    cfg = files.estimator
+    # the walking body's velocity changes in its integrator's 1 ms steps (walking_body)
+    imu = files.estimator.imu.model_copy(update={"motion_step_s": DT_US / 1e6})
+    cfg = files.estimator.model_copy(update={"imu": imu})
     mocap = files.mocap.model_copy(update={"dropout_prob": 0.0, "burst_prob": 0.0,
                                            "outlier_prob": 0.0})  # fmt: skip
     values, errs, reordered, late = [], [], 0, 0
