@@ -113,13 +113,21 @@ LOSS_BAND_MPS = 0.5
 
 
 def episode_returns(
-    policy: NumpyPolicy, cfg: LegsConfig, episodes: int, seed: int, lost: dict | None = None
+    policy: NumpyPolicy,
+    cfg: LegsConfig,
+    episodes: int,
+    seed: int,
+    lost: dict | None = None,
+    stops: dict | None = None,
 ) -> np.ndarray:
     """Returns of seeded Algorithm-2 episodes with the paper's reward (seeds seed .. seed+n-1).
 
     ``lost``, where given, gets each step's shortfall below alpha by the body's speed: under
     ``"stopped"`` (Algorithm 1's body at rest, below epsilon) and under each band of
-    :data:`LOSS_BAND_MPS` by its lower edge, ``[steps, shortfall]``."""
+    :data:`LOSS_BAND_MPS` by its lower edge, ``[steps, shortfall]``.  ``stops``, where given,
+    gets the feet at the stopped steps: under ``"first"`` (a stop's first step, which the
+    policy meets before it has read the stop: its observation carries the velocity of the step
+    just run) and ``"later"``, ``[steps, both feet down, one foot down]``."""
     check_policy_clock(getattr(policy, "meta", {}), cfg)
     env = PseudoLocomotionEnv(config=cfg, observation=policy.observation, reward_sampling="instant")
     rc = cfg.env.reward
@@ -127,17 +135,39 @@ def episode_returns(
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed + ep)
         total = 0.0
+        stopped_before = False
         for _ in range(cfg.env.episode_steps):
             obs, r, _, _, info = env.step(policy.act(obs))
             total += r
+            v = info["v_body_mps"]
+            stopped = v < rc.epsilon
             if lost is not None:
-                v = info["v_body_mps"]
-                key = "stopped" if v < rc.epsilon else LOSS_BAND_MPS * int(v // LOSS_BAND_MPS)
+                key = "stopped" if stopped else LOSS_BAND_MPS * int(v // LOSS_BAND_MPS)
                 row = lost.setdefault(key, [0, 0.0])
                 row[0] += 1
                 row[1] += rc.alpha - r
+            if stops is not None and stopped:
+                down = int(np.count_nonzero(env.legs.foot_contacts()))
+                row = stops.setdefault("later" if stopped_before else "first", [0, 0, 0])
+                row[0] += 1
+                row[1] += down == 2
+                row[2] += down == 1
+            stopped_before = stopped
         out.append(total)
     return np.array(out)
+
+
+def stop_feet(stops: dict) -> dict:
+    """:func:`episode_returns`' ``stops`` as figures: per part (``first``, ``later``) its
+    steps and the shares of them with both feet down and with one."""
+    return {
+        part: {
+            "steps": n,
+            "both_feet_down_frac": both / n if n else float("nan"),
+            "one_foot_down_frac": one / n if n else float("nan"),
+        }
+        for part, (n, both, one) in ((k, stops.get(k, [0, 0, 0])) for k in ("first", "later"))
+    }
 
 
 def lost_by_speed(lost: dict, max_return: float, episodes: int) -> list[dict]:
@@ -190,11 +220,15 @@ def evaluate(
         rows.append({"speed_mps": v} | m)
         on_progress(f"{v} m/s done")
     lost: dict = {}
-    returns = episode_returns(policy, cfg, episodes, seed, lost)
+    stops: dict = {}
+    returns = episode_returns(policy, cfg, episodes, seed, lost, stops)
     on_progress(f"{episodes} Algorithm-2 episodes done")
     top = theoretical_max_return(cfg)
     summary = returns_summary(returns, top, policy, rows)
-    return summary | {"return_lost_by_speed": lost_by_speed(lost, top, episodes)}, recs
+    return summary | {
+        "return_lost_by_speed": lost_by_speed(lost, top, episodes),
+        "stops": stop_feet(stops),
+    }, recs
 
 
 def returns_summary(

@@ -52,3 +52,20 @@ def test_the_return_s_shortfall_is_split_by_the_body_s_speed(result, legs_cfg):
     assert sum(r["steps_frac"] for r in rows) == pytest.approx(1.0)
     assert sum(r["lost_pct"] for r in rows) == pytest.approx(100 - result["return_pct"])
     assert all(r["steps_frac"] > 0 for r in rows)
+
+
+def test_the_paper_walker_stands_on_both_feet_at_the_stops(result, legs_cfg):
+    """``stops``: the feet at Algorithm 2's stopped steps, a stop's first step apart (the policy
+    meets it before it has read it).  The paper walker crawls in double support, so a stop finds
+    it standing (measured over 10 episodes: both feet down at 99 % of the first stopped steps
+    and all the later ones); the parts' steps are the stopped band's."""
+    stops = result["stops"]
+    rows = result["return_lost_by_speed"]
+    steps = sum(f["steps"] for f in stops.values())
+    # the shares are of the 5 episodes' steps: the stopped band's, as a count
+    total = steps / rows[0]["steps_frac"]
+    assert total == pytest.approx(5 * legs_cfg.env.episode_steps, abs=1e-6)
+    assert stops["first"]["steps"] > 0 and stops["later"]["steps"] > 0
+    for part in stops.values():
+        assert part["both_feet_down_frac"] >= 0.95
+        assert part["both_feet_down_frac"] + part["one_foot_down_frac"] <= 1.0

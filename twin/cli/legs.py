@@ -449,6 +449,16 @@ def _eval_table(s: dict) -> str:
     ]
     if lost:
         lines.append("return lost, points of the maximum: " + ", ".join(lost))
+    stops = s.get("stops")
+    if stops:
+        lines.append(
+            "feet at the stops (both down / one down): "
+            + ", ".join(
+                f"{part} steps {f['both_feet_down_frac']:.2f} / {f['one_foot_down_frac']:.2f}"
+                f" of {f['steps']}"
+                for part, f in stops.items()
+            )
+        )
     failed = [k for k, ok in s["pass"].items() if not ok]
     lines.append("bars: all hold" if not failed else "bars failing: " + ", ".join(failed))
     return "\n".join(lines)

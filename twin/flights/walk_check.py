@@ -304,7 +304,9 @@ def check_walking(
         "observation": observation,
         "flights": flights,
         "range": ranged,
-        "paper_env": {k: paper[k] for k in ("return_pct", "speeds", "return_lost_by_speed")},
+        "paper_env": {
+            k: paper[k] for k in ("return_pct", "speeds", "return_lost_by_speed", "stops")
+        },
         "bars": checks,
         "groups": groups,
         "all": all(checks.values()),

@@ -354,6 +354,7 @@ def test_the_paper_env_is_the_legs_file_not_the_robots_servos(tmp_path) -> None:
     )  # fmt: skip
     assert s["paper_env"]["return_pct"] == pytest.approx(want["return_pct"], abs=1e-9)
     assert s["paper_env"]["return_lost_by_speed"] == want["return_lost_by_speed"]
+    assert s["paper_env"]["stops"] == want["stops"]
 
 
 # a range of one straight segment and one turn, short: the check scenario's first walking
