@@ -150,6 +150,10 @@ class CoupledFile(_Strict):
     # of train.n_envs, how many are the paper's own env (PseudoLocomotion-v0 on the legs file as
     # written, the body state 0), trained beside the coupled ones (twin/envs/training.py)
     paper_envs: Annotated[int, Field(ge=0)] = 0
+    # the paper envs' episodes start at a speed drawn up to this (the legs file's
+    # env.body_motion.start_max_mps; none: the legs file's own): 0 trains them on the paper's
+    # episodes from rest, Algorithm 2 crawling and stopping as the paper's evaluation scores it
+    paper_start_max_mps: Annotated[float, Field(ge=0)] | None = None
     batch: BatchConfig = BatchConfig()
     train: dict[str, Any] = {}  # overrides of the legs' train section (legs/config.py)
 

@@ -48,7 +48,7 @@ class CoupledTraining:
         def make(rank: int = 0) -> PseudoLocomotionCoupledEnv | PseudoLocomotionEnv:
             if rank in paper_ranks:
                 return PseudoLocomotionEnv(
-                    config=self.setup.paper_legs,
+                    config=self.paper_legs,
                     observation=kind,
                     reward_sampling=t.reward_sampling,
                 )
@@ -62,6 +62,17 @@ class CoupledTraining:
             )
 
         return make
+
+    @property
+    def paper_legs(self) -> LegsConfig:
+        """The legs file the paper envs train on: as written, their episodes' start
+        (``paper_start_max_mps``) where the file sets one."""
+        legs = self.setup.paper_legs
+        top = self.coupled.paper_start_max_mps
+        if top is None:
+            return legs
+        motion = legs.env.body_motion.model_copy(update={"start_max_mps": top})
+        return legs.model_copy(update={"env": legs.env.model_copy(update={"body_motion": motion})})
 
     def train_args(self, seed: int) -> dict:
         """The keywords ``legs.train.train`` takes to train on this env (its envs, the score
@@ -92,15 +103,27 @@ class CoupledTraining:
     def meta(self) -> dict:
         """Provenance for the policy export."""
         env = self.coupled.env
-        return {
-            "observation": observation_name(self.legs.train.observation, env.body_state, env.clock),
-            "env": "PseudoLocomotionCoupled-v0",
-            "velocity_source": env.velocity_source,
-            "randomisation": self.coupled.randomisation.enabled,
-            "reward_terms": self.coupled.reward_terms.model_dump(),
-            "weight_support": self.setup.twin.autopilot.weight_support.model_dump(),
-            "paper_envs": self.coupled.paper_envs,
-        } | self._clock_meta()
+        return (
+            {
+                "observation": observation_name(
+                    self.legs.train.observation, env.body_state, env.clock
+                ),
+                "env": "PseudoLocomotionCoupled-v0",
+                "velocity_source": env.velocity_source,
+                "randomisation": self.coupled.randomisation.enabled,
+                "reward_terms": self.coupled.reward_terms.model_dump(),
+                "weight_support": self.setup.twin.autopilot.weight_support.model_dump(),
+                "paper_envs": self.coupled.paper_envs,
+            }
+            | self._paper_start_meta()
+            | self._clock_meta()
+        )
+
+    def _paper_start_meta(self) -> dict:
+        """The paper envs' episodes' start, where the file sets its own (an export from
+        before the setting reads the same)."""
+        top = self.coupled.paper_start_max_mps
+        return {} if top is None else {"paper_start_max_mps": top}
 
     def _clock_meta(self) -> dict:
         """A +clock policy's clock (the loops that run it check theirs against it)."""
@@ -119,4 +142,9 @@ def load_training(path: Path | None = None, train_overrides: dict | None = None)
     if train_overrides:
         train = validate(train.model_dump() | train_overrides, TrainConfig, "command line")
     legs = setup.legs.model_copy(update={"train": train})
+    top, v_max = coupled.paper_start_max_mps, setup.paper_legs.env.body_motion.v_max_mps
+    if top is not None and top > v_max:
+        raise InputError(
+            f"{src}: paper_start_max_mps: {top} is beyond the paper motion's v_max_mps {v_max}"
+        )
     return CoupledTraining(coupled, setup, legs, Path(src))

@@ -225,6 +225,45 @@ def test_paper_envs_must_leave_a_coupled_env(tmp_path) -> None:
         tr.make_env_factory(0)
 
 
+def test_the_paper_envs_can_train_on_the_papers_episodes_from_rest(tmp_path) -> None:
+    """``paper_start_max_mps``: the paper envs' episodes start where it says, whatever the legs
+    file trains the coupled envs on; the export records it; beyond Algorithm 2's top speed it
+    is bad input, named."""
+    import numpy as np
+
+    from twin.errors import InputError
+
+    text = (REPO / "configs" / "train_coupled.yaml").read_text()
+    text = text.replace("twin: twin_paper.yaml", f"twin: {PAPER_TWIN}")
+    cfg = tmp_path / "train_coupled.yaml"
+    cfg.write_text(text)
+    written = load_training(cfg, SMALL | {"n_envs": 2})
+    assert written.paper_legs == written.setup.paper_legs
+    assert "paper_start_max_mps" not in written.meta()
+    cfg.write_text(text + "paper_start_max_mps: 0.0\n")
+    tr = load_training(cfg, SMALL | {"n_envs": 2})
+    fast = written.setup.paper_legs.env.body_motion.model_copy(update={"start_max_mps": 1.5})
+    legs = tr.setup.paper_legs.model_copy(
+        update={"env": tr.setup.paper_legs.env.model_copy(update={"body_motion": fast})}
+    )
+    from dataclasses import replace
+
+    tr = replace(tr, setup=replace(tr.setup, paper_legs=legs))
+    paper = tr.make_env_factory(0)(1)
+    assert paper.cfg.env.body_motion.start_max_mps == 0.0
+    assert paper.cfg.env.body_motion.v_max_mps == fast.v_max_mps
+    # from rest: the first step's speed is Algorithm 2's first jump alone, at most b
+    firsts = []
+    for s in range(8):
+        paper.reset(seed=s)
+        firsts.append(paper._v)
+    assert max(firsts) <= fast.b + 1e-9 and np.ptp(firsts) > 0
+    assert tr.meta()["paper_start_max_mps"] == 0.0
+    cfg.write_text(text + "paper_start_max_mps: 9.0\n")
+    with pytest.raises(InputError, match=r"paper_start_max_mps: 9.0 is beyond the paper mot"):
+        load_training(cfg)
+
+
 def test_the_walking_recipe_is_the_coupled_training_on_the_walking_robot() -> None:
     from twin.envs.training import load_training
 
