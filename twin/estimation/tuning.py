@@ -7,7 +7,9 @@ smoothed reference (filterpy's ``rts_smoother`` with the tuned motion model, on 
 filter accepted: how far the causal filter is from what the whole take allows); the median
 absolute error (the RMSE of the ungated baselines is the outliers'); lag
 (``twin.onboard.consistency.lag_s``); mean NEES of the velocity (3 dof, against the truth) and
-mean NIS (3 dof), each with its chi-square 95 % interval;
+mean NIS (3 dof), each with its chi-square 95 % interval (the NEES's for the independent samples
+its estimates, correlated from frame to frame, are worth:
+``twin.onboard.consistency.effective_samples``);
 innovation whiteness (normalised autocorrelation at lags 1-20 against +-1.96/sqrt(N));
 outliers rejected; frames lost and the RMSE while the estimate is stale.
 
@@ -48,7 +50,13 @@ from scipy.signal import butter, lfilter
 
 from aero.readings import forward_speed
 from twin.estimation.sources import Recording
-from twin.onboard.consistency import chi2_mean_interval, lag_s, nees
+from twin.onboard.consistency import (
+    chi2_mean_interval,
+    effective_samples,
+    lag_s,
+    nees,
+    whitened,
+)
 from twin.onboard.estimator import EstimatorConfig, VelocityEstimator, run_series, transition
 
 _US_PER_S = 1_000_000
@@ -242,11 +250,16 @@ def figures(s: Series, ref: Reference, rec: Recording) -> dict[str, Any]:
         "rmse_stale_mps": _rms(err[inside & s.stale]) if (inside & s.stale).any() else None,
     }
     if s.cov_v is not None and ref.kind == "truth":
-        e = nees(s.velocity_mps[inside] - v_ref[inside], s.cov_v[inside])
+        err_v, cov_v = s.velocity_mps[inside] - v_ref[inside], s.cov_v[inside]
+        e = nees(err_v, cov_v)
+        n_eff = effective_samples(whitened(err_v, cov_v))
         out["nees_mean"] = float(e.mean())
-        out["nees_interval_95"] = list(chi2_mean_interval(3, len(e)))
+        # for the independent samples the estimates a frame apart are worth
+        out["nees_interval_95"] = list(chi2_mean_interval(3, n_eff))
+        out["nees_effective_samples"] = n_eff
     else:
         out["nees_mean"], out["nees_interval_95"] = None, None
+        out["nees_effective_samples"] = None
     est = s.est
     if est is not None:
         nis = np.array([v for t, v, ok in est.nis_log if ok])

@@ -61,8 +61,17 @@ def effective_samples(z: np.ndarray) -> float:
     """How many independent samples the mean of ``z**2`` is worth (module docstring): ``n``
     over ``1 + 2 sum_j rho_j^2``, ``rho`` the sample autocorrelation of the normalised errors
     ``z`` (in time order), summed over Sokal's window.  ``n`` itself for fewer than 3 samples
-    or a constant ``z``."""
+    or a constant ``z``.  ``z`` of shape (n, d), each row a d-dof error whitened
+    (:func:`whitened`): the NEES is the sum of the d squares, whose mean varies as ``2 sum_a
+    tau_a / n`` (the cross-terms of axes uncorrelated at one time left out), that of ``n``
+    over the axes' mean ``tau`` independent chi-square(d) values."""
     z = np.asarray(z, float)
+    if z.ndim == 2:
+        n = len(z)
+        if n < 3 or z.shape[1] == 0:
+            return float(n)
+        taus = [n / effective_samples(z[:, a]) for a in range(z.shape[1])]
+        return float(n / np.mean(taus))
     n = len(z)
     if n < 3:
         return float(n)
@@ -77,6 +86,15 @@ def effective_samples(z: np.ndarray) -> float:
     within = np.flatnonzero(lags >= SOKAL_WINDOW * tau)
     t = tau[within[0]] if len(within) else tau[-1]
     return float(n / max(t, 1.0))
+
+
+def whitened(errors: np.ndarray, covs: np.ndarray) -> np.ndarray:
+    """Errors (n, d) with covariances (n, d, d) as ``L^-1 e``, ``L`` each covariance's
+    Cholesky factor: d normalised errors a sample, uncorrelated for a consistent filter,
+    whose squares sum to the NEES."""
+    errors = np.asarray(errors, dtype=float)
+    chol = np.linalg.cholesky(np.asarray(covs, dtype=float))
+    return np.linalg.solve(chol, errors[..., None])[..., 0]
 
 
 def nees(errors: np.ndarray, covs: np.ndarray) -> np.ndarray:

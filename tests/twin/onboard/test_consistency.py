@@ -17,7 +17,9 @@ from twin.onboard.consistency import (
     chi2_mean_interval,
     effective_samples,
     inside,
+    nees,
     velocity_consistency,
+    whitened,
 )
 
 DT_S = 0.01  # the mocap's frame period
@@ -231,3 +233,42 @@ def test_effective_samples_of_independent_and_of_correlated_values() -> None:
     assert effective_samples(ar) == pytest.approx(n / tau, rel=0.2)
     assert effective_samples(np.ones(10)) == 10.0
     assert effective_samples(np.array([1.0, 2.0])) == 2.0
+
+
+def _ar1(rng: np.random.Generator, phi: float, shape: tuple[int, ...]) -> np.ndarray:
+    """Unit-variance normal AR(1) series along axis 0 (``rho_j = phi^j``)."""
+    x = np.zeros(shape)
+    x[0] = rng.standard_normal(shape[1:])
+    for k in range(1, shape[0]):
+        x[k] = phi * x[k - 1] + math.sqrt(1 - phi**2) * rng.standard_normal(shape[1:])
+    return x
+
+
+def test_a_3_dof_nees_interval_holds_its_probability_on_correlated_estimates() -> None:
+    """``twin estimator tune``'s velocity NEES (3 dof, a full covariance): errors whitened by
+    their covariance, correlated from sample to sample (three AR(1) axes of different memory,
+    seen through a covariance that mixes them), are worth ``n`` over the axes' mean ``tau``;
+    the chi-square(3) interval for that many leaves out about 5 % of the tracks, the one for
+    ``n`` independent samples far more.  One axis alone is the 1-dof figure."""
+    rng = np.random.default_rng(1)
+    tracks, n = 600, 600
+    phis = np.array([0.9, 0.7, 0.5])
+    w = np.stack([_ar1(rng, p, (n, tracks)) for p in phis], axis=2)  # (n, tracks, 3)
+    a = rng.standard_normal((3, 3)) + 2.0 * np.eye(3)
+    cov = np.broadcast_to(a @ a.T, (n, 3, 3))
+    chol = np.linalg.cholesky(cov[0])
+    tau = np.mean((1 + phis**2) / (1 - phis**2))
+    out_eff = out_iid = 0
+    for t in range(tracks):
+        err = w[:, t] @ chol.T  # errors whose covariance is cov
+        z = whitened(err, cov)
+        np.testing.assert_allclose(np.einsum("nd,nd->n", z, z), nees(err, cov), rtol=1e-9)
+        n_eff = effective_samples(z)
+        if t < 20:
+            assert n_eff == pytest.approx(n / tau, rel=0.35)
+        mean = float(nees(err, cov).mean())
+        out_eff += not inside(mean, chi2_mean_interval(3, n_eff))
+        out_iid += not inside(mean, chi2_mean_interval(3, n))
+    assert 0.02 <= out_eff / tracks <= 0.08
+    assert out_iid / tracks > 0.2
+    assert effective_samples(w[:, 0, :1]) == effective_samples(w[:, 0, 0])
