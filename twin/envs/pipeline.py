@@ -375,8 +375,17 @@ def _resolve_coupled(pipe, st, i, k, value, over, cfg_dir, where) -> Part:
     try:
         tr = load_training(path)
     except InputError as exc:
-        raise InputError(f"{where}: {exc}") from None
+        raise InputError(f"{where}: {_sections(str(exc), cfg_dir)}") from None
     return Part(st, i, k, value, path, tr.legs, tr, tr.meta()["observation"])
+
+
+def _sections(message: str, cfg_dir: Path) -> str:
+    """An error on a stage's resolved configs with each file named by the section of the
+    stage that sets it (``coupled: ...``): where the user edits it, not the scratch file the
+    validation resolved it into."""
+    for name in ("coupled", "twin", "legs"):
+        message = message.replace(f"{cfg_dir / name}.yaml: ", f"{name}: ")
+    return message
 
 
 def _resolve_paper(pipe, st, i, k, value, over, cfg_dir, where) -> Part:

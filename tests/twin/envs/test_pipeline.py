@@ -273,6 +273,12 @@ def test_the_best_checkpoint_is_after_the_best_window_of_the_curve(tmp_path) -> 
             lambda d: d["stages"][0]["train"].update(batch_size=0),
             "stages.0 (scratch): train: batch_size: Input should be",
         ),
+        # a setting the training checks against another file's, named by its section
+        (
+            lambda d: d["stages"][0]["coupled"].update(paper_start_max_mps=5.0),
+            "stages.0 (scratch): coupled: paper_start_max_mps: 5.0 is beyond the paper motion's "
+            "v_max_mps 1.8",
+        ),
         (
             lambda d: d["stages"][1]["ramp"].update(key="train.learning_rate"),
             "stages.1.ramp.key: Value error, must be coupled.<key>",
