@@ -66,3 +66,18 @@ stages:
     samples: 1000000
     start: final
     mode: resume
+  # the clock's duty rising as the walk slows, 0.6 from 0.5 m/s to 0.8 at rest (where a walk
+  # caught mid-swing at one of Algorithm 2's stops pays alpha + beta): 1M samples of it after
+  # the last stage on seed 1 (docs/runs/gait_study.md, "The paper env's stops, looked at"):
+  # walking bars 105 -> 108 of 109 (every bar of the default scenario on seeds 0-3; the paper
+  # env's return 85.3 -> 85.5 %, its stops still 11.1 points), range 203 -> 193, gait 98 -> 88
+  - name: stops
+    config: train_gait_composite.yaml
+    legs:
+      env:
+        body_motion: {start_max_mps: 1.5}
+        gait_clock: {duty: 0.8, duty_by_speed: {speeds_mps: [0.5, 1.0, 1.5], duties: [0.6, 0.6, 0.55]}}
+    coupled: {reward_terms: {pitch: 40.0}}
+    samples: 1000000
+    start: final
+    mode: resume
