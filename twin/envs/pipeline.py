@@ -282,7 +282,7 @@ def resolve(pipe: Pipeline, run_dir: Path, machine: dict[str, Any]) -> list[list
     from against its own, a resumed stage's PPO settings against the saved model's.
     ``machine``: train settings of this machine over every stage (``--n-envs``, ``--vec-env``).
     ``InputError`` names the pipeline file, the stage and the key."""
-    out, run_dir = [], Path(run_dir).resolve()  # the configs name each other absolutely
+    out, run_dir = [], Path(run_dir).resolve()
     for i, st in enumerate(pipe.file.stages):
         where = f"{pipe.path}: stages.{i} ({st.name})"
         folder = run_dir / stage_folder(i, st) / "config"
@@ -342,6 +342,22 @@ def _abs_files(files: Any, folder: Path) -> dict[str, str]:
     }
 
 
+def _named_from(path: str | Path, folder: Path) -> str:
+    """How a resolved config in ``folder`` names ``path``: relative to it where both are in
+    the repository (a checkout moved or cloned elsewhere, its runs with it, still reads them),
+    absolute where the run folder or the file is outside it."""
+    path, folder = Path(path), Path(folder)
+    if path.is_relative_to(REPO_ROOT) and folder.is_relative_to(REPO_ROOT):
+        return os.path.relpath(path, folder)
+    return str(path)
+
+
+def _shown(path: str | Path) -> str:
+    """A source file as a resolved config's header names it: from the repository root."""
+    path = Path(path).resolve()
+    return str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)
+
+
 def _write(path: Path, data: dict[str, Any], what: str) -> Path:
     head = f"# {what}, resolved by the training pipeline (twin/envs/pipeline.py)\n"
     path.write_text(head + yaml.safe_dump(jsonable(data, finite=False), sort_keys=False))
@@ -362,16 +378,19 @@ def _resolve_coupled(pipe, st, i, k, value, over, cfg_dir, where) -> Part:
     legs = _merged(read_yaml(Path(files["legs"])), over["legs"])
     validate(legs, LegsConfig, f"{where}: legs")
     twin = _merged(twin, over["twin"])
-    twin["files"] = files | {"legs": str(cfg_dir / "legs.yaml")}
+    twin["files"] = {
+        k: v if k == "policy" or not isinstance(v, str) else _named_from(v, cfg_dir)
+        for k, v in files.items()
+    } | {"legs": "legs.yaml"}  # the twin's own, beside it
     validate(twin, TwinConfig, f"{where}: twin")
     coupled = _merged(coupled, over["coupled"])
-    coupled["twin"] = str(cfg_dir / "twin.yaml")
+    coupled["twin"] = "twin.yaml"
     coupled["train"] = dict(coupled.get("train") or {}) | over["train"]
     validate(coupled, CoupledFile, f"{where}: coupled")
     validate(legs["train"] | coupled["train"], TrainConfig, f"{where}: train")
-    _write(cfg_dir / "legs.yaml", legs, f"the legs ({files['legs']})")
-    _write(cfg_dir / "twin.yaml", twin, f"the twin ({twin_src})")
-    path = _write(cfg_dir / "coupled.yaml", coupled, f"the coupled training ({src})")
+    _write(cfg_dir / "legs.yaml", legs, f"the legs ({_shown(files['legs'])})")
+    _write(cfg_dir / "twin.yaml", twin, f"the twin ({_shown(twin_src)})")
+    path = _write(cfg_dir / "coupled.yaml", coupled, f"the coupled training ({_shown(src)})")
     try:
         tr = load_training(path)
     except InputError as exc:
@@ -393,7 +412,7 @@ def _resolve_paper(pipe, st, i, k, value, over, cfg_dir, where) -> Part:
     legs = _merged(read_yaml(src), over["legs"])
     legs["train"] = dict(legs.get("train") or {}) | over["train"]
     cfg = validate(legs, LegsConfig, f"{where}: legs")
-    path = _write(cfg_dir / "legs.yaml", legs, f"the legs ({src})")
+    path = _write(cfg_dir / "legs.yaml", legs, f"the legs ({_shown(src)})")
     return Part(st, i, k, value, path, cfg, None, cfg.train.observation)
 
 
@@ -469,14 +488,52 @@ def _specs(pipe: Pipeline) -> list[dict[str, Any]]:
     return [jsonable(s.model_dump(mode="json")) for s in pipe.file.stages]
 
 
-# a resolved config's path to another of its stage's (they name each other absolutely), which
-# holds the run folder's place: a run moved elsewhere compares the same
-_OWN_CONFIG = re.compile(r"\S*/(\d\d-[^/\s]+/config/)")
+# a stage's resolved config's path to another of its stage's, as a run written before they
+# named each other relatively held it (absolute): where that run's folder was
+_OWN_CONFIG = re.compile(r"^(/\S*)/\d\d-[^/\s]+/config/")
 
 
-def _placeless(configs: dict[str, str]) -> dict[str, str]:
-    """A stage's resolved configs with the run folder's place left out (what is compared)."""
-    return {k: _OWN_CONFIG.sub(r"<run>/\1", v) for k, v in configs.items()}
+def _placeless(configs: dict[str, str], stage_dir: Path) -> dict[str, Any]:
+    """A stage's resolved configs (``_config_files``) as compared on a changed file: read, with
+    every file they name put in the run folder (``<run>/...``) or the repository
+    (``<repo>/...``) rather than at a place on this machine, so that a run moved with its
+    checkout compares the same, and a run that named its files absolutely (an older one)
+    compares the same as its configs written now.  Comments (the sources' names) are left
+    out."""
+    run_dir = Path(stage_dir).resolve().parent
+    roots = [(str(run_dir), "<run>"), (str(REPO_ROOT), "<repo>")]
+    data = {rel: yaml.safe_load(text) for rel, text in configs.items()}
+    for rel, d in data.items():  # an older run's own folder, and its repository's
+        named = d.get("twin") if Path(rel).name == "coupled.yaml" and isinstance(d, dict) else None
+        m = _OWN_CONFIG.match(named) if isinstance(named, str) else None
+        if m is not None:
+            roots.append((m.group(1), "<run>"))
+            if run_dir.is_relative_to(REPO_ROOT):
+                inside = str(run_dir.relative_to(REPO_ROOT))
+                if m.group(1).endswith("/" + inside):
+                    roots.append((m.group(1)[: -len(inside) - 1], "<repo>"))
+    roots.sort(key=lambda r: -len(r[0]))  # the run folder before the repository it is in
+
+    def place(value: str, folder: Path) -> str:
+        path = os.path.normpath(os.path.join(folder, value))
+        for root, tag in roots:
+            if path == root or path.startswith(root + os.sep):
+                return tag + path[len(root) :]
+        return path
+
+    for rel, d in data.items():
+        if not isinstance(d, dict):
+            continue
+        folder = Path(stage_dir).resolve() / "config" / Path(rel).parent
+        name = Path(rel).name
+        if name == "coupled.yaml" and isinstance(d.get("twin"), str):
+            d["twin"] = place(d["twin"], folder)
+        if name == "twin.yaml" and isinstance(d.get("files"), dict):
+            d["files"] = {
+                k: place(v, folder) if k != "policy" and isinstance(v, str) else v
+                for k, v in d["files"].items()
+            }
+    return data
 
 
 def _stage_snapshot(run_dir: Path, old: dict[str, Any]) -> dict[str, Any]:
@@ -700,8 +757,8 @@ class PipelineRun:
                 and old_specs[i] == specs[i]
                 and i < len(old["stages"])
                 and old["stages"][i] == folder
-                and _placeless(before["configs"].get(folder, {}))
-                == _placeless(_config_files(self.path / folder))
+                and _placeless(before["configs"].get(folder, {}), self.path / folder)
+                == _placeless(_config_files(self.path / folder), self.path / folder)
             )
             if not same:
                 break

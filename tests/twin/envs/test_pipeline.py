@@ -96,7 +96,7 @@ def test_each_stage_trains_on_its_resolved_configs(smoke_run) -> None:
     clock = out / "03-clock" / "config"
     twin = yaml.safe_load((clock / "twin.yaml").read_text())
     assert twin["autopilot"]["weight_support"]["vehicle_share"] == 0.70
-    assert twin["files"]["legs"] == str(clock / "legs.yaml")
+    assert twin["files"]["legs"] == "legs.yaml"  # its own, beside it
     coupled = yaml.safe_load((clock / "coupled.yaml").read_text())
     assert coupled["train"]["learning_rate"] == 1e-4 and coupled["env"]["clock"] is True
     from twin.envs.training import load_training
@@ -420,6 +420,66 @@ def test_a_changed_file_resumes_from_its_first_changed_stage(tmp_path) -> None:
     assert _manifest(aside, "02-terms") == second  # the old stage kept aside, not lost
     assert "samples: 512" in (aside / "pipeline.yaml").read_text()
     assert run["pipeline_text"] == path.read_text()
+
+
+def test_a_checkout_moved_elsewhere_keeps_its_runs_stages(tmp_path, monkeypatch) -> None:
+    """A run's resolved configs name the repository's files relatively, so that a run
+    committed with its checkout, or cloned to another place, reads them there and compares
+    the same on a changed file; an older run, which named them absolutely, compares the same
+    as its configs written now."""
+    import shutil
+
+    from twin.envs import pipeline as pl
+    from twin.envs.training import load_training
+
+    here = tmp_path / "here"
+    shutil.copytree(REPO / "configs", here / "configs")
+    monkeypatch.setattr(pl, "REPO_ROOT", here)
+    run = here / "runs" / "r"
+    pl.resolve(load_pipeline(here / "configs" / "pipeline_smoke.yaml"), run, {})
+    folders = ["01-scratch", "02-terms", "03-clock"]
+    written = {f: pl._config_files(run / f) for f in folders}
+    assert set(written["02-terms"]) == {f"part{k}/{n}.yaml" for k in (1, 2)
+                                        for n in ("coupled", "twin", "legs")}  # fmt: skip
+    for texts in written.values():
+        for text in texts.values():
+            assert str(tmp_path) not in text  # no place on this machine
+    # the checkout moved (or cloned elsewhere), its run with it
+    there = tmp_path / "there"
+    here.rename(there)
+    monkeypatch.setattr(pl, "REPO_ROOT", there)
+    moved = there / "runs" / "r"
+    tr = load_training(moved / "01-scratch" / "config" / "coupled.yaml")  # reads there
+    assert tr.coupled.paper_envs == 1
+    pl.resolve(load_pipeline(there / "configs" / "pipeline_smoke.yaml"), moved, {})
+    for f in folders:
+        assert pl._config_files(moved / f) == written[f]  # written the same there
+        now = pl._placeless(pl._config_files(moved / f), moved / f)
+        assert pl._placeless(written[f], moved / f) == now
+
+    # an older run of the same stages, its configs naming every file at its old place
+    def absolute(texts: dict[str, str], stage: Path, aero: str | None = None) -> dict[str, str]:
+        out = {}
+        for rel, text in texts.items():
+            d, folder = yaml.safe_load(text), stage / "config" / Path(rel).parent
+            if "twin" in d:
+                d["twin"] = os.path.normpath(folder / d["twin"])
+            if "files" in d:
+                d["files"] = {k: v if k == "policy" else os.path.normpath(folder / v)
+                              for k, v in d["files"].items()}  # fmt: skip
+                if aero is not None:
+                    d["files"]["aero"] = aero
+            out[rel] = yaml.safe_dump(d, sort_keys=False)
+        return out
+
+    old = {f: absolute(written[f], run / f) for f in folders}
+    assert str(here) in old["02-terms"]["part2/twin.yaml"]
+    for f in folders:
+        now = pl._placeless(pl._config_files(moved / f), moved / f)
+        assert pl._placeless(old[f], moved / f) == now
+        # another file named in its place is a change
+        other = absolute(written[f], run / f, aero=str(here / "configs" / "estimation.yaml"))
+        assert pl._placeless(other, moved / f) != now
 
 
 def test_configs_edited_while_a_run_trains_do_not_reach_it(tmp_path) -> None:
