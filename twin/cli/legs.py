@@ -741,6 +741,21 @@ def _check_table(s: dict) -> str:
     else:
         lines += [f"range scenario ({rng['scenario']}):", head]
         _check_runs(rng["flights"], lines)
+    est = s.get("estimator")
+    if est:
+        from twin.onboard.consistency import inside
+
+        where = {True: "inside", False: "OUTSIDE"}
+        lines.append(
+            f"estimator over the {est['flights']} measured flights (reported; each flight's "
+            f"bars at {100 * (1 - (1 - est['interval_probability']) / (2 * est['flights'])):.2f} "
+            f"%): NEES {est['nees_mean']:.3f} "
+            f"{where[inside(est['nees_mean'], est['nees_interval'])]} "
+            f"[{est['nees_interval'][0]:.3f}, {est['nees_interval'][1]:.3f}], NIS "
+            f"{est['nis_mean']:.3f} {where[inside(est['nis_mean'], est['nis_interval'])]} "
+            f"[{est['nis_interval'][0]:.3f}, {est['nis_interval'][1]:.3f}] "
+            f"({100 * est['interval_probability']:g} %)"
+        )
     lines.append(f"paper env: {s['paper_env']['return_pct']:.1f} % of the maximum return")
     for group, g in s["groups"].items():
         title = _GROUP_TITLES[group]

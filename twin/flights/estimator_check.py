@@ -1,6 +1,13 @@
 """The velocity estimator held to its bars in a flight (``twin fly --check``, ``twin legs
 check``): its consistency, RMSE and lag over the flight's walking part, from what the flight
 recorded (``twin.onboard.consistency.velocity_consistency``) against ``bars.estimator``.
+
+A check of many flights (``twin legs check``) holds its NEES and NIS intervals at
+``bars.estimator.interval_probability`` for all of them together: each flight's at the
+probability that keeps the whole family's (:func:`for_flights`; a consistent filter would
+otherwise fail one of sixteen 95 % intervals more often than not).  It reports the flights'
+figures pooled (:func:`pooled`: the samples of every flight, where a filter a little wrong on
+each flight shows).
 """
 
 from __future__ import annotations
@@ -10,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twin.onboard.consistency import inside, velocity_consistency
+from twin.onboard.consistency import chi2_mean_interval, inside, velocity_consistency
 from twin.settings import EstimatorBarsConfig
 
 if TYPE_CHECKING:  # the flight's modules (the simulators) are not needed to judge a summary
@@ -51,26 +58,70 @@ def _pct(p: float) -> str:
     return f"{100.0 * p:g} %"
 
 
-def estimator_bars(figs: dict[str, Any], bars: EstimatorBarsConfig) -> dict[str, bool]:
-    """Each bar of :func:`flight_consistency`'s figures, named as the tables print them; a
-    figure the flight could not give (no samples, no lag told: NaN or None) fails."""
+def _num(figs: dict[str, Any], key: str) -> float:
+    v = figs.get(key)
+    return math.nan if v is None else float(v)
 
-    def num(key: str) -> float:
-        v = figs.get(key)
-        return math.nan if v is None else float(v)
+
+def for_flights(figs: dict[str, Any], flights: int) -> dict[str, Any]:
+    """:func:`flight_consistency`'s ``figs`` as one of ``flights`` flights judged together:
+    the NEES and NIS intervals at the probability that holds all ``2 x flights`` of them at
+    the figures' own (Bonferroni, ``1 - (1 - p) / m``, whatever their dependence), with
+    ``family_probability`` that one and ``flights``; for one flight, ``figs`` as they are."""
+    if flights <= 1 or not figs:
+        return figs
+    family = float(figs["interval_probability"])
+    each = 1.0 - (1.0 - family) / (2 * flights)
+    return figs | {
+        "interval_probability": each,
+        "family_probability": family,
+        "flights": flights,
+        "nees_interval": list(chi2_mean_interval(1, _num(figs, "nees_effective_samples"), each)),
+        "nis_interval": list(chi2_mean_interval(NIS_DOF, _num(figs, "nis_samples"), each)),
+    }
+
+
+def pooled(flights: list[dict[str, Any]], probability: float) -> dict[str, Any]:
+    """The NEES and NIS of ``flights`` (:func:`flight_consistency`'s figures each) pooled:
+    each flight's mean weighted by the independent samples it is worth (the NEES's effective
+    samples, the NIS's frames), with the ``probability`` interval of that many; NaN where a
+    flight gave none (it fails the pooled bars)."""
+    out: dict[str, Any] = {"flights": len(flights), "interval_probability": probability}
+    for key, weight, dof in (
+        ("nees", "nees_effective_samples", 1),
+        ("nis", "nis_samples", NIS_DOF),
+    ):
+        means = np.array([_num(f, f"{key}_mean") for f in flights])
+        n = np.array([_num(f, weight) for f in flights])
+        ok = len(flights) > 0 and bool(np.all(np.isfinite(means) & np.isfinite(n) & (n > 0)))
+        total = float(n.sum()) if ok else 0.0
+        out |= {
+            f"{key}_mean": float((means * n).sum() / total) if ok else math.nan,
+            f"{key}_interval": list(chi2_mean_interval(dof, total, probability)),
+            f"{key}_samples": total,
+        }
+    return out
+
+
+def estimator_bars(figs: dict[str, Any], bars: EstimatorBarsConfig) -> dict[str, bool]:
+    """Each bar of :func:`flight_consistency`'s figures (or :func:`for_flights`'), named as
+    the tables print them; a figure the flight could not give (no samples, no lag told: NaN or
+    None) fails."""
 
     def interval(key: str) -> tuple[float, float]:
         lo, hi = figs.get(key) or (None, None)
         return (math.nan if lo is None else lo, math.nan if hi is None else hi)
 
-    rmse, lag = num("velocity_rmse_mps"), num("velocity_lag_ms")
+    rmse, lag = _num(figs, "velocity_rmse_mps"), _num(figs, "velocity_lag_ms")
     p = _pct(bars.interval_probability)
+    if figs.get("flights"):  # one of the check's flights
+        p = f"{p} over the check's flights"
     return {
         f"estimator mean NEES inside its {p} interval": inside(
-            num("nees_mean"), interval("nees_interval")
+            _num(figs, "nees_mean"), interval("nees_interval")
         ),
         f"estimator mean NIS inside its {p} interval": inside(
-            num("nis_mean"), interval("nis_interval")
+            _num(figs, "nis_mean"), interval("nis_interval")
         ),
         f"estimator velocity RMSE <= {bars.velocity_rmse_mps:g} m/s": math.isfinite(rmse)
         and rmse <= bars.velocity_rmse_mps,

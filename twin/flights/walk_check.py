@@ -11,7 +11,8 @@ three groups, each reported on its own:
 - ``walking`` (issue 9): the default scenario's ``bars.walking.segments`` against
   ``bars.walking`` (``configs/twin.yaml``), the estimator's consistency, RMSE and lag over the
   flight (``summary['estimator']['consistency']``, ``twin.flights.estimator_check``) against
-  ``bars.estimator``, and the paper env's return;
+  ``bars.estimator``, its NEES and NIS intervals holding for the check's measured flights
+  together (their figures pooled over them reported beside), and the paper env's return;
 - ``range``: the same bars over the range scenario's ``bars.range.segments``;
 - ``gait`` (issue 29): a natural gait in the barred segments of both scenarios against
   ``bars.gait``: the swing foot's height, the stride against dynamic similarity, the cadence
@@ -28,7 +29,7 @@ from typing import Any
 from legs.env import observation_parts
 from twin.config import load
 from twin.errors import InputError
-from twin.flights.estimator_check import estimator_bars
+from twin.flights.estimator_check import estimator_bars, for_flights, pooled
 from twin.scenario import Scenario
 from twin.settings import EstimatorBarsConfig, GaitBarsConfig, Setup, WalkingBarsConfig
 
@@ -100,10 +101,12 @@ def flight_bars(
     bars: WalkingBarsConfig,
     estimator: EstimatorBarsConfig,
     segments: list[str] | None = None,
+    flights: int = 1,
 ) -> dict[str, bool]:
     """Each bar of one flight (a ``twin fly`` summary with the estimator's consistency),
     named as the table prints it, over ``segments`` (default: ``bars.segments``); the stride
-    rises with speed over the straight ones."""
+    rises with speed over the straight ones.  ``flights``: how many flights the check judges
+    together (the estimator's intervals, ``estimator_check.for_flights``)."""
     segs = {s["name"]: s for s in summary["segments"]}
     out = {"completed": bool(summary["completed"])}
     strides = []
@@ -141,7 +144,8 @@ def flight_bars(
         _le(s["velocity_rmse_mps"], bars.segment_velocity_rmse_mps) for s in summary["segments"]
     )
     # a summary without the figures (not made by `twin legs check`) fails them
-    out |= estimator_bars(summary["estimator"].get("consistency") or {}, estimator)
+    figs = for_flights(summary["estimator"].get("consistency") or {}, flights)
+    out |= estimator_bars(figs, estimator)
     return {k: bool(v) for k, v in out.items()}
 
 
@@ -181,7 +185,7 @@ def gait_bars(
     return {k: bool(v) for k, v in out.items()}
 
 
-def _row(summary: dict[str, Any], segments: list[str]) -> dict[str, Any]:
+def _row(summary: dict[str, Any], segments: list[str], flights: int) -> dict[str, Any]:
     """What the table shows of one flight: its barred segments' figures and the end."""
     segs = {s["name"]: s for s in summary["segments"]}
     keep = (
@@ -215,7 +219,7 @@ def _row(summary: dict[str, Any], segments: list[str]) -> dict[str, Any]:
         "peak_tether_load_weights": summary["peak_tether_load_n"] / summary["weight_n"],
         "stop_both_feet_down_frac": summary["end"]["both_feet_down_frac"],
         "velocity_rmse_max_mps": max(s["velocity_rmse_mps"] for s in summary["segments"]),
-        "estimator": summary["estimator"].get("consistency"),
+        "estimator": for_flights(summary["estimator"].get("consistency") or {}, flights) or None,
         "segments": walking,
     }
 
@@ -227,9 +231,11 @@ def _fly_scenario(
     fly_one: Callable[[Setup, int, str], dict[str, Any]],
     on_progress: Callable[[str], None],
     label: str,
+    together: int,
 ) -> tuple[dict[str, Any], list[tuple[int, dict[str, Any], dict[str, bool]]]]:
     """Each seed of ``bars.walking.seeds`` flown in each loop: the table's runs by loop, and
-    the measured loop's seed, summary and flight bars."""
+    the measured loop's seed, summary and flight bars (``together``: the measured flights the
+    check judges together)."""
     w = setup.twin.bars.walking
     body = observation_parts(observation)[1]
     flights: dict[str, Any] = {}
@@ -241,8 +247,8 @@ def _fly_scenario(
         runs = []
         for seed in w.seeds:
             summary = fly_one(_with_loop(setup, loop), seed, f"{label}_{loop}_seed{seed}")
-            held = flight_bars(summary, w, setup.twin.bars.estimator, segments)
-            runs.append({"seed": seed} | _row(summary, segments) | {"bars": held})
+            held = flight_bars(summary, w, setup.twin.bars.estimator, segments, together)
+            runs.append({"seed": seed} | _row(summary, segments, together) | {"bars": held})
             if loop == "measured":
                 measured.append((seed, summary, held))
             on_progress(f"{label}, {loop} loop, seed {seed}: {sum(held.values())}/{len(held)} bars")
@@ -274,7 +280,10 @@ def check_walking(
     checks: dict[str, bool] = {}
     gait: dict[str, bool] = {}
     segs = bars.walking.segments
-    flights, measured = _fly_scenario(setup, segs, observation, fly_one, on_progress, "flight")
+    # the measured flights, whose estimator's intervals hold together
+    n = len(bars.walking.seeds) * (1 if range_ is None else 2)
+    flights, measured = _fly_scenario(setup, segs, observation, fly_one, on_progress, "flight", n)
+    judged = [summary for _, summary, _ in measured]
     for seed, summary, held in measured:
         checks |= {f"seed {seed}: {k}": v for k, v in held.items()}
         for k, v in gait_bars(summary, setup.scenario, segs, bars.gait).items():
@@ -283,13 +292,18 @@ def check_walking(
     if range_ is not None:
         segs = bars.range.segments
         r_flights, r_measured = _fly_scenario(
-            range_, segs, observation, fly_one, on_progress, "range"
+            range_, segs, observation, fly_one, on_progress, "range", n
         )
+        judged += [summary for _, summary, _ in r_measured]
         ranged = {"scenario": bars.range.scenario, "flights": r_flights}
         for seed, summary, held in r_measured:
             checks |= {f"range seed {seed}: {k}": v for k, v in held.items()}
             for k, v in gait_bars(summary, range_.scenario, segs, bars.gait).items():
                 gait[f"gait range seed {seed}: {k}"] = v
+    pool = pooled(
+        [s["estimator"].get("consistency") or {} for s in judged],
+        bars.estimator.interval_probability,
+    )
     paper = paper_eval()
     on_progress("paper env done")
     checks["paper env return"] = paper["return_pct"] >= bars.walking.paper_return_pct
@@ -304,6 +318,7 @@ def check_walking(
         "observation": observation,
         "flights": flights,
         "range": ranged,
+        "estimator": pool,
         "paper_env": {
             k: paper[k] for k in ("return_pct", "speeds", "return_lost_by_speed", "stops")
         },

@@ -7,14 +7,18 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 
+import numpy as np
 import pytest
 import yaml
 from flights import CHECK, PAPER_TWIN, REPO, run_twin, write_twin_config
 
 from twin.config import load
 from twin.errors import InputError
+from twin.flights.estimator_check import for_flights, pooled
 from twin.flights.walk_check import flight_bars, gait_bars, group_of, range_setup
+from twin.onboard.consistency import chi2_mean_interval, inside
 from twin.scenario import Scenario
 from twin.settings import load_setup
 
@@ -128,6 +132,64 @@ def test_each_estimator_bar_fails_alone(key, value, bar) -> None:
     # a summary that `twin legs check` did not make has no figures: they fail
     flight["estimator"] = {}
     assert sum(not v for v in flight_bars(flight, BARS, ESTIMATOR).values()) == 4
+
+
+def _consistency(nees: float, nis: float = 3.0, n_eff: float = 176.0) -> dict:
+    """A flight's estimator figures (its walking part), its intervals for itself at 95 %."""
+    frames = 2800
+    return _walking_flight()["estimator"]["consistency"] | {
+        "nees_mean": nees,
+        "nees_interval": list(chi2_mean_interval(1, n_eff)),
+        "nees_samples": 600,
+        "nees_effective_samples": n_eff,
+        "nis_mean": nis,
+        "nis_interval": list(chi2_mean_interval(3, frames)),
+        "nis_samples": frames,
+    }
+
+
+def test_the_checks_flights_hold_their_intervals_together() -> None:
+    """Sixteen 95 % intervals (NEES and NIS of eight flights) all hold for a consistent filter
+    44 % of the time: each of a check's flights has the interval that keeps the family's at
+    95 %; the flights pooled are reported, where a filter a little wrong on each shows."""
+    flight = _walking_flight()
+    # the held-out seed 5's figures (1.224, 176 effective samples): 2.1 sigma over the mean,
+    # out of its own 95 % interval, inside the one for eight flights together
+    flight["estimator"]["consistency"] = _consistency(1.224)
+    alone = flight_bars(flight, BARS, ESTIMATOR)
+    assert [k for k, v in alone.items() if not v] == [
+        "estimator mean NEES inside its 95 % interval"
+    ]
+    together = flight_bars(flight, BARS, ESTIMATOR, flights=8)
+    assert all(together.values())
+    assert "estimator mean NEES inside its 95 % over the check's flights interval" in together
+    figs = for_flights(flight["estimator"]["consistency"], 8)
+    assert figs["interval_probability"] == pytest.approx(1 - 0.05 / 16)
+    assert figs["family_probability"] == 0.95 and figs["flights"] == 8
+    # a filter 1.2x overconfident (the NEES 1.44) is caught on the one flight
+    flight["estimator"]["consistency"] = _consistency(1.44)
+    held = flight_bars(flight, BARS, ESTIMATOR, flights=8)
+    assert [k for k, v in held.items() if not v] == [
+        "estimator mean NEES inside its 95 % over the check's flights interval"
+    ]
+    # the flights pooled (reported beside the bars): eight flights as the shipped walker's
+    # seeds 0-7 (NEES 0.86-1.22) inside the 95 % interval of all their samples
+    seeds = [1.020, 0.856, 1.054, 0.984, 1.025, 1.224, 1.037, 1.090]
+    nis = [2.97, 3.02, 2.99, 3.03, 2.98, 2.92, 3.01, 3.00]
+    pool = pooled([_consistency(e, s) for e, s in zip(seeds, nis, strict=True)], 0.95)
+    assert pool["nees_mean"] == pytest.approx(np.mean(seeds))
+    assert pool["nees_samples"] == 8 * 176 and pool["nis_samples"] == 8 * 2800
+    assert pool["nees_interval"] == pytest.approx(chi2_mean_interval(1, 8 * 176))
+    assert inside(pool["nees_mean"], pool["nees_interval"])
+    assert inside(pool["nis_mean"], pool["nis_interval"])
+    # a filter 6 % overconfident on every flight (NEES 1.12, each inside even its own 95 %
+    # interval) shows there; so does an NIS 2 % low on each
+    each = pooled([_consistency(1.12) for _ in seeds], 0.95)
+    assert inside(1.12, chi2_mean_interval(1, 176)) and not inside(1.12, each["nees_interval"])
+    low = pooled([_consistency(1.0, 2.94) for _ in seeds], 0.95)
+    assert inside(2.94, chi2_mean_interval(3, 2800)) and not inside(2.94, low["nis_interval"])
+    # a flight that gave no figures leaves none pooled
+    assert math.isnan(pooled([_consistency(1.0), {}], 0.95)["nees_mean"])
 
 
 def test_a_lost_flight_or_a_hard_stop_fails() -> None:
@@ -394,7 +456,11 @@ def test_check_flies_the_range_beside_the_default_and_groups_the_bars(tmp_path) 
     assert set(run["segments"]) == set(names)
     turn = run["segments"]["turn_left_0.50"]
     assert {"swing_height_median_m", "swing_height_p10_m", "stride_vs_similarity"} <= set(turn)
-    assert run["bars"] == flight_bars(flight, BARS, ESTIMATOR, names)
+    # (two measured flights, the estimator's intervals holding for both together)
+    assert run["bars"] == flight_bars(flight, BARS, ESTIMATOR, names, 2)
+    assert run["estimator"] == for_flights(flight["estimator"]["consistency"], 2)
+    assert s["estimator"]["flights"] == 2  # the two pooled, reported
+    assert "estimator over the 2 measured flights (reported" in res.stdout
     ranged = {k.removeprefix("range seed 0: ") for k in s["bars"] if group_of(k) == "range"}
     assert ranged == set(run["bars"])
     # the gait of both scenarios, in its own group
