@@ -1,9 +1,9 @@
-# the twin (/work/main/configs/twin_natural.yaml), resolved by the training pipeline (twin/envs/pipeline.py)
+# the twin (configs/twin_natural.yaml), resolved by the training pipeline (twin/envs/pipeline.py)
 files:
-  aero: /work/main/configs/aero.yaml
-  legs: /work/main/runs/pipelines/gait_s0/04-speeds/config/legs.yaml
-  estimation: /work/main/configs/estimation.yaml
-  scenario: /work/main/configs/scenarios/walk.yaml
+  aero: ../../../../../configs/aero.yaml
+  legs: legs.yaml
+  estimation: ../../../../../configs/estimation.yaml
+  scenario: ../../../../../configs/scenarios/walk.yaml
   policy: legs/policies/walker_coupled.npz
 coupling:
   ride_height_m: 0.4746

@@ -1,4 +1,4 @@
-# the legs (/work/main/configs/legs_gait.yaml), resolved by the training pipeline (twin/envs/pipeline.py)
+# the legs (configs/legs_gait.yaml), resolved by the training pipeline (twin/envs/pipeline.py)
 model:
   link_length_m: 0.27
   zero_posture_lean_rad: 0.5

@@ -1,5 +1,5 @@
 # the coupled training (configs/train_gait_composite.yaml), resolved by the training pipeline (twin/envs/pipeline.py)
-twin: /work/main/runs/pipelines/gait_s1/05-duty/config/twin.yaml
+twin: twin.yaml
 env:
   velocity_source: estimator
   body_state: true
