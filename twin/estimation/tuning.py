@@ -53,6 +53,7 @@ from twin.estimation.sources import Recording
 from twin.onboard.consistency import (
     chi2_mean_interval,
     effective_samples,
+    gated_chi2_mean_interval,
     lag_s,
     nees,
     whitened,
@@ -264,7 +265,9 @@ def figures(s: Series, ref: Reference, rec: Recording) -> dict[str, Any]:
     if est is not None:
         nis = np.array([v for t, v, ok in est.nis_log if ok])
         out["nis_mean"] = float(nis.mean()) if len(nis) else None
-        out["nis_interval_95"] = list(chi2_mean_interval(3, len(nis)))
+        # of the frames its gate let through
+        gate = est.cfg.gate_probability
+        out["nis_interval_95"] = list(gated_chi2_mean_interval(3, len(nis), gate))
         ac = whiteness(np.array(est.innovations))
         out["innovation_autocorr_lag1"] = ac["lag1"]
         out["innovation_white_frac"] = ac["inside_frac"]

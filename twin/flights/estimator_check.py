@@ -17,7 +17,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from twin.onboard.consistency import chi2_mean_interval, inside, velocity_consistency
+from twin.onboard.consistency import (
+    chi2_mean_interval,
+    gated_chi2_mean_interval,
+    inside,
+    velocity_consistency,
+)
 from twin.settings import EstimatorBarsConfig
 
 if TYPE_CHECKING:  # the flight's modules (the simulators) are not needed to judge a summary
@@ -50,6 +55,7 @@ def flight_consistency(rec: FlightRecord, probability: float) -> dict[str, Any]:
         v_true_fine=rec.v_true_step_mps[steps],
         nis_dof=NIS_DOF,
         probability=probability,
+        nis_gate_probability=rec.nis_gate_probability,
     )
     return {"window": window, "interval_probability": probability} | figs
 
@@ -61,6 +67,12 @@ def _pct(p: float) -> str:
 def _num(figs: dict[str, Any], key: str) -> float:
     v = figs.get(key)
     return math.nan if v is None else float(v)
+
+
+def _nis_interval(figs: dict[str, Any], n: float, probability: float) -> tuple[float, float]:
+    """The NIS interval of ``n`` frames that passed the gate ``figs`` were taken behind."""
+    gate = figs.get("nis_gate_probability", 1.0)
+    return gated_chi2_mean_interval(NIS_DOF, n, gate, probability)
 
 
 def for_flights(figs: dict[str, Any], flights: int) -> dict[str, Any]:
@@ -77,7 +89,7 @@ def for_flights(figs: dict[str, Any], flights: int) -> dict[str, Any]:
         "family_probability": family,
         "flights": flights,
         "nees_interval": list(chi2_mean_interval(1, _num(figs, "nees_effective_samples"), each)),
-        "nis_interval": list(chi2_mean_interval(NIS_DOF, _num(figs, "nis_samples"), each)),
+        "nis_interval": list(_nis_interval(figs, _num(figs, "nis_samples"), each)),
     }
 
 
@@ -85,19 +97,23 @@ def pooled(flights: list[dict[str, Any]], probability: float) -> dict[str, Any]:
     """The NEES and NIS of ``flights`` (:func:`flight_consistency`'s figures each) pooled:
     each flight's mean weighted by the independent samples it is worth (the NEES's effective
     samples, the NIS's frames), with the ``probability`` interval of that many; NaN where a
-    flight gave none (it fails the pooled bars)."""
+    flight gave none, or the flights had different gates."""
     out: dict[str, Any] = {"flights": len(flights), "interval_probability": probability}
-    for key, weight, dof in (
-        ("nees", "nees_effective_samples", 1),
-        ("nis", "nis_samples", NIS_DOF),
-    ):
+    gates = {f.get("nis_gate_probability", 1.0) for f in flights}
+    for key, weight in (("nees", "nees_effective_samples"), ("nis", "nis_samples")):
         means = np.array([_num(f, f"{key}_mean") for f in flights])
         n = np.array([_num(f, weight) for f in flights])
         ok = len(flights) > 0 and bool(np.all(np.isfinite(means) & np.isfinite(n) & (n > 0)))
+        if key == "nis":
+            ok = ok and len(gates) == 1  # (one filter's gate)
         total = float(n.sum()) if ok else 0.0
+        if key == "nees":
+            interval = chi2_mean_interval(1, total, probability)
+        else:
+            interval = _nis_interval(flights[0] if flights else {}, total, probability)
         out |= {
             f"{key}_mean": float((means * n).sum() / total) if ok else math.nan,
-            f"{key}_interval": list(chi2_mean_interval(dof, total, probability)),
+            f"{key}_interval": list(interval),
             f"{key}_samples": total,
         }
     return out

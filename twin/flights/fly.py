@@ -22,7 +22,13 @@ from legs.evaluate import run_constant_speed
 from legs.metrics import gait_metrics
 from twin.clock import Pacer
 from twin.cosim.plant import PlantState
-from twin.onboard.consistency import chi2_mean_interval, effective_samples, lag_s, nees
+from twin.onboard.consistency import (
+    chi2_mean_interval,
+    effective_samples,
+    gated_chi2_mean_interval,
+    lag_s,
+    nees,
+)
 from twin.robot import Robot
 from twin.scenario import Reference
 from twin.settings import Setup
@@ -70,6 +76,7 @@ class FlightRecord:
     v_std_mps: np.ndarray  # the estimator's standard deviation of the forward velocity read
     v_true_step_mps: np.ndarray  # (n,) true forward velocity of the CG, every physics step
     nis: np.ndarray  # (m, 2) capture time (s) and NIS of every mocap frame the filter accepted
+    nis_gate_probability: float  # the filter's gate (estimator.gate_probability): what it accepts
     cg_pos_m: np.ndarray  # (n, 3) what the mocap tracks, world: the truth for tuning the estimator
     cg_vel_mps: np.ndarray  # (n, 3)
     cg_quat: np.ndarray  # (n, 4) body FLU to world
@@ -166,6 +173,7 @@ def fly(
         v_std_mps=np.array(v_std),
         v_true_step_mps=forward_speed(vel[:, 0], vel[:, 1], yaw),
         nis=np.array(nis, dtype=float).reshape(-1, 2),
+        nis_gate_probability=setup.estimation.estimator.gate_probability,
         cg_pos_m=states["position_m"],
         cg_vel_mps=vel,
         cg_quat=states["quat"],
@@ -236,7 +244,8 @@ def _consistency(rec: FlightRecord, mask: np.ndarray, pmask: np.ndarray) -> dict
     """The estimator's lag against the truth and its consistency over ``mask``: the mean NEES
     of the forward velocity the policy read (1 dof) and the mean NIS of the mocap frames
     captured in it (3 dof, accepted frames), each with its chi-square 95 % interval, the
-    NEES's for the independent samples its estimates are worth (``twin.onboard.consistency``)."""
+    NEES's for the independent samples its estimates are worth, the NIS's for the frames that
+    passed the filter's gate (``twin.onboard.consistency``)."""
     steps = np.flatnonzero(mask)
     t_pol = rec.policy_tick[pmask] * rec.dt_s
     lag = lag_s(t_pol, rec.v_est_mps[pmask], steps * rec.dt_s, rec.v_true_step_mps[steps])
@@ -252,7 +261,7 @@ def _consistency(rec: FlightRecord, mask: np.ndarray, pmask: np.ndarray) -> dict
         "nees_mean": float(e.mean()) if len(e) else float("nan"),
         "nees_interval_95": list(chi2_mean_interval(1, n_eff)),
         "nis_mean": float(s.mean()) if len(s) else float("nan"),
-        "nis_interval_95": list(chi2_mean_interval(3, len(s))),
+        "nis_interval_95": list(gated_chi2_mean_interval(3, len(s), rec.nis_gate_probability)),
     }
 
 

@@ -23,7 +23,8 @@ the chi-square's with ``n_eff`` degrees of freedom over ``n_eff`` (mean 1, varia
 model's walking body, 24 flights of 600 estimates 50 ms apart: tests/twin/onboard/
 test_estimator_imu.py) the flights' mean NEES scatter by 0.115 where 600 independent samples
 would give 0.058, and the interval for independent samples leaves out 6 of the 24 flights,
-``n_eff``'s 2 (``n_eff`` about 180-280 of the 600).
+``n_eff``'s 2 (``n_eff`` about 180-280 of the 600).  A gated filter's NIS is that of the
+frames its gate let through, a chi-square cut at the gate (:func:`gated_chi2_mean_interval`).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from scipy.stats import chi2
 LAG_SIGNAL_TO_NOISE = 2.0
 
 
-def chi2_mean_interval(dof: int, n: float, probability: float = 0.95) -> tuple[float, float]:
+def chi2_mean_interval(dof: float, n: float, probability: float = 0.95) -> tuple[float, float]:
     """The two-sided ``probability`` interval of the mean of ``n`` independent
     chi-square(``dof``) values, or of values worth ``n`` independent ones (a fraction:
     :func:`effective_samples`); NaN for ``n`` = 0."""
@@ -51,6 +52,26 @@ def chi2_mean_interval(dof: int, n: float, probability: float = 0.95) -> tuple[f
         float(chi2.ppf(tail, dof * n) / n),
         float(chi2.ppf(1.0 - tail, dof * n) / n),
     )
+
+
+def gated_chi2_mean_interval(
+    dof: int, n: float, gate_probability: float, probability: float = 0.95
+) -> tuple[float, float]:
+    """The two-sided ``probability`` interval of the mean of ``n`` independent
+    chi-square(``dof``) values that passed a gate at their ``gate_probability`` quantile: the
+    NIS of the frames a gated filter accepted, whose mean is below ``dof`` (3 dof at 0.999:
+    2.985).  The truncated values' mean and variance (``E[X^r; X < g] = dof (dof + 2) ...
+    (dof + 2r - 2) F_{dof+2r}(g)``, over ``F_dof(g)``) matched by a scaled chi-square
+    (Satterthwaite): ``c chi2(k n) / n`` with ``c = var / 2m`` and ``k = 2 m^2 / var``; no gate
+    (``gate_probability`` 1) is :func:`chi2_mean_interval`'s."""
+    if gate_probability >= 1.0:
+        return chi2_mean_interval(dof, n, probability)
+    g = chi2.ppf(gate_probability, dof)
+    m = dof * chi2.cdf(g, dof + 2) / gate_probability
+    var = dof * (dof + 2) * chi2.cdf(g, dof + 4) / gate_probability - m * m
+    lo, hi = chi2_mean_interval(2.0 * m * m / var, n, probability)
+    c = var / (2.0 * m)
+    return (float(c * lo), float(c * hi))
 
 
 # Sokal's window: the autocorrelation summed to the first lag M >= SOKAL_WINDOW * tau(M)
@@ -166,6 +187,7 @@ def velocity_consistency(
     v_true_fine: np.ndarray,
     nis_dof: int = 3,
     probability: float = 0.95,
+    nis_gate_probability: float = 1.0,
 ) -> dict[str, float | int | list[float]]:
     """How good a scalar velocity estimate is and how right it is about itself, on recorded
     data: ``v_est`` with its standard deviation ``v_std`` and the truth ``v_true`` at the
@@ -177,7 +199,9 @@ def velocity_consistency(
     with its two-sided ``probability`` chi-square interval (:func:`chi2_mean_interval`) and
     sample count; the NEES's for the independent samples its correlated ones are worth
     (``nees_effective_samples``, :func:`effective_samples`), the NIS's for independent ones
-    (an optimal filter's innovations are white).  NaN where there are no samples."""
+    (an optimal filter's innovations are white) that passed the filter's gate at
+    ``nis_gate_probability`` (:func:`gated_chi2_mean_interval`; 1: no gate).  NaN where there
+    are no samples."""
     v_est, v_true = np.asarray(v_est, float), np.asarray(v_true, float)
     var = np.asarray(v_std, float) ** 2
     nis = np.asarray(nis, float)
@@ -194,6 +218,9 @@ def velocity_consistency(
         "nees_samples": len(e),
         "nees_effective_samples": n_eff,
         "nis_mean": float(nis.mean()) if len(nis) else math.nan,
-        "nis_interval": list(chi2_mean_interval(nis_dof, len(nis), probability)),
+        "nis_interval": list(
+            gated_chi2_mean_interval(nis_dof, len(nis), nis_gate_probability, probability)
+        ),
         "nis_samples": len(nis),
+        "nis_gate_probability": nis_gate_probability,
     }

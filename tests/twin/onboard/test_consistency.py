@@ -16,6 +16,7 @@ from scipy.linalg import solve_discrete_are
 from twin.onboard.consistency import (
     chi2_mean_interval,
     effective_samples,
+    gated_chi2_mean_interval,
     inside,
     nees,
     velocity_consistency,
@@ -272,3 +273,24 @@ def test_a_3_dof_nees_interval_holds_its_probability_on_correlated_estimates() -
     assert 0.02 <= out_eff / tracks <= 0.08
     assert out_iid / tracks > 0.2
     assert effective_samples(w[:, 0, :1]) == effective_samples(w[:, 0, 0])
+
+
+def test_a_gated_filters_nis_interval_holds_its_probability() -> None:
+    """The NIS of the frames a gate at 0.999 let through is a chi-square cut at the gate (mean
+    2.985 for 3 dof, not 3): its interval holds 95 % of 2000 flights of 2800 such frames,
+    centred on that mean."""
+    from scipy.stats import chi2
+
+    gate = chi2.ppf(0.999, 3)
+    rng = np.random.default_rng(0)
+    draws = rng.chisquare(3, size=(2000, 2900))
+    means = np.array([d[d < gate][:2800].mean() for d in draws])
+    lo, hi = gated_chi2_mean_interval(3, 2800, 0.999)
+    left_out = np.mean((means < lo) | (means > hi))
+    assert 0.04 <= left_out <= 0.06, left_out
+    assert lo < 2.985 < hi and (lo, hi) != pytest.approx(chi2_mean_interval(3, 2800))
+    assert gated_chi2_mean_interval(3, 2800, 1.0) == chi2_mean_interval(3, 2800)  # no gate
+    # the gated mean, to the truncated chi-square's
+    assert np.mean(means) == pytest.approx(3 * chi2.cdf(gate, 5) / 0.999, abs=2e-3)
+    gated_lo, gated_hi = gated_chi2_mean_interval(3, 200_000, 0.999)
+    assert 0.5 * (gated_lo + gated_hi) == pytest.approx(2.9846, abs=2e-4)
