@@ -615,6 +615,8 @@ def _truncate_curve(path: Path, samples: int, since: int = -1) -> float:
         return 0.0
     col = rows[0].index("wall_s")
     walls = [float(r[col]) for r in keep[1:] if int(float(r[0])) > since]
+    if not walls:  # (killed before its first episode ended)
+        return 0.0
     # each attempt's wall_s counts from its start: one killed again before a part ended left
     # its episodes before the next attempt's, whose clock starts again from 0
     return sum(a for a, b in zip(walls, [*walls[1:], -1.0], strict=True) if b < a)

@@ -591,3 +591,7 @@ def test_a_stage_killed_twice_counts_both_attempts_wall_time(tmp_path) -> None:
         )
     assert _truncate_curve(curve, 40, since=10) == pytest.approx(9 + 7)
     assert [int(r["samples"]) for r in _curve(curve)] == [10, 20, 30, 35, 40]
+    # a stage killed before its first episode ended: its curve a header, nothing trained
+    curve.write_text("samples,return,length,wall_s,train_return\n")
+    assert _truncate_curve(curve, 8_512_656, since=8_512_656) == 0.0
+    assert _curve(curve) == []
