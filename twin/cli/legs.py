@@ -748,8 +748,7 @@ def _check_table(s: dict) -> str:
         where = {True: "inside", False: "OUTSIDE"}
         lines.append(
             f"estimator over the {est['flights']} measured flights (reported; each flight's "
-            f"bars at {100 * (1 - (1 - est['interval_probability']) / (2 * est['flights'])):.2f} "
-            f"%): NEES {est['nees_mean']:.3f} "
+            f"bars at {100 * est['each_probability']:.2f} %): NEES {est['nees_mean']:.3f} "
             f"{where[inside(est['nees_mean'], est['nees_interval'])]} "
             f"[{est['nees_interval'][0]:.3f}, {est['nees_interval'][1]:.3f}], NIS "
             f"{est['nis_mean']:.3f} {where[inside(est['nis_mean'], est['nis_interval'])]} "

@@ -75,6 +75,13 @@ def _nis_interval(figs: dict[str, Any], n: float, probability: float) -> tuple[f
     return gated_chi2_mean_interval(NIS_DOF, n, gate, probability)
 
 
+def each_probability(family: float, flights: int) -> float:
+    """Each interval's probability that holds all ``2 x flights`` NEES and NIS intervals of
+    ``flights`` flights at ``family`` (Bonferroni, ``1 - (1 - p) / m``); one flight's its own
+    (``twin fly --check``'s)."""
+    return family if flights <= 1 else 1.0 - (1.0 - family) / (2 * flights)
+
+
 def for_flights(figs: dict[str, Any], flights: int) -> dict[str, Any]:
     """:func:`flight_consistency`'s ``figs`` as one of ``flights`` flights judged together:
     the NEES and NIS intervals at the probability that holds all ``2 x flights`` of them at
@@ -83,7 +90,7 @@ def for_flights(figs: dict[str, Any], flights: int) -> dict[str, Any]:
     if flights <= 1 or not figs:
         return figs
     family = float(figs["interval_probability"])
-    each = 1.0 - (1.0 - family) / (2 * flights)
+    each = each_probability(family, flights)
     return figs | {
         "interval_probability": each,
         "family_probability": family,
@@ -97,26 +104,31 @@ def pooled(flights: list[dict[str, Any]], probability: float) -> dict[str, Any]:
     """The NEES and NIS of ``flights`` (:func:`flight_consistency`'s figures each) pooled:
     each flight's mean weighted by the independent samples it is worth (the NEES's effective
     samples, the NIS's frames), with the ``probability`` interval of that many; NaN where a
-    flight gave none, or the flights had different gates."""
-    out: dict[str, Any] = {"flights": len(flights), "interval_probability": probability}
-    gates = {f.get("nis_gate_probability", 1.0) for f in flights}
-    for key, weight in (("nees", "nees_effective_samples"), ("nis", "nis_samples")):
+    flight gave none, or the flights had different gates; ``each_probability`` each flight's
+    intervals' in the check (:func:`each_probability`)."""
+
+    def pool(key: str, weight: str) -> tuple[float, float]:
         means = np.array([_num(f, f"{key}_mean") for f in flights])
         n = np.array([_num(f, weight) for f in flights])
-        ok = len(flights) > 0 and bool(np.all(np.isfinite(means) & np.isfinite(n) & (n > 0)))
-        if key == "nis":
-            ok = ok and len(gates) == 1  # (one filter's gate)
-        total = float(n.sum()) if ok else 0.0
-        if key == "nees":
-            interval = chi2_mean_interval(1, total, probability)
-        else:
-            interval = _nis_interval(flights[0] if flights else {}, total, probability)
-        out |= {
-            f"{key}_mean": float((means * n).sum() / total) if ok else math.nan,
-            f"{key}_interval": list(interval),
-            f"{key}_samples": total,
-        }
-    return out
+        if not (len(flights) and np.all(np.isfinite(means) & np.isfinite(n) & (n > 0))):
+            return math.nan, 0.0
+        return float((means * n).sum() / n.sum()), float(n.sum())
+
+    nees_mean, nees_n = pool("nees", "nees_effective_samples")
+    nis_mean, nis_n = pool("nis", "nis_samples")
+    if len({f.get("nis_gate_probability", 1.0) for f in flights}) > 1:  # (one filter's gate)
+        nis_mean, nis_n = math.nan, 0.0
+    return {
+        "flights": len(flights),
+        "interval_probability": probability,
+        "each_probability": each_probability(probability, len(flights)),
+        "nees_mean": nees_mean,
+        "nees_interval": list(chi2_mean_interval(1, nees_n, probability)),
+        "nees_samples": nees_n,
+        "nis_mean": nis_mean,
+        "nis_interval": list(_nis_interval(flights[0] if flights else {}, nis_n, probability)),
+        "nis_samples": nis_n,
+    }
 
 
 def estimator_bars(figs: dict[str, Any], bars: EstimatorBarsConfig) -> dict[str, bool]:
