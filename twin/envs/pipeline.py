@@ -378,6 +378,13 @@ def _resolve_coupled(pipe, st, i, k, value, over, cfg_dir, where) -> Part:
     legs = _merged(read_yaml(Path(files["legs"])), over["legs"])
     validate(legs, LegsConfig, f"{where}: legs")
     twin = _merged(twin, over["twin"])
+    rng = (twin.get("bars") or {}).get("range")
+    if isinstance(rng, dict) and isinstance(rng.get("scenario"), str):
+        # named relative to the file that set it (the stage's override or the twin's own), as
+        # the files are, so that the resolved twin.yaml flies its range scenario by itself
+        ours = ((over["twin"].get("bars") or {}).get("range") or {}).get("scenario")
+        named_in = pipe.folder if ours is not None else twin_src.parent
+        rng["scenario"] = _named_from((named_in / rng["scenario"]).resolve(), cfg_dir)
     twin["files"] = {
         k: v if k == "policy" or not isinstance(v, str) else _named_from(v, cfg_dir)
         for k, v in files.items()
@@ -498,8 +505,9 @@ def _placeless(configs: dict[str, str], stage_dir: Path) -> dict[str, Any]:
     every file they name put in the run folder (``<run>/...``) or the repository
     (``<repo>/...``) rather than at a place on this machine, so that a run moved with its
     checkout compares the same, and a run that named its files absolutely (an older one)
-    compares the same as its configs written now.  Comments (the sources' names) are left
-    out."""
+    compares the same as its configs written now.  Comments (the sources' names) and the
+    twin's ``bars`` (what ``twin legs check`` asks of the export, not what a stage trains on)
+    are left out."""
     run_dir = Path(stage_dir).resolve().parent
     roots = [(str(run_dir), "<run>"), (str(REPO_ROOT), "<repo>")]
     data = {rel: yaml.safe_load(text) for rel, text in configs.items()}
@@ -528,6 +536,10 @@ def _placeless(configs: dict[str, str], stage_dir: Path) -> dict[str, Any]:
         name = Path(rel).name
         if name == "coupled.yaml" and isinstance(d.get("twin"), str):
             d["twin"] = place(d["twin"], folder)
+        if name == "twin.yaml":
+            # the acceptance's bars and the range scenario they fly: the check's, not what the
+            # stage trains on (an older run named that scenario as its source twin did)
+            d.pop("bars", None)
         if name == "twin.yaml" and isinstance(d.get("files"), dict):
             d["files"] = {
                 k: place(v, folder) if k != "policy" and isinstance(v, str) else v

@@ -429,8 +429,12 @@ def test_a_checkout_moved_elsewhere_keeps_its_runs_stages(tmp_path, monkeypatch)
     as its configs written now."""
     import shutil
 
+    from twin.config import load
     from twin.envs import pipeline as pl
     from twin.envs.training import load_training
+    from twin.flights.walk_check import range_setup
+    from twin.scenario import Scenario
+    from twin.settings import load_setup
 
     here = tmp_path / "here"
     shutil.copytree(REPO / "configs", here / "configs")
@@ -451,6 +455,10 @@ def test_a_checkout_moved_elsewhere_keeps_its_runs_stages(tmp_path, monkeypatch)
     moved = there / "runs" / "r"
     tr = load_training(moved / "01-scratch" / "config" / "coupled.yaml")  # reads there
     assert tr.coupled.paper_envs == 1
+    # and its twin flies `twin legs check`'s range scenario by itself
+    twin = moved / "03-clock" / "config" / "twin.yaml"
+    flown = range_setup(load_setup(twin)).scenario
+    assert flown == load(there / "configs" / "scenarios" / "range.yaml", Scenario)
     pl.resolve(load_pipeline(there / "configs" / "pipeline_smoke.yaml"), moved, {})
     for f in folders:
         assert pl._config_files(moved / f) == written[f]  # written the same there
