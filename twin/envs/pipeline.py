@@ -40,6 +40,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from legs.config import LegsConfig, TrainConfig
+from legs.env import check_policy_clock
 from legs.train import _PPO_SETTINGS
 from twin.config import REPO_ROOT, _merged, read_yaml, validate
 from twin.envs.config import CoupledFile
@@ -306,12 +307,13 @@ def resolve(pipe: Pipeline, run_dir: Path, machine: dict[str, Any]) -> list[list
                 raise InputError(f"{where}: ramp: {st.ramp.key} changes the observation")
         out.append(parts)
     _check_chain(pipe, out)
-    _check_ends(pipe)
+    _check_ends(pipe, out[-1][-1])
     return out
 
 
-def _check_ends(pipe: Pipeline) -> None:
-    """The evaluation's config and the final check's robot load (before hours of training)."""
+def _check_ends(pipe: Pipeline, last: Part) -> None:
+    """The evaluation's config and the final check's robot load, and the check's legs run the
+    ``last`` stage's gait clock as it observes it (before hours of training)."""
     ev, chk = pipe.file.eval, pipe.file.check
     if ev.config is not None:
         try:
@@ -329,6 +331,15 @@ def _check_ends(pipe: Pipeline) -> None:
                 range_setup(setup)
         except InputError as exc:
             raise InputError(f"{pipe.path}: check: {exc}") from None
+        clock = last.legs.env.gait_clock
+        meta = {"observation": last.observation, "gait_clock": clock and clock.meta()}
+        try:
+            check_policy_clock(meta, setup.legs)
+        except ValueError as exc:
+            raise InputError(
+                f"{pipe.path}: check: {chk.config}: its legs do not run the last stage's gait "
+                f"clock ({exc})"
+            ) from None
 
 
 def _abs_files(files: Any, folder: Path) -> dict[str, str]:
@@ -925,10 +936,12 @@ class PipelineRun:
         return state
 
     def _eval_training(self, i: int) -> CoupledTraining:
-        if self._eval_tr is not None:
-            return self._eval_tr
+        """What stage ``i``'s evaluation flies: the eval config's robot and env (the stage's
+        own where the file names none) on the gait clock the stage trained on."""
         part = self.parts[i][-1]
-        return part.training if part.training is not None else load_training(None)
+        if self._eval_tr is None:
+            return part.training if part.training is not None else load_training(None)
+        return self._eval_tr.with_gait_clock(part.legs.env.gait_clock)
 
     def _run_stage(self, i: int) -> dict[str, Any]:
         from legs.export import NumpyPolicy

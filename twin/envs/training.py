@@ -4,10 +4,10 @@ and the factory of its envs, for ``twin legs train --env coupled`` and ``twin be
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from legs.config import LegsConfig, TrainConfig
+from legs.config import GaitClockConfig, LegsConfig, TrainConfig
 from legs.env import PseudoLocomotionEnv, observation_name
 from twin.config import validate
 from twin.envs.config import CoupledFile, load_coupled
@@ -73,6 +73,20 @@ class CoupledTraining:
             return legs
         motion = legs.env.body_motion.model_copy(update={"start_max_mps": top})
         return legs.model_copy(update={"env": legs.env.model_copy(update={"body_motion": motion})})
+
+    def with_gait_clock(self, clock: GaitClockConfig | None) -> CoupledTraining:
+        """This training with the legs' gait clock (``env.gait_clock``) replaced by ``clock``,
+        in every legs config it holds: the coupled env's, the robot's and the paper env's
+        (a clock is the policy's own, what it observes: an evaluation of a policy trained on
+        another clock flies it on its own)."""
+
+        def clocked(legs: LegsConfig) -> LegsConfig:
+            env = legs.env.model_copy(update={"gait_clock": clock})
+            return legs.model_copy(update={"env": env})
+
+        s = self.setup
+        setup = replace(s, legs=clocked(s.legs), paper_legs=clocked(s.paper_legs))
+        return replace(self, setup=setup, legs=clocked(self.legs))
 
     def train_args(self, seed: int) -> dict:
         """The keywords ``legs.train.train`` takes to train on this env (its envs, the score

@@ -306,6 +306,15 @@ def test_the_best_checkpoint_is_after_the_best_window_of_the_curve(tmp_path) -> 
             lambda d: d.update(check={"config": "nope.yaml", "seeds": [0]}),
             ": check: ",
         ),
+        # its legs, which must run the clock the last stage's export observes
+        (
+            lambda d: (
+                d["stages"][2].update(legs={"env": {"gait_clock": {"stand_below_mps": 0.1}}}),
+                d.update(check={"config": str(REPO / "configs" / "twin.yaml"), "seeds": [0]}),
+            ),
+            "twin.yaml: its legs do not run the last stage's gait clock (the policy was trained "
+            "on the gait clock",
+        ),
     ],
 )
 def test_a_bad_pipeline_is_one_line_before_anything_trains(tmp_path, edit, says) -> None:
@@ -504,6 +513,27 @@ def test_configs_edited_while_a_run_trains_do_not_reach_it(tmp_path) -> None:
     assert tr.coupled.reward_terms.pitch == 10.0  # train_walking.yaml's, as it was
 
 
+def test_each_stage_is_evaluated_on_the_clock_it_trained_on(tmp_path) -> None:
+    """The evaluation flies the eval config's robot and env for every stage, each on the gait
+    clock its stage trained on (a stage that changes what its clock reads is evaluated on it,
+    not refused after its training)."""
+    from twin.envs.pipeline import PipelineRun
+
+    stand = {"env": {"gait_clock": {"stand_below_mps": 0.1}}}
+    path = _derived(tmp_path, lambda d: d["stages"][2].update(legs=stand))
+    run = PipelineRun.open(load_pipeline(path), tmp_path / "run", 0)
+    before, after = run._eval_training(1), run._eval_training(2)
+    assert after.source == before.source == REPO / "configs" / "train_walking.yaml"
+    assert after.coupled == before.coupled and after.setup.twin == before.setup.twin
+    assert before.legs.env.gait_clock.stand_below_mps == 0.0
+    for legs in (after.legs, after.setup.legs, after.setup.paper_legs):
+        assert legs.env.gait_clock == run.parts[2][-1].legs.env.gait_clock
+        assert legs.env.gait_clock.stand_below_mps == 0.1
+    clock = after.legs.env.gait_clock
+    assert after.legs.model_copy(update={"env": before.legs.env.model_copy(
+        update={"gait_clock": clock})}) == after.legs  # fmt: skip
+
+
 def test_the_gait_pipeline_is_valid_as_committed() -> None:
     pipe = load_pipeline(REPO / "configs" / "pipeline_gait.yaml")
     parts = validate_pipeline(pipe)
@@ -516,11 +546,15 @@ def test_the_gait_pipeline_is_valid_as_committed() -> None:
     terms = first.training.coupled.reward_terms
     assert terms.periodic > 0 and terms.swing_height > 0 and terms.feet_off == 0
     assert first.training.coupled.env.turns is not None
-    # and checks the export on the robot with those legs
+    # and checks the export on the robot with the last stage's legs: its clock stands below
+    # a crawl, reading (0, 0) there
     from twin.settings import load_setup
 
     checked = load_setup(REPO / "configs" / pipe.file.check.config)
-    assert checked.legs.env.gait_clock == gc
+    end = parts[-1][0].legs.env.gait_clock
+    assert checked.legs.env.gait_clock == end
+    assert (end.cadence, end.stride_share) == ("similarity", 0.6)
+    assert gc.stand_below_mps == 0.0 and end.stand_below_mps > 0.0
     # the first stages fly the bolted inertia's softer rate loop, the last and the check the
     # whole robot's, as the walker walks
     assert first.training.setup.twin.autopilot.walk_inertia == "bolted"
