@@ -8,7 +8,8 @@ eval:
   speeds_mps: [0.5, 1.0, 1.5]
   episodes: 4
 check:
-  config: twin_natural.yaml
+  # the walker's own legs: its last stage's clock (legs_natural.yaml)
+  config: twin_natural_walker.yaml
   seeds: [0, 1, 2, 3]
 stages:
   # from scratch on the similarity clock with the gait's terms (train_gait.yaml): the run it
@@ -81,3 +82,17 @@ stages:
     samples: 1000000
     start: final
     mode: resume
+  # the clock that stands below a crawl (legs_natural.yaml: both feet asked below 0.15 m/s and
+  # the clock read (0, 0) there), half the envs the paper's from rest (train_gait_stand.yaml),
+  # fine-tuned with the action noise back at e^-3 (resumed, the noise collapsed to e^-4.5, no
+  # stage moved the stops): 1.46M samples of it from seed 1's `longer` checkpoint
+  # (docs/runs/gait_study.md, "A stand below a crawl"): the paper env 88.7 -> 96.0 %, its stops
+  # 9.6 -> 0.7 points lost, the coupled env's score 59 -> 77 %, both feet off at 1.0 m/s 0.49
+  # -> 0.11; at e^-2 the same reached 98 % and lost the coupled walk (it fell from 1.0 m/s)
+  - name: stand
+    config: train_gait_stand.yaml
+    legs: {env: {body_motion: {start_max_mps: 1.5}}}
+    coupled: {reward_terms: {pitch: 40.0}}
+    samples: 2000000
+    start: final
+    mode: fine_tune

@@ -81,7 +81,7 @@ bars:
     segment_velocity_rmse_mps: 0.03
     paper_return_pct: 90.0
   range:
-    scenario: scenarios/range.yaml
+    scenario: ../../../../../configs/scenarios/range.yaml
     segments:
     - walk_0.25
     - walk_0.50
