@@ -84,18 +84,32 @@ def plot_velocity_estimate(rec: FlightRecord, names: list[str], out_png: Path) -
     return out_png
 
 
+def along_path_m(rec: FlightRecord) -> np.ndarray:
+    """Each foot's place along the reference's path at every physics step, (n, 2) m: the
+    path's length to the reference point there plus the foot's offset from it along the
+    heading then.  On a straight flight from the start, the foot's x; after a turn, the way
+    walked (a foot standing still stays put, to the few mm its offset turns with the
+    heading over a stance)."""
+    ref = rec.ref
+    arc = np.concatenate([[0.0], np.cumsum(np.abs(ref.speed_mps[:-1]) * ref.dt_s)])
+    heading = np.stack([np.cos(ref.yaw_rad), np.sin(ref.yaw_rad)], axis=1)  # (n, 2)
+    offset = rec.foot_pos_m[:, :, :2] - ref.position_m[:, None, :2]
+    return arc[:, None] + np.einsum("nfi,ni->nf", offset, heading)
+
+
 def plot_feet(rec: FlightRecord, names: list[str], walking: list[int], out_png: Path) -> Path:
-    """Per walking segment: foot height against foot x (the paper's Fig. 5) and foot speed with
-    contact shaded over the first seconds of its steady part."""
+    """Per walking segment: foot height against its place along the path (the paper's Fig. 5,
+    foot x there) and foot speed with contact shaded over the first seconds of its steady
+    part."""
     plt = _plt()
     rows = [i for i in walking if (rec.ref.segment == i).any()] or [0]
+    along = along_path_m(rec)
     fig, axes = plt.subplots(len(rows), 2, figsize=(12, 2.3 * len(rows)), squeeze=False)
     for (a0, a1), i in zip(axes, rows, strict=True):
         mask = (rec.ref.segment == i) & rec.ref.steady
         idx = np.flatnonzero(mask)
         for f, name in enumerate(_FOOT):
-            p = rec.foot_pos_m[idx, f]
-            a0.plot(p[:, 0], p[:, 2] * 1000, lw=0.8, label=name)
+            a0.plot(along[idx, f], rec.foot_pos_m[idx, f, 2] * 1000, lw=0.8, label=name)
         a0.set_ylabel("foot z (mm)")
         a0.set_title(f"{names[i]}: foot trajectories (steady part)", fontsize=9)
         n = min(len(idx), round(FOOT_WINDOW_S / rec.dt_s))
@@ -109,7 +123,7 @@ def plot_feet(rec: FlightRecord, names: list[str], walking: list[int], out_png: 
                             color=f"C{f}", alpha=0.12, lw=0)  # fmt: skip
         a1.set_ylabel("foot speed (m/s)")
         a1.set_title("foot speed, contact shaded", fontsize=9)
-    axes[-1, 0].set_xlabel("foot x (m)")
+    axes[-1, 0].set_xlabel("foot along the path (m)")
     axes[-1, 1].set_xlabel("t (s)")
     axes[0, 0].legend(fontsize=8)
     axes[0, 1].legend(fontsize=8)

@@ -402,3 +402,30 @@ def test_the_servos_readout_noise_breaks_a_symmetric_policys_mirror_image(noise_
         assert left_less_right.max() < 1e-9  # as one, to the physics' rounding
     else:
         assert left_less_right.max() > 0.1
+
+
+def test_feet_are_drawn_along_the_path_walked_after_a_turn() -> None:
+    """``feet.png`` draws each foot against its place along the reference's path: a leg
+    walked along y after a 90 degree turn spreads over the metre walked, not edge-on at one
+    x; a foot standing still stays put, one ahead of the hip stays that far ahead."""
+    from types import SimpleNamespace
+
+    from twin.flights.plots import along_path_m
+
+    dt, v, n = 0.01, 0.5, 200  # two legs of 1 m, the second after a turn to the left
+    s = np.arange(2 * n) * dt * v
+    first = s < 1.0
+    pos = np.zeros((2 * n, 3))
+    pos[first, 0] = s[first]
+    pos[~first, 0], pos[~first, 1] = 1.0, s[~first] - 1.0
+    yaw = np.where(first, 0.0, np.pi / 2)
+    ref = SimpleNamespace(dt_s=dt, speed_mps=np.full(2 * n, v), yaw_rad=yaw, position_m=pos)
+    heading = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=1)
+    feet = np.zeros((2 * n, 2, 3))
+    feet[:, 0] = pos + 0.1 * heading  # 10 cm ahead of the reference point, always
+    feet[:, 1] = pos[n + 50]  # standing where the reference is a quarter into the second leg
+    along = along_path_m(SimpleNamespace(ref=ref, foot_pos_m=feet))
+    np.testing.assert_allclose(along[:, 0], s + 0.1, atol=1e-9)
+    second = along[n:, 0]
+    assert second.max() - second.min() == pytest.approx(1.0 - dt * v)  # not 0: edge-on
+    np.testing.assert_allclose(along[n:, 1], s[n + 50], atol=1e-9)  # still, on the y leg
