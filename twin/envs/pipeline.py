@@ -970,7 +970,7 @@ class PipelineRun:
             summary = evaluate_coupled(
                 policy, training, speeds_mps=ev.speeds_mps, episodes=ev.episodes, seed=ev.seed
             )
-        except ValueError as exc:  # a policy the eval config's env cannot run (its clock)
+        except ValueError as exc:  # a policy whose observation the eval config's env lacks
             raise InputError(f"{self.pipe.path}: eval: {training.source}: {exc}") from None
         summary |= {"config": str(training.source), "policy": self._rel(sdir / "policy.npz")}
         _write_json(sdir / "eval.json", summary)
