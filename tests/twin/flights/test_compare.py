@@ -56,8 +56,13 @@ def test_each_cell_is_the_checks_figures_over_its_seeds(check: Path) -> None:
     )
     for name, g in run["segments"].items():
         one, two = rows[f"default {name}"]
-        # one seed: each figure as the flight gave it, in FIGURES' order
-        want = [span([scale * g[k]], d) + unit for k, scale, d, unit in FIGURES]
+        # one seed: each figure as the flight gave it, in FIGURES' order ("-" where a short
+        # segment's steady part has none, e.g. no swing between two steps of a foot)
+        want = [
+            span([scale * g[k]], d) + unit if g.get(k) is not None else "-"
+            for k, scale, d, unit in FIGURES
+        ]
+        assert want[0] != "-"  # both feet off: every segment flown has it
         assert one == " / ".join(want)
         # two seeds: both feet off spans them, the rest agree
         off = f"{g['airborne_frac']:.2f}-{g['airborne_frac'] + 0.02:.2f}"

@@ -22,6 +22,8 @@ import pytest
 import yaml
 from flights import REPO, SHORT, run_twin
 
+from twin.settings import load_setup
+
 rr = pytest.importorskip("rerun", reason="the view extra: pip install -e '.[view]'")
 
 TAKE = str(REPO / "tests" / "data" / "motive_sample_take.csv")
@@ -76,8 +78,7 @@ def test_fly_writes_the_video_and_the_recording_with_the_robots_entities(flown) 
     assert (out / "flight.mp4").is_file() and summary["video_frames"] > 0
     rows, static = _contents(out / "flight.rrd")
     view = yaml.safe_load((REPO / "configs" / "view.yaml").read_text())
-    twin = yaml.safe_load((REPO / "configs" / "twin.yaml").read_text())
-    tick_s = 1.0 / twin["rates"]["autopilot_hz"]
+    tick_s = 1.0 / load_setup().twin.rates.autopilot_hz  # the default twin's, its bases merged
     ticks = round(1.5 / tick_s)
     frames = math.ceil(ticks / round(1.0 / view["rerun"]["file_hz"] / tick_s))
     assert summary["rerun_frames"] == frames
