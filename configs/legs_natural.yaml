@@ -1,5 +1,6 @@
-# The natural walker's legs as it ends (configs/pipeline_gait.yaml's last stage, `stand`, and
-# twin_natural_walker.yaml, which `twin legs check` flies it on): legs_gait.yaml with the clock
+# The natural walker's legs as it ends (configs/pipeline_gait.yaml's last two stages, `stand`
+# and `rate`, twin_natural_walker.yaml and twin_natural_500hz.yaml, which `twin legs check`
+# flies it on): legs_gait.yaml with the clock
 # that stands below a crawl.  Below 0.15 m/s the pattern the reward asks for is a stand, both
 # feet down, and the clock the policy observes reads (0, 0) (gait_clock.stand_below_mps): the
 # paper's Algorithm 2 crawls below that speed for a fifth of its steps on its way to its stops,

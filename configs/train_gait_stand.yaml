@@ -1,4 +1,4 @@
-# The natural walker's last stage (configs/pipeline_gait.yaml, `stand`): train_gait_composite.yaml
+# The natural walker's stand (configs/pipeline_gait.yaml, `stand`): train_gait_composite.yaml
 # on the walker's own legs (twin_natural_walker.yaml: the clock that stands below a crawl), half
 # of its 16 envs the paper's, their episodes from rest as Algorithm 2's (the stand it learns is
 # the paper env's as much as the coupled robot's: there the body holds its height, here the

@@ -1,5 +1,5 @@
-# The natural walker's robot (configs/pipeline_gait.yaml's last stage trains on it, `twin legs
-# check --config configs/twin_natural.yaml --policy <its export>` flies it): twin_gait.yaml with
+# The natural walker's robot (configs/pipeline_gait.yaml's stages from `composite` train on it,
+# with the legs of legs_natural.yaml from `stand` and at 500 Hz in `rate`): twin_gait.yaml with
 # the rate loop's torques, walking, assuming the whole robot's inertia (twin_paper.yaml's
 # stand_inertia), not the bolted parts' that twin.yaml's shuffling walker flies on.  A natural
 # swing (30-50 mm up, half the similarity stride) puts its reaction on the airframe at the

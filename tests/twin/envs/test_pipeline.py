@@ -564,6 +564,12 @@ def test_the_gait_pipeline_is_valid_as_committed() -> None:
     assert first.legs.env.body_motion.start_max_mps == 0.0
     assert last.legs.env.body_motion.start_max_mps == 1.5
     assert checked.twin.autopilot.walk_inertia == "composite"
+    # the last stage and the check tick the autopilot at 500 Hz (a natural step's reaction gets
+    # through a 200 Hz rate loop), the stages before at the walking robot's 200 Hz
+    assert first.training.setup.twin.rates.autopilot_hz == 200
+    assert parts[-2][0].training.setup.twin.rates.autopilot_hz == 200
+    assert last.training.setup.twin.rates.autopilot_hz == 500
+    assert checked.twin.rates == last.training.setup.twin.rates
 
 
 def _settings_apart(a: object, b: object, at: str = "") -> dict[str, tuple]:
