@@ -8,8 +8,8 @@ eval:
   speeds_mps: [0.5, 1.0, 1.5]
   episodes: 4
 check:
-  # the walker's own legs: its last stage's clock (legs_natural.yaml)
-  config: twin_natural_walker.yaml
+  # the robot it ships on: its last stage's clock (legs_natural.yaml) and autopilot rate
+  config: twin_natural_500hz.yaml
   seeds: [0, 1, 2, 3]
 stages:
   # from scratch on the similarity clock with the gait's terms (train_gait.yaml): the run it
@@ -94,5 +94,18 @@ stages:
     legs: {env: {body_motion: {start_max_mps: 1.5}}}
     coupled: {reward_terms: {pitch: 40.0}}
     samples: 2000000
+    start: final
+    mode: fine_tune
+  # the robot with its autopilot at 500 Hz (twin_natural_500hz.yaml: at 200 Hz the natural
+  # steps' reaction gets through the rate loop, both feet off at 1.0 m/s and the hip's height
+  # beyond the 1 kHz lockstep's), fine-tuned with the noise back at e^-3 as the stand was:
+  # from seed 1's `stand` export (docs/runs/gait_study.md, "The loop's rate", k3), 400k
+  # samples of it: `twin legs check` (seeds 0-3) walking bars 98 -> 108 of 109, range 194 ->
+  # 215 of 276, gait 107 -> 106 of 116, the paper env 95.8 -> 95.3 %
+  - name: rate
+    config: train_gait_500hz.yaml
+    legs: {env: {body_motion: {start_max_mps: 1.5}}}
+    coupled: {reward_terms: {pitch: 40.0}}
+    samples: 500000
     start: final
     mode: fine_tune
